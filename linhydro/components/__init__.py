@@ -1,0 +1,16 @@
+"""Component models, one physical kind per module (Hopsan's layout).
+
+Each component declares its parameters once (``PARAMS``), names its ports (lab nodes), and offers
+its linear form (:meth:`linear`, a :class:`linhydro.linear.LinearPort` at an operating point).  The
+nonlinear simulator (``nonlinear``) reads the same objects and the same physics functions.
+"""
+
+from linhydro.components.accumulator import Accumulator
+from linhydro.components.base import LinearContext
+from linhydro.components.line import Line
+from linhydro.components.loadframe import Loadframe
+from linhydro.components.orifice import Orifice
+from linhydro.components.pump import Pump
+from linhydro.components.volume import Volume
+
+__all__ = ["Accumulator", "LinearContext", "Line", "Loadframe", "Orifice", "Pump", "Volume"]

@@ -1,0 +1,132 @@
+"""Gas-charged (bladder) accumulator.
+
+Nonlinear (seed Eqs. 2.2.8, 2.2.9, 3.2.1): polytropic gas ``P V_gas^n = P_pre V_T^n`` with the
+bladder fully extended (no oil, ``V_gas = V_T``) at or below the precharge; oil volume
+``V_F = V_T - V_gas``, ``dV_F/dt = Q_in``; a minimum gas volume keeps P finite.
+
+Linear (small-signal) capacitance at a steady pressure P > P_pre::
+
+    C = -dV_gas/dP = V_gas / (n P),   V_gas = V_T (P_pre / P)^(1/n)
+
+Below the precharge the accumulator holds no oil and only the oil in its port is compliant:
+``C = V_port / beta``.  The seed (Eq. 3.2.4) instead used ``C = V_T / beta`` -- the accumulator's
+volume treated as oil -- which understates a gas-charged accumulator's compliance by a factor
+``beta (P_pre/P)^(1/n) / (n P)`` (about 14 for the seed's 1000/3000 psi, n = 1.4, beta = 1.2 GPa).
+It is kept as the named alternative :func:`capacitance_seed` so the seed's Table 3.3 can be
+reproduced.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from linhydro.components.base import LinearContext
+from linhydro.errors import LabError
+from linhydro.linear import LinearPort
+from linhydro.params import Param, parse_params
+
+__all__ = [
+    "Accumulator",
+    "gas_volume",
+    "capacitance_gas",
+    "capacitance_seed",
+    "initial_oil_volume",
+    "gas_pressure",
+]
+
+
+def gas_volume(p: float, v_total: float, p_pre: float, n: float) -> float:
+    """Gas volume at pressure p: V_T (P_pre/p)^(1/n) above precharge, V_T below (Eq. 2.2.8)."""
+    if p <= p_pre:
+        return v_total
+    return v_total * (p_pre / p) ** (1.0 / n)
+
+
+def initial_oil_volume(p: float, v_total: float, p_pre: float, n: float) -> float:
+    """Oil volume at pressure p, seed Eq. 3.2.1: V_T (p^(1/n) - P_pre^(1/n)) / p^(1/n)."""
+    return v_total - gas_volume(p, v_total, p_pre, n)
+
+
+def gas_pressure(v_oil: np.ndarray | float, v_total: float, p_pre: float, n: float,
+                 v_gas_min: float) -> np.ndarray | float:
+    """Gas (= oil) pressure for an oil volume: P_pre (V_T / max(V_T - V_F, V_min))^n.
+
+    For ``v_oil <= 0`` the bladder rests on its seat and the gas is at precharge; the oil side
+    pressure is then set by the rest of the circuit, not by the gas (the caller handles that).
+    """
+    v_gas = np.maximum(v_total - np.maximum(v_oil, 0.0), v_gas_min)
+    return p_pre * (v_total / v_gas) ** n
+
+
+def capacitance_gas(p: float, v_total: float, p_pre: float, n: float,
+                    v_port: float, beta: float) -> float:
+    """Small-signal capacitance [m^3/Pa] of a gas-charged accumulator at pressure p.
+
+    ``V_gas/(n p) + V_port/beta`` above precharge; ``V_port/beta`` at or below it.
+    """
+    c_oil = v_port / beta
+    if p <= p_pre:
+        return c_oil
+    return gas_volume(p, v_total, p_pre, n) / (n * p) + c_oil
+
+
+def capacitance_seed(v_total: float, beta: float) -> float:
+    """The seed's hydraulic capacitance C = V/beta (Eq. 3.2.4): the volume treated as oil."""
+    return v_total / beta
+
+
+@dataclass(frozen=True)
+class Accumulator:
+    """A gas-charged accumulator at one node."""
+
+    name: str
+    ports: tuple[str]
+    volume: float
+    precharge: float
+    polytropic_exponent: float
+    min_gas_fraction: float
+    port_volume: float
+    side: str = "pressure"
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("volume", "m^3", "volume", "Total (gas) volume V_T; seed Eq. 2.2.8"),
+        Param("precharge", "Pa", "pressure", "Gas precharge pressure P_pre"),
+        Param("polytropic_exponent", "", "dimensionless",
+              "Polytropic exponent n (1 isothermal, 1.4 adiabatic nitrogen)", default=1.4,
+              minimum=1.0, inclusive=True, maximum=1.7),
+        Param("min_gas_fraction", "", "dimensionless",
+              "Minimum gas volume as a fraction of V_T (bladder dead volume)", default=0.02,
+              maximum=0.5),
+        Param("port_volume", "m^3", "volume", "Oil volume in the accumulator's port and fitting",
+              default="0 m^3", inclusive=True),
+    )
+
+    @classmethod
+    def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Accumulator:
+        """Build from a lab file's ``[[accumulator]]`` table (keys ``node``, ``side``, PARAMS)."""
+        vals = parse_params(cls.PARAMS, table, path, extra_keys=("name", "node", "side"))
+        node = table.get("node")
+        if not isinstance(node, str) or not node:
+            raise LabError(f"{path}.node", f"got {node!r}; expected the name of the node it sits on.")
+        side = table.get("side", "pressure")
+        if side not in ("pressure", "return"):
+            raise LabError(f"{path}.side", f"got {side!r}; expected \"pressure\" or \"return\".")
+        return cls(name=name, ports=(node,), side=side, **vals)
+
+    def capacitance(self, ctx: LinearContext) -> float:
+        """Capacitance at the node's operating pressure (seed convention if ctx asks)."""
+        beta = ctx.fluid.bulk_modulus
+        if ctx.seed_capacitance:
+            return capacitance_seed(self.volume, beta)
+        p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
+        return capacitance_gas(p, self.volume, self.precharge, self.polytropic_exponent,
+                               self.port_volume, beta)
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """A pure capacitance at its port."""
+        return LinearPort(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1)), 1,
+                          np.array([self.capacitance(ctx)]))

@@ -1,0 +1,40 @@
+"""What every component shares: its name, its ports and the context of a linearisation."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from linhydro.fluid import Fluid
+
+__all__ = ["LinearContext"]
+
+
+@dataclass(frozen=True)
+class LinearContext:
+    """The operating point a component is linearised at.
+
+    Attributes
+    ----------
+    fluid : Fluid
+        Oil properties.
+    pressure : mapping of str to float
+        Steady pressure at each node [Pa].
+    flow : mapping of str to float
+        Steady (mean) flow through each two-port component, from its first to its second port
+        [m^3/s], and the mean supply flow drawn by each loadframe.
+    tank_pressure : float
+        Return/tank pressure [Pa].
+    seed_capacitance : bool
+        Use the seed's C = V/beta convention for accumulators (Eq. 3.2.4) instead of the
+        gas-charged C = V_gas/(n P).
+    line_segments : mapping of str to int
+        Segment count of each line's lumped model.
+    """
+
+    fluid: Fluid
+    pressure: Mapping[str, float]
+    flow: Mapping[str, float]
+    tank_pressure: float = 0.0
+    seed_capacitance: bool = False
+    line_segments: Mapping[str, int] = field(default_factory=dict)

@@ -1,0 +1,113 @@
+"""A hydraulic line (hardline or hose) between two nodes.
+
+Two linear forms of the same physics (:mod:`linhydro.pipeline` holds the equations):
+
+* lumped: the segmented R-L-C model of the seed's Eqs. 2.2.2-2.2.7, segment count from the
+  analysis frequency (:func:`linhydro.pipeline.segments_for_error`);
+* distributed: the exact four-pole (ABCD) matrix of the dissipative laminar line (Bessel series
+  impedance) -- available as a frequency response only.
+
+Hose (or thin-wall) compliance enters through the effective bulk modulus
+``1/beta_e = 1/beta_oil + 1/beta_wall``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from linhydro import pipeline
+from linhydro.components.base import LinearContext
+from linhydro.errors import LabError
+from linhydro.linear import LinearPort
+from linhydro.params import Param, parse_params
+
+__all__ = ["Line", "two_ports"]
+
+
+def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:
+    """Read and check the ``from`` / ``to`` node names of a two-port component."""
+    a, b = table.get("from"), table.get("to")
+    for key, v in (("from", a), ("to", b)):
+        if not isinstance(v, str) or not v.strip():
+            raise LabError(f"{path}.{key}", f"got {v!r}; expected the name of a node.")
+    if a == b:
+        raise LabError(f"{path}.to", f"both ends are the node {a!r}; a two-port must join two nodes.")
+    return str(a), str(b)
+
+
+@dataclass(frozen=True)
+class Line:
+    """A line of constant bore."""
+
+    name: str
+    ports: tuple[str, str]
+    kind: str
+    length: float
+    inner_diameter: float
+    roughness: float
+    wall_bulk_modulus: float  # math.inf for a rigid wall
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("length", "m", "length", "Line length"),
+        Param("inner_diameter", "m", "length", "Inner (bore) diameter"),
+        Param("roughness", "m", "length", "Absolute wall roughness (Haaland, seed Eq. 2.2.6)",
+              default="0.0015 mm", inclusive=True),
+    )
+    WALL: ClassVar[Param] = Param("wall_bulk_modulus", "Pa", "pressure",
+                                  "Effective bulk modulus of the wall (hose compliance)")
+
+    @classmethod
+    def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Line:
+        """Build from a lab file's ``[[line]]`` table."""
+        core = {k: v for k, v in table.items() if k != "wall_bulk_modulus"}
+        vals = parse_params(cls.PARAMS, core, path, extra_keys=("name", "from", "to", "kind"))
+        kind = table.get("kind", "hardline")
+        if kind not in ("hardline", "hose"):
+            raise LabError(f"{path}.kind", f"got {kind!r}; expected \"hardline\" or \"hose\".")
+        raw_wall = table.get("wall_bulk_modulus", "rigid")
+        if raw_wall == "rigid":
+            if kind == "hose":
+                raise LabError(f"{path}.wall_bulk_modulus",
+                               "a hose is not rigid; give its effective wall bulk modulus "
+                               "(e.g. \"1.0 GPa\" for a 2-wire braid hose) or say kind = \"hardline\".")
+            wall = math.inf
+        else:
+            wall = cls.WALL.parse(raw_wall, path)
+        return cls(name=name, ports=two_ports(table, path), kind=str(kind), wall_bulk_modulus=wall,
+                   **vals)
+
+    def beta_e(self, beta_fluid: float) -> float:
+        """Effective bulk modulus of oil in this line [Pa]."""
+        return pipeline.effective_bulk_modulus(beta_fluid, self.wall_bulk_modulus)
+
+    def wave_speed(self, beta_fluid: float, density: float) -> float:
+        """Speed of pressure waves in the line, sqrt(beta_e/rho) [m/s]."""
+        return math.sqrt(self.beta_e(beta_fluid) / density)
+
+    def quarter_wave_frequency(self, beta_fluid: float, density: float) -> float:
+        """First resonance of the line blocked at one end, c/(4L) [Hz]."""
+        return self.wave_speed(beta_fluid, density) / (4.0 * self.length)
+
+    def half_wave_frequency(self, beta_fluid: float, density: float) -> float:
+        """First resonance of the line blocked (or open) at both ends, c/(2L) [Hz]."""
+        return self.wave_speed(beta_fluid, density) / (2.0 * self.length)
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """The lumped segmented model with ``ctx.line_segments[name]`` segments (default 1)."""
+        f = ctx.fluid
+        n = int(ctx.line_segments.get(self.name, 1))
+        return pipeline.lumped_line(self.length, self.inner_diameter, f.density,
+                                    f.kinematic_viscosity, self.beta_e(f.bulk_modulus), n)
+
+    def distributed_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
+        """Exact 2x2 admittance of the dissipative distributed line at each s, shape (n, 2, 2)."""
+        f = ctx.fluid
+        z = pipeline.series_impedance_dissipative(s, self.inner_diameter, f.density,
+                                                  f.kinematic_viscosity)
+        y = pipeline.shunt_admittance(s, self.inner_diameter, self.beta_e(f.bulk_modulus))
+        return pipeline.abcd_to_admittance(pipeline.abcd(s, self.length, z, y))

@@ -1,0 +1,135 @@
+"""Fixed orifice (restrictor): square-root law with a laminar region near zero flow.
+
+Turbulent law (seed Eq. 2.2.1): ``Q = Cd A sqrt(2 dp / rho) = K sqrt(dp)``, ``K = Cd A sqrt(2/rho)``.
+Near zero flow the law is blended into a laminar one (Simscape / Hopsan style)::
+
+    Q = K dp / (dp^2 + p_cr^2)^(1/4)
+
+which tends to ``K sign(dp) sqrt|dp|`` for ``|dp| >> p_cr`` and to ``(K / sqrt(p_cr)) dp`` near 0,
+so the linear resistance stays finite at zero flow.  ``p_cr`` follows from a critical Reynolds
+number ``Re_cr`` of the orifice jet: ``Q_cr = Re_cr nu pi d / 4``, ``p_cr = (Q_cr / K)^2``.
+
+Linearised (seed Eq. 3.2.3): ``R = d(dp)/dQ = 2 Q0 / K^2`` in the turbulent limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from linhydro.components.base import LinearContext
+from linhydro.linear import LinearPort
+from linhydro.params import Param, parse_params
+
+__all__ = [
+    "Orifice",
+    "flow_coefficient",
+    "critical_pressure",
+    "orifice_flow",
+    "orifice_pressure_drop",
+    "orifice_resistance",
+    "orifice_resistance_turbulent",
+]
+
+
+def flow_coefficient(diameter: float, cd: float, density: float) -> float:
+    """K = Cd A sqrt(2/rho) [m^3/s/Pa^0.5], A = pi d^2/4 (seed Eq. 2.2.1)."""
+    return cd * math.pi * diameter**2 / 4.0 * math.sqrt(2.0 / density)
+
+
+def critical_pressure(diameter: float, k: float, nu: float, re_cr: float) -> float:
+    """Laminar-transition pressure p_cr = (Q_cr/K)^2 with Q_cr = Re_cr nu pi d / 4 [Pa]."""
+    q_cr = re_cr * nu * math.pi * diameter / 4.0
+    return (q_cr / k) ** 2
+
+
+def orifice_flow(dp: np.ndarray | float, k: float, p_cr: float) -> np.ndarray | float:
+    """Flow through the orifice for a pressure drop dp [Pa]: Q = K dp/(dp^2 + p_cr^2)^(1/4)."""
+    return k * dp / (dp * dp + p_cr * p_cr) ** 0.25
+
+
+def orifice_pressure_drop(q: float, k: float, p_cr: float) -> float:
+    """Inverse of :func:`orifice_flow`: the drop dp that passes flow q (closed form).
+
+    With y = dp^2 and a = (q/K)^4: y^2 = a (y + p_cr^2), so y = (a + sqrt(a^2 + 4 a p_cr^2))/2.
+    """
+    a = (q / k) ** 4
+    y = 0.5 * (a + math.sqrt(a * a + 4.0 * a * p_cr * p_cr))
+    return math.copysign(math.sqrt(y), q)
+
+
+def orifice_resistance(q0: float, k: float, p_cr: float) -> float:
+    """Small-signal resistance R = d(dp)/dQ at steady flow q0 [Pa s/m^3].
+
+    dQ/d(dp) = K (dp^2/2 + p_cr^2) / (dp^2 + p_cr^2)^(5/4), evaluated at dp0 = dp(q0).
+    At q0 = 0 this is sqrt(p_cr)/K (finite); for q0 >> Q_cr it tends to 2 q0 / K^2 (Eq. 3.2.3).
+    """
+    dp = orifice_pressure_drop(q0, k, p_cr)
+    g = k * (0.5 * dp * dp + p_cr * p_cr) / (dp * dp + p_cr * p_cr) ** 1.25
+    return 1.0 / g
+
+
+def orifice_resistance_turbulent(q0: float, k: float) -> float:
+    """The seed's linearised resistance R = 2 Q0 / K^2 (Eq. 3.2.3), no laminar region."""
+    return 2.0 * abs(q0) / k**2
+
+
+@dataclass(frozen=True)
+class Orifice:
+    """A fixed orifice between two nodes."""
+
+    name: str
+    ports: tuple[str, str]
+    diameter: float
+    cd: float
+    re_critical: float
+    operating_flow: float | None = None
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("diameter", "m", "length", "Orifice diameter"),
+        Param("cd", "", "dimensionless", "Discharge coefficient; 0.6 sharp-edged (seed Eq. 2.2.1)",
+              default=0.6, maximum=1.0),
+        Param("re_critical", "", "dimensionless",
+              "Critical Reynolds number of the laminar transition", default=12.0),
+    )
+    OPTIONAL: ClassVar[tuple[Param, ...]] = (
+        Param("operating_flow", "m^3/s", "flow",
+              "Steady flow to linearise at (default: the mean flow of the loadframes it feeds)",
+              minimum=0.0, inclusive=True),
+    )
+
+    @classmethod
+    def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Orifice:
+        """Build from a lab file's ``[[orifice]]`` table (keys ``from``, ``to`` and PARAMS)."""
+        from linhydro.components.line import two_ports
+
+        vals = parse_params(cls.PARAMS, {k: v for k, v in table.items() if k != "operating_flow"},
+                            path, extra_keys=("name", "from", "to"))
+        op = None
+        if "operating_flow" in table:
+            op = cls.OPTIONAL[0].parse(table["operating_flow"], path)
+        return cls(name=name, ports=two_ports(table, path), operating_flow=op, **vals)
+
+    def k(self, density: float) -> float:
+        """Flow coefficient K [m^3/s/Pa^0.5]."""
+        return flow_coefficient(self.diameter, self.cd, density)
+
+    def p_cr(self, density: float, nu: float) -> float:
+        """Laminar-transition pressure [Pa]."""
+        return critical_pressure(self.diameter, self.k(density), nu, self.re_critical)
+
+    def resistance(self, ctx: LinearContext) -> float:
+        """Linear resistance at the operating flow (the stated one, else the context's)."""
+        q0 = self.operating_flow if self.operating_flow is not None else ctx.flow.get(self.name, 0.0)
+        f = ctx.fluid
+        return orifice_resistance(q0, self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity))
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """Pure conductance G = 1/R between the two ports."""
+        g = 1.0 / self.resistance(ctx)
+        D = np.array([[g, -g], [-g, g]])
+        return LinearPort(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((2, 0)), D, 2, np.zeros(2))

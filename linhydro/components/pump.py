@@ -1,0 +1,83 @@
+"""Pressure-compensated pump as a PID-controlled flow source (seed section 2.2.2.1, Table 2.2).
+
+Nonlinear: ``Q_pump = clip(Kp e + Ki int(e) + Kd de/dt, 0, Q_max)`` with ``e = P_set - P_out`` and
+no integrator wind-up while clipped; a laminar case leakage ``Q_leak = G_leak P_out`` with
+``G_leak = Q_leak,rated / P_set`` (the seed's 0.5 gpm at the set pressure).
+
+Linear (unsaturated, about P_out = P_set): the pump is an output admittance at its node,
+``q_into_pump(s) = (PID(s) + G_leak) p(s)`` -- a rising pressure makes it deliver less.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from linhydro.components.base import LinearContext
+from linhydro.errors import LabError
+from linhydro.linear import LinearPort, pid_state_space
+from linhydro.params import Param, parse_params
+
+__all__ = ["Pump"]
+
+
+@dataclass(frozen=True)
+class Pump:
+    """The HPU: a PID-controlled, flow-limited source at its outlet node."""
+
+    name: str
+    ports: tuple[str]
+    set_pressure: float
+    max_flow: float
+    leakage: float
+    kp: float
+    ki: float
+    kd: float
+    derivative_time_constant: float
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("set_pressure", "Pa", "pressure", "Compensator set (operating) pressure"),
+        Param("max_flow", "m^3/s", "flow", "Maximum pump flow"),
+        Param("leakage", "m^3/s", "flow", "Case leakage at the set pressure (laminar, prop. to P)",
+              default="0 m^3/s", inclusive=True),
+        Param("kp", "m^3/(s*Pa)", "dimensionless", "Proportional gain, flow per pressure error; "
+              "seed Table 2.2", inclusive=True),
+        Param("ki", "m^3/(s^2*Pa)", "dimensionless", "Integral gain; seed Table 2.2", inclusive=True),
+        Param("kd", "m^3/Pa", "dimensionless", "Derivative gain; seed Table 2.2",
+              default="0 m^3/Pa", inclusive=True),
+        Param("derivative_time_constant", "s", "time", "Filter time constant of the D term",
+              default="1 ms"),
+    )
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, object], path: str = "hpu") -> Pump:
+        """Build from the lab file's ``[hpu]`` table (key ``node`` names the outlet node)."""
+        vals = parse_params(cls.PARAMS, table, path, extra_keys=("node", "name"))
+        node = table.get("node", "hpu")
+        if not isinstance(node, str) or not node:
+            raise LabError(f"{path}.node", f"got {node!r}; expected the name of the outlet node.")
+        if vals["kp"] == 0 and vals["ki"] == 0:
+            raise LabError(f"{path}.kp", "kp and ki are both zero; the pump would not regulate pressure.")
+        return cls(name=str(table.get("name", "hpu")), ports=(node,), **vals)
+
+    @property
+    def leak_conductance(self) -> float:
+        """G_leak = Q_leak / P_set [m^3/(s Pa)]."""
+        return self.leakage / self.set_pressure
+
+    def pid(self) -> tuple[np.ndarray, ...]:
+        """(A, B, C, D) of the compensator from pressure error to flow."""
+        return pid_state_space(self.kp, self.ki, self.kd, self.derivative_time_constant)
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """Admittance PID(s) + G_leak at the outlet; exogenous output ``flow`` (pump delivery)."""
+        a, b, c, d = self.pid()
+        n = a.shape[0]
+        B = b  # input: p (port)
+        C = np.vstack([c, -c])
+        D = np.array([[d[0, 0] + self.leak_conductance], [-d[0, 0]]])
+        names = ("integral", "derivative")[:n]
+        return LinearPort(a, B, C, D, 1, np.zeros(1), (), ("flow",), names)

@@ -1,0 +1,46 @@
+"""A lumped oil volume (fitting, tee, manifold block): C = V / beta (seed Eq. 2.2.7)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from linhydro.components.base import LinearContext
+from linhydro.errors import LabError
+from linhydro.linear import LinearPort
+from linhydro.params import Param, parse_params
+
+__all__ = ["Volume"]
+
+
+@dataclass(frozen=True)
+class Volume:
+    """Oil volume at a node (a fitting or tee)."""
+
+    name: str
+    ports: tuple[str]
+    volume: float
+
+    PARAMS: ClassVar[tuple[Param, ...]] = (
+        Param("volume", "m^3", "volume", "Oil volume of the fitting", default="0 m^3", inclusive=True),
+    )
+
+    @classmethod
+    def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Volume:
+        """Build from a lab file's ``[[node]]`` table (keys ``name``, ``volume``)."""
+        vals = parse_params(cls.PARAMS, table, path, extra_keys=("name",))
+        if not name:
+            raise LabError(f"{path}.name", "a node needs a name.")
+        return cls(name=f"{name}_volume", ports=(name,), **vals)
+
+    def capacitance(self, ctx: LinearContext) -> float:
+        """V / beta [m^3/Pa]."""
+        return self.volume / ctx.fluid.bulk_modulus
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """A pure capacitance at its node."""
+        return LinearPort(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1)), 1,
+                          np.array([self.capacitance(ctx)]))

@@ -1,0 +1,24 @@
+"""The one exception type users see: a sentence naming the field, the value and what is expected."""
+
+from __future__ import annotations
+
+__all__ = ["LabError"]
+
+
+class LabError(ValueError):
+    """Bad input in a lab description, a command line or a data file.
+
+    The message is a complete sentence for the user; the CLI prints it and exits non-zero.
+
+    Parameters
+    ----------
+    field : str
+        Dotted path of the offending field, e.g. ``"line.hardline1.length"``.
+    message : str
+        What is wrong and what is expected.
+    """
+
+    def __init__(self, field: str, message: str) -> None:
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}" if field else message)

@@ -1,0 +1,289 @@
+"""A lab described as data: read a TOML file into components, check it, name its parts.
+
+The file is a network: the HPU at its outlet node, lines and orifices joining named nodes,
+accumulators and fittings on nodes, loadframes drawing from nodes.  Any tree of lines and any
+number of loadframes.  See ``linhydro/examples/seed_baseline.toml`` for every key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, Volume
+from linhydro.errors import LabError
+from linhydro.fluid import Fluid
+from linhydro.params import Param, check_keys, parse_params
+
+__all__ = ["Lab", "Analysis", "load_lab", "list_examples", "example_path"]
+
+_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "accumulator",
+             "loadframe", "choice", "scenario", "uncertain", "seed")
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Settings of the linear analysis."""
+
+    max_frequency: float
+    ripple_frequency: float | None
+    segment_error: float
+    min_frequency: float
+
+    PARAMS = (
+        Param("max_frequency", "Hz", "frequency", "Highest frequency analysed (sets line segments)",
+              default="200 Hz"),
+        Param("min_frequency", "Hz", "frequency", "Lowest frequency of Bode plots", default="0.1 Hz"),
+        Param("segment_error", "", "dimensionless",
+              "Bound on the lumped line's relative error up to max_frequency", default=0.05,
+              maximum=0.5),
+    )
+    RIPPLE = Param("ripple_frequency", "Hz", "frequency",
+                   "Frequency at which attenuations and crosstalk gains are reported "
+                   "(default: twice the highest sine command frequency)")
+
+    @classmethod
+    def from_table(cls, table: Mapping[str, object], path: str = "analysis") -> Analysis:
+        """Build from the ``[analysis]`` table."""
+        core = {k: v for k, v in table.items() if k != "ripple_frequency"}
+        vals = parse_params(cls.PARAMS, core, path)
+        rf = cls.RIPPLE.parse(table["ripple_frequency"], path) if "ripple_frequency" in table else None
+        if vals["min_frequency"] >= vals["max_frequency"]:
+            raise LabError(f"{path}.min_frequency", "must be below max_frequency.")
+        return cls(ripple_frequency=rf, **vals)
+
+
+@dataclass(frozen=True)
+class Lab:
+    """A whole lab: fluid, HPU, lines, orifices, accumulators, fittings and loadframes."""
+
+    name: str
+    description: str
+    fluid: Fluid
+    pump: Pump
+    tank_pressure: float
+    analysis: Analysis
+    lines: tuple[Line, ...]
+    orifices: tuple[Orifice, ...]
+    accumulators: tuple[Accumulator, ...]
+    volumes: tuple[Volume, ...]
+    loadframes: tuple[Loadframe, ...]
+    choices: tuple[Mapping[str, Any], ...] = ()
+    source: str = ""
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    # ---- structure -------------------------------------------------------------------------
+    @property
+    def two_ports(self) -> tuple[Line | Orifice, ...]:
+        """Lines and orifices: the branches of the network."""
+        return self.lines + self.orifices
+
+    def components(self) -> Iterator[Any]:
+        """Every component on the pressure side, pump first."""
+        yield self.pump
+        yield from self.lines
+        yield from self.orifices
+        yield from (a for a in self.accumulators if a.side == "pressure")
+        yield from self.volumes
+        yield from self.loadframes
+
+    def nodes(self) -> list[str]:
+        """Pressure-side node names in a stable order (the HPU node first)."""
+        seen: dict[str, None] = {self.pump.ports[0]: None}
+        for c in self.components():
+            for n in c.ports:
+                seen.setdefault(n, None)
+        return list(seen)
+
+    def component(self, name: str) -> Any:
+        """The component called ``name``."""
+        for c in self.components():
+            if c.name == name:
+                return c
+        raise LabError("", f"the lab has no component called {name!r}.")
+
+    def loadframe(self, name: str) -> Loadframe:
+        """The loadframe called ``name``."""
+        for lf in self.loadframes:
+            if lf.name == name:
+                return lf
+        raise LabError("", f"the lab has no loadframe called {name!r}; it has "
+                       f"{', '.join(lf.name for lf in self.loadframes)}.")
+
+    def ripple_frequency(self) -> float | None:
+        """The reporting frequency: the stated one, else twice the highest sine frequency."""
+        if self.analysis.ripple_frequency is not None:
+            return self.analysis.ripple_frequency
+        fs = [lf.command.frequency for lf in self.loadframes if hasattr(lf.command, "frequency")]
+        return 2 * max(fs) if fs else None
+
+    def replace(self, **changes: Any) -> Lab:
+        """A copy with some fields changed (e.g. ``orifices=()``)."""
+        from dataclasses import replace
+
+        return replace(self, **changes)
+
+
+def _table_list(doc: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
+    val = doc.get(key, [])
+    if isinstance(val, Mapping):
+        val = [val]
+    if not isinstance(val, list) or not all(isinstance(v, Mapping) for v in val):
+        raise LabError(key, f"expected one or more [[{key}]] tables, got {type(val).__name__}.")
+    return val
+
+
+def _name(t: Mapping[str, Any], path: str) -> str:
+    n = t.get("name")
+    if not isinstance(n, str) or not n.strip():
+        raise LabError(f"{path}.name", f"got {n!r}; every component needs a name.")
+    return n
+
+
+def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path | None = None) -> Lab:
+    """Build and check a :class:`Lab` from a parsed TOML document."""
+    if not isinstance(doc, Mapping):
+        raise LabError("", "a lab file must be a TOML document of tables.")
+    check_keys(doc, _SECTIONS, "lab file")
+    for key in ("fluid", "hpu"):
+        if not isinstance(doc.get(key), Mapping):
+            raise LabError(key, f"the [{key}] table is missing.")
+    for key in ("lab", "tank", "analysis"):
+        if key in doc and not isinstance(doc[key], Mapping):
+            raise LabError(key, f"expected a [{key}] table.")
+    meta = doc.get("lab", {})
+    fluid = Fluid.from_table(doc["fluid"])
+    pump = Pump.from_table(doc["hpu"])
+    tank = parse_params((Param("pressure", "Pa", "pressure", "Tank (return) pressure", default="0 Pa",
+                               inclusive=True),), doc.get("tank", {}), "tank")["pressure"]
+    analysis = Analysis.from_table(doc.get("analysis", {}))
+    names: dict[str, str] = {pump.name: "hpu"}
+
+    def claim(name: str, path: str) -> None:
+        if name in names:
+            raise LabError(f"{path}.name", f"the name {name!r} is used twice (also by {names[name]}).")
+        names[name] = path
+
+    def build(key: str, cls: Any, **kw: Any) -> tuple[Any, ...]:
+        out = []
+        for i, t in enumerate(_table_list(doc, key)):
+            path = f"{key}[{i}]"
+            name = _name(t, path)
+            path = f"{key}.{name}"
+            claim(name, path)
+            out.append(cls.from_table(name, t, path, **kw))
+        return tuple(out)
+
+    lines = build("line", Line)
+    orifices = build("orifice", Orifice)
+    accs = build("accumulator", Accumulator)
+    lfs = build("loadframe", Loadframe, base_dir=base_dir)
+    volumes = []
+    node_names: set[str] = set()
+    for i, t in enumerate(_table_list(doc, "node")):
+        name = _name(t, f"node[{i}]")
+        if name in node_names:
+            raise LabError(f"node.{name}.name", f"the node name {name!r} is used twice.")
+        node_names.add(name)
+        volumes.append(Volume.from_table(name, t, f"node.{name}"))
+    choices = tuple(_table_list(doc, "choice"))
+    lab = Lab(
+        name=str(meta.get("name", Path(source).stem)), description=str(meta.get("description", "")),
+        fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, lines=lines,
+        orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs,
+        choices=choices, source=source, raw=doc,
+    )
+    _check_topology(lab)
+    _check_operating(lab)
+    return lab
+
+
+def _check_topology(lab: Lab) -> None:
+    if not lab.loadframes:
+        raise LabError("loadframe", "the lab has no [[loadframe]]; there is nothing to analyse.")
+    adj: dict[str, set[str]] = {}
+    for b in lab.two_ports:
+        a, c = b.ports
+        adj.setdefault(a, set()).add(c)
+        adj.setdefault(c, set()).add(a)
+    root = lab.pump.ports[0]
+    seen = {root}
+    stack = [root]
+    while stack:
+        n = stack.pop()
+        for m in adj.get(n, ()):
+            if m not in seen:
+                seen.add(m)
+                stack.append(m)
+    for lf in lab.loadframes:
+        if lf.ports[0] not in seen:
+            raise LabError(f"loadframe.{lf.name}.node",
+                           f"node {lf.ports[0]!r} is not connected to the pump's node {root!r} "
+                           "by any line or orifice.")
+    for comp in list(lab.accumulators) + list(lab.volumes):
+        if getattr(comp, "side", "pressure") == "pressure" and comp.ports[0] not in seen:
+            kind = "accumulator" if isinstance(comp, Accumulator) else "node"
+            raise LabError(f"{kind}.{comp.name}.node",
+                           f"node {comp.ports[0]!r} is not connected to the pump's node {root!r}.")
+    for b in lab.two_ports:
+        if b.ports[0] not in seen:
+            kind = "line" if isinstance(b, Line) else "orifice"
+            raise LabError(f"{kind}.{b.name}", f"is not connected to the pump's node {root!r}.")
+    n_edges = len(lab.two_ports)
+    if n_edges != len(seen) - 1:
+        raise LabError("line", f"the lines and orifices form a loop ({n_edges} branches joining "
+                       f"{len(seen)} nodes); linhydro handles tree networks (each node fed by one path).")
+
+
+def _check_operating(lab: Lab) -> None:
+    p_set = lab.pump.set_pressure
+    if p_set <= lab.tank_pressure:
+        raise LabError("hpu.set_pressure", "must be above the tank pressure.")
+    for a in lab.accumulators:
+        if a.side == "pressure" and a.precharge >= p_set:
+            raise LabError(f"accumulator.{a.name}.precharge",
+                           f"{a.precharge / 1e6:.4g} MPa is at or above the operating pressure "
+                           f"{p_set / 1e6:.4g} MPa; the accumulator would hold no oil and filter nothing "
+                           "(precharge is usually 1/4 to 9/10 of the working pressure).")
+
+
+def list_examples() -> list[str]:
+    """Names of the built-in example labs."""
+    files = resources.files("linhydro") / "examples"
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def example_path(name: str) -> Path:
+    """Path of a built-in example by name."""
+    p = Path(str(resources.files("linhydro") / "examples" / f"{name}.toml"))
+    if not p.is_file():
+        raise LabError("", f"no built-in example called {name!r}; the examples are: "
+                       f"{', '.join(list_examples())} (see `linhydro examples`).")
+    return p
+
+
+def load_lab(ref: str | Path) -> Lab:
+    """Read a lab from a TOML file path, or a built-in example's name.
+
+    Raises
+    ------
+    LabError
+        The file is missing, is not valid TOML, or describes an impossible lab.
+    """
+    p = Path(ref)
+    if not p.is_file():
+        if p.suffix == "" and not any(ch in str(ref) for ch in "/\\"):
+            p = example_path(str(ref))
+        else:
+            raise LabError("", f"the lab file {str(ref)!r} does not exist.")
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise LabError(str(p), f"is not valid TOML: {exc}.") from None
+    except UnicodeDecodeError:
+        raise LabError(str(p), "is not a UTF-8 text file.") from None
+    return lab_from_dict(doc, source=str(p), base_dir=p.parent)

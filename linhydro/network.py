@@ -1,0 +1,311 @@
+"""Whole-lab linear network: nodal analysis of the component port models.
+
+Pressure is the across variable, flow the through variable (the electrical analogy of the seed's
+section 3.2.2).  Each component contributes its :class:`~linhydro.linear.LinearPort`; at every
+node the flows into the components balance the flow injected from outside::
+
+    Y(s) p = q_inj - B_w(s) w          (Y: sum of the components' port blocks)
+    z = C_z(s) p + D_z(s) w             (exogenous outputs: position, error, pump flow ...)
+
+Two realisations of the same assembly:
+
+* :meth:`Network.response` -- the frequency response, with the lines lumped (segmented R-L-C) or
+  exact (distributed dissipative four-poles); returns python-control ``FrequencyResponseData``;
+* :meth:`Network.state_space` -- the lumped network as one python-control ``StateSpace``
+  (node pressures of compliant nodes and all component states), nodes without compliance
+  eliminated algebraically.
+
+Signal names: inputs ``NODE.flow`` (flow injected into a node), ``LF.demand`` (flow drawn at a
+loadframe's node), ``LF.command``; outputs ``NODE.pressure`` (a loadframe's or the HPU's name
+stands for its node), ``LF.flow``, ``LF.position``, ``LF.error``, ``LF.spool``, ``hpu.flow``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from linhydro import pipeline
+from linhydro.components import Line
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from linhydro.linear import LinearPort
+from linhydro.operating import OperatingPoint, context, operating_point
+
+__all__ = ["Network", "choose_segments", "signal_name"]
+
+
+def _sig(name: str) -> str:
+    """python-control forbids '.' in signal names: ``lf2.pressure`` -> ``lf2:pressure``."""
+    return name.replace(".", ":")
+
+
+signal_name = _sig
+
+
+def choose_segments(lab: Lab, f_max: float | None = None, bound: float | None = None) -> dict[str, int]:
+    """Segments per line so the lumped line stays within ``bound`` of the exact one up to f_max."""
+    f_max = f_max or lab.analysis.max_frequency
+    bound = bound or lab.analysis.segment_error
+    f = lab.fluid
+    out = {}
+    for ln in lab.lines:
+        n, _ = pipeline.segments_for_error(ln.length, ln.inner_diameter, f.density,
+                                           f.kinematic_viscosity, ln.beta_e(f.bulk_modulus),
+                                           f_max, bound)
+        out[ln.name] = int(n)
+    return out
+
+
+@dataclass
+class Network:
+    """The linear network of a lab at its operating point.
+
+    Parameters
+    ----------
+    lab : Lab
+        The lab.
+    model : {"distributed", "lumped"}
+        Line model for :meth:`response` (the state-space is always lumped).
+    seed_capacitance : bool
+        Accumulators as C = V/beta (seed Eq. 3.2.4) instead of the gas law.
+    segments : dict, optional
+        Segments per line for the lumped model (default: :func:`choose_segments`).
+    """
+
+    lab: Lab
+    model: str = "distributed"
+    seed_capacitance: bool = False
+    segments: dict[str, int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.model not in ("distributed", "lumped"):
+            raise LabError("model", f"got {self.model!r}; expected \"distributed\" or \"lumped\".")
+        if self.segments is None:
+            self.segments = choose_segments(self.lab)
+        self.op: OperatingPoint = operating_point(self.lab)
+        self.ctx = context(self.lab, self.op, self.seed_capacitance, self.segments)
+        self.nodes: list[str] = self.lab.nodes()
+        self._index = {n: i for i, n in enumerate(self.nodes)}
+        self.parts: list[tuple[object, LinearPort]] = [(c, c.linear(self.ctx)) for c in self.lab.components()]
+        self.ext_inputs: list[str] = []
+        self.ext_outputs: list[str] = []
+        for c, lp in self.parts:
+            self.ext_inputs += [f"{c.name}.{n}" for n in lp.inputs]
+            self.ext_outputs += [f"{c.name}.{n}" for n in lp.outputs]
+        self.inputs = [f"{n}.flow" for n in self.nodes] + self.ext_inputs
+        self.outputs = [f"{n}.pressure" for n in self.nodes] + self.ext_outputs
+
+    # ---- names ---------------------------------------------------------------------------
+    def node_of(self, name: str) -> str:
+        """A node, or the node of the loadframe / HPU called ``name``."""
+        if name in self._index:
+            return name
+        for c, _ in self.parts:
+            if c.name == name and len(c.ports) == 1:
+                return c.ports[0]
+        raise LabError("", f"{name!r} is neither a node nor a loadframe of this lab; nodes are "
+                       f"{', '.join(self.nodes)}.")
+
+    def _input_vector(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(injection per node, exogenous input vector) for one named input."""
+        q = np.zeros(len(self.nodes))
+        w = np.zeros(len(self.ext_inputs))
+        obj, _, qty = name.rpartition(".")
+        if name in self.ext_inputs:
+            w[self.ext_inputs.index(name)] = 1.0
+        elif qty == "flow":
+            q[self._index[self.node_of(obj)]] = 1.0
+        elif qty == "demand":
+            q[self._index[self.node_of(obj)]] = -1.0
+        else:
+            raise LabError("--from", f"{name!r} is not an input; inputs are NODE.flow, LF.demand "
+                           f"and {', '.join(self.ext_inputs)}.")
+        return q, w
+
+    def _output_row(self, name: str) -> tuple[str, int]:
+        obj, _, qty = name.rpartition(".")
+        if name in self.ext_outputs:
+            return "ext", self.ext_outputs.index(name)
+        if qty == "pressure":
+            return "node", self._index[self.node_of(obj)]
+        raise LabError("--to", f"{name!r} is not an output; outputs are NODE.pressure and "
+                       f"{', '.join(self.ext_outputs)}.")
+
+    # ---- frequency response ----------------------------------------------------------------
+    def _port_response(self, comp: object, lp: LinearPort, s: np.ndarray) -> np.ndarray:
+        if self.model == "distributed" and isinstance(comp, Line):
+            return comp.distributed_response(s, self.ctx)
+        return lp.response(s)
+
+    def _assemble(self, s: np.ndarray) -> tuple[np.ndarray, ...]:
+        nf, nn = s.size, len(self.nodes)
+        nw, nz = len(self.ext_inputs), len(self.ext_outputs)
+        Y = np.zeros((nf, nn, nn), complex)
+        Bw = np.zeros((nf, nn, nw), complex)
+        Cz = np.zeros((nf, nz, nn), complex)
+        Dz = np.zeros((nf, nz, nw), complex)
+        iw = iz = 0
+        for comp, lp in self.parts:
+            M = self._port_response(comp, lp, s)
+            k = lp.nports
+            idx = [self._index[p] for p in comp.ports]
+            ni, no = len(lp.inputs), len(lp.outputs)
+            ix = np.ix_(idx, idx)
+            Y[:, ix[0], ix[1]] += M[:, :k, :k]
+            if ni:
+                Bw[:, idx, iw:iw + ni] += M[:, :k, k:]
+            if no:
+                Cz[:, iz:iz + no, idx] += M[:, k:, :k]
+            if ni and no:
+                Dz[:, iz:iz + no, iw:iw + ni] += M[:, k:, k:]
+            iw += ni
+            iz += no
+        return Y, Bw, Cz, Dz
+
+    def response(self, freqs: Sequence[float] | np.ndarray, inputs: Iterable[str] | None = None,
+                 outputs: Iterable[str] | None = None) -> np.ndarray:
+        """Complex frequency response, shape ``(len(outputs), len(inputs), len(freqs))``.
+
+        Parameters
+        ----------
+        freqs : array of float
+            Frequencies [Hz], all > 0.
+        inputs, outputs : iterable of str, optional
+            Signal names (default: all).
+        """
+        f = np.asarray(freqs, dtype=float)
+        if np.any(f <= 0):
+            raise LabError("frequency", "frequencies must be > 0 Hz.")
+        inputs = list(inputs) if inputs is not None else self.inputs
+        outputs = list(outputs) if outputs is not None else self.outputs
+        s = 2j * np.pi * f
+        Y, Bw, Cz, Dz = self._assemble(s)
+        Q = np.zeros((len(self.nodes), len(inputs)))
+        W = np.zeros((len(self.ext_inputs), len(inputs)))
+        for j, name in enumerate(inputs):
+            Q[:, j], W[:, j] = self._input_vector(name)
+        rhs = Q[None, :, :] - Bw @ W[None, :, :]
+        try:
+            P = np.linalg.solve(Y, rhs)
+        except np.linalg.LinAlgError:
+            raise LabError("network", "the network equations are singular (a node with neither "
+                           "compliance nor a path to the pump?).") from None
+        Z = Cz @ P + Dz @ W[None, :, :]
+        out = np.empty((len(outputs), len(inputs), f.size), complex)
+        for i, name in enumerate(outputs):
+            kind, r = self._output_row(name)
+            src = P if kind == "node" else Z
+            out[i] = np.moveaxis(src[:, r, :], 0, -1)
+        return out
+
+    def frd(self, src: str, dst: str, freqs: Sequence[float] | np.ndarray) -> control.FrequencyResponseData:
+        """SISO frequency response from ``src`` to ``dst`` as python-control FRD."""
+        h = self.response(freqs, [src], [dst])[0, 0]
+        return control.frd(h, 2 * np.pi * np.asarray(freqs, dtype=float), inputs=_sig(src),
+                           outputs=_sig(dst))
+
+    def impedance(self, node: str, freqs: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Input impedance at a node, p/q_injected [Pa s/m^3], everything else connected."""
+        n = self.node_of(node)
+        return self.response(freqs, [f"{n}.flow"], [f"{n}.pressure"])[0, 0]
+
+    # ---- state space ---------------------------------------------------------------------
+    def state_space(self) -> control.StateSpace:
+        """The lumped network as a python-control StateSpace with named inputs and outputs."""
+        nn = len(self.nodes)
+        cap = np.zeros(nn)
+        blocks = []
+        nx = 0
+        for comp, lp in self.parts:
+            idx = [self._index[p] for p in comp.ports]
+            cap[idx] += lp.port_capacitance
+            blocks.append((comp, lp, idx, nx))
+            nx += lp.A.shape[0]
+        nw, nz = len(self.ext_inputs), len(self.ext_outputs)
+        # flows into components: q = Cq x + Dqp p + Dqw w ;  z = Cz x + Dzp p + Dzw w
+        A = np.zeros((nx, nx))
+        Bp = np.zeros((nx, nn))
+        Bw = np.zeros((nx, nw))
+        Cq = np.zeros((nn, nx))
+        Dqp = np.zeros((nn, nn))
+        Dqw = np.zeros((nn, nw))
+        Cz = np.zeros((nz, nx))
+        Dzp = np.zeros((nz, nn))
+        Dzw = np.zeros((nz, nw))
+        iw = iz = 0
+        for comp, lp, idx, x0 in blocks:
+            k, ns = lp.nports, lp.A.shape[0]
+            ni, no = len(lp.inputs), len(lp.outputs)
+            sx = slice(x0, x0 + ns)
+            A[sx, sx] = lp.A
+            Bp[sx, idx] += lp.B[:, :k]
+            Bw[sx, iw:iw + ni] += lp.B[:, k:]
+            Cq[idx, sx] += lp.C[:k]
+            Dqp[np.ix_(idx, idx)] += lp.D[:k, :k]
+            Dqw[idx, iw:iw + ni] += lp.D[:k, k:]
+            Cz[iz:iz + no, sx] += lp.C[k:]
+            Dzp[iz:iz + no, idx] += lp.D[k:, :k]
+            Dzw[iz:iz + no, iw:iw + ni] += lp.D[k:, k:]
+            iw += ni
+            iz += no
+        c_nodes = np.flatnonzero(cap > 0)
+        z_nodes = np.flatnonzero(cap <= 0)
+        # algebraic nodes: 0 = q_inj_z - (Cq x + Dqp p + Dqw w)_z  ->  p_z = L_x x + L_c p_c + L_q q_z + L_w w
+        nc = c_nodes.size
+        T = np.zeros((nn, nx + nc))       # p = T [x; p_c] + Tq q_inj + Tw w
+        Tq = np.zeros((nn, nn))
+        Tw = np.zeros((nn, nw))
+        T[c_nodes, nx + np.arange(nc)] = 1.0
+        if z_nodes.size:
+            dzz = Dqp[np.ix_(z_nodes, z_nodes)]
+            if np.linalg.matrix_rank(dzz) < z_nodes.size:
+                bad = [self.nodes[i] for i in z_nodes]
+                raise LabError("network", f"nodes {bad} have no compliance and no resistive path; "
+                               "give them a volume ([[node]] volume = ...).")
+            inv = np.linalg.inv(dzz)
+            T[z_nodes, :nx] = -inv @ Cq[z_nodes]
+            T[np.ix_(z_nodes, nx + np.arange(nc))] = -inv @ Dqp[np.ix_(z_nodes, c_nodes)]
+            Tq[np.ix_(z_nodes, z_nodes)] = inv
+            Tw[z_nodes] = -inv @ Dqw[z_nodes]
+        # full state X = [x; p_c]
+        n = nx + nc
+        AA = np.zeros((n, n))
+        BB = np.zeros((n, nn + nw))
+        AA[:nx] = A @ np.eye(nx, n) + Bp @ T
+        BB[:nx, :nn] = Bp @ Tq
+        BB[:nx, nn:] = Bw + Bp @ Tw
+        cinv = 1.0 / cap[c_nodes]
+        # C_c dp_c/dt = q_inj_c - (Cq x + Dqp p + Dqw w)_c
+        qx = Cq[c_nodes] @ np.eye(nx, n) + Dqp[c_nodes] @ T
+        AA[nx:] = -cinv[:, None] * qx
+        sel = np.zeros((nc, nn))
+        sel[np.arange(nc), c_nodes] = 1.0
+        BB[nx:, :nn] = cinv[:, None] * (sel - Dqp[c_nodes] @ Tq)
+        BB[nx:, nn:] = -cinv[:, None] * (Dqw[c_nodes] + Dqp[c_nodes] @ Tw)
+        CC = np.vstack([T, Cz @ np.eye(nx, n) + Dzp @ T])
+        DD = np.vstack([np.hstack([Tq, Tw]), np.hstack([Dzp @ Tq, Dzw + Dzp @ Tw])])
+        states = []
+        for comp, lp, _, _ in blocks:
+            states += [f"{comp.name}.{s}" for s in (lp.states or [f"x{i}" for i in range(lp.A.shape[0])])]
+        states += [f"{self.nodes[i]}.pressure" for i in c_nodes]
+        return control.ss(AA, BB, CC, DD, inputs=[_sig(n) for n in self.inputs],
+                          outputs=[_sig(n) for n in self.outputs], states=[_sig(n) for n in states])
+
+    def transfer(self, src: str, dst: str) -> control.StateSpace:
+        """SISO lumped model from ``src`` to ``dst`` (``LF.demand`` becomes -``NODE.flow``)."""
+        sys = self.state_space()
+        obj, _, qty = src.rpartition(".")
+        sign = 1.0
+        if qty == "demand":
+            src, sign = f"{self.node_of(obj)}.flow", -1.0
+        elif qty == "flow":
+            src = f"{self.node_of(obj)}.flow"
+        kind, r = self._output_row(dst)
+        out = self.outputs[r] if kind == "node" else self.ext_outputs[r]
+        if src not in self.inputs:
+            raise LabError("--from", f"{src!r} is not an input of this lab.")
+        return sign * sys[_sig(out), _sig(src)]
