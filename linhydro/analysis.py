@@ -1,0 +1,248 @@
+"""The linear analysis of a whole lab, as one JSON-ready dict, and its text rendering.
+
+``analyze(lab)`` gathers: the choices recorded in the lab file, the operating point, every
+component's linear R or C with the operating point it was taken at, line segment counts (ours
+and the seed's Eq. 2.2.3 rule), the filters (cutoffs, roll-off, attenuation), crosstalk gains at
+the ripple frequency, the predicted ripple from each sine loadframe's flow harmonics, resonances,
+loop margins with warnings, and the audit of the seed's numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from linhydro import pipeline, stability
+from linhydro.filters import analyse_filter, find_filters
+from linhydro.lab import Lab
+from linhydro.network import Network
+from linhydro.units import dual
+
+__all__ = ["analyze", "format_text"]
+
+
+def _components(net: Network) -> list[dict[str, Any]]:
+    ctx = net.ctx
+    f = net.lab.fluid
+    out: list[dict[str, Any]] = []
+    for ln in net.lab.lines:
+        out.append({"name": ln.name, "type": "line", "kind": ln.kind, "ports": list(ln.ports),
+                    "resistance_laminar": pipeline.hagen_poiseuille_resistance(
+                        ln.length, ln.inner_diameter, f.dynamic_viscosity),
+                    "inertance": pipeline.inertance(ln.length, ln.inner_diameter, f.density),
+                    "capacitance": pipeline.line_capacitance(ln.length, ln.inner_diameter,
+                                                             ln.beta_e(f.bulk_modulus)),
+                    "mean_flow": ctx.flow.get(ln.name, 0.0),
+                    "segments": net.segments.get(ln.name),
+                    "segments_seed_rule": pipeline.segments_for_frequency(
+                        ln.length, ln.wave_speed(f.bulk_modulus, f.density),
+                        net.lab.analysis.max_frequency)})
+    for o in net.lab.orifices:
+        q0 = o.operating_flow if o.operating_flow is not None else ctx.flow.get(o.name, 0.0)
+        out.append({"name": o.name, "type": "orifice", "ports": list(o.ports),
+                    "diameter": o.diameter, "cd": o.cd, "operating_flow": q0,
+                    "operating_flow_stated": o.operating_flow is not None,
+                    "resistance": o.resistance(ctx),
+                    "pressure_drop": net.op.pressure_drop.get(o.name)})
+    for a in net.lab.accumulators:
+        if a.side != "pressure":
+            continue
+        p = ctx.pressure[a.ports[0]]
+        out.append({"name": a.name, "type": "accumulator", "node": a.ports[0], "volume": a.volume,
+                    "precharge": a.precharge, "n": a.polytropic_exponent, "pressure": p,
+                    "capacitance": a.capacitance(ctx),
+                    "capacitance_seed": a.volume / f.bulk_modulus})
+    for lf in net.lab.loadframes:
+        kq, kc, kps = lf.coefficients(ctx)
+        out.append({"name": lf.name, "type": "loadframe", "node": lf.ports[0],
+                    "operating_velocity": lf.v0(), "mean_supply_flow": lf.mean_supply_flow(),
+                    "kq": kq, "kc": kc, "kps": kps,
+                    "hydraulic_frequency_hz": lf.hydraulic_frequency(f.bulk_modulus)})
+    return out
+
+
+def _crosstalk(net: Network, f_r: float) -> dict[str, Any]:
+    lfs = [lf.name for lf in net.lab.loadframes]
+    nodes = net.nodes
+    gains = []
+    for i in lfs:
+        for j in lfs:
+            if i == j:
+                continue
+            h_err = net.response([f_r], [f"{i}.command"], [f"{j}.error"])[0, 0, 0]
+            h_p = net.response([f_r], [f"{i}.demand"], [f"{j}.pressure"])[0, 0, 0]
+            gains.append({"from": i, "to": j, "command_to_error": abs(h_err),
+                          "command_to_error_db": 20 * math.log10(abs(h_err)) if h_err else None,
+                          "demand_to_pressure": abs(h_p)})
+    ripple = []
+    for lf in net.lab.loadframes:
+        harm = lf.command.flow_harmonics(lf.piston_area, 3)
+        for fh, qh in harm:
+            z = net.response([fh], [f"{lf.name}.demand"], [f"{n}.pressure" for n in nodes])[:, 0, 0]
+            ripple.append({"source": lf.name, "frequency_hz": fh, "flow_amplitude": qh,
+                           "pressure_amplitude": {n: float(abs(zz) * qh) for n, zz in zip(nodes, z, strict=True)}})
+    return {"frequency_hz": f_r, "gains": gains, "ripple": ripple}
+
+
+def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed") -> dict[str, Any]:
+    """The whole linear analysis of ``lab`` as a JSON-ready dict (SI units)."""
+    net = Network(lab, model=model, seed_capacitance=seed_capacitance)
+    f_r = lab.ripple_frequency()
+    filters = [analyse_filter(net, flt, f_r) for flt in find_filters(lab)]
+    lf_m = stability.loadframe_margins(net)
+    pump_m = stability.pump_margins(net)
+    warnings = [m.warning for m in lf_m + [pump_m] if m.warning]
+    for lf in lab.loadframes:
+        kq, _, _ = lf.coefficients(net.ctx)
+        if hasattr(lf.command, "peak_velocity") and lf.command.peak_velocity() * lf.piston_area > kq:
+            warnings.append(f"{lf.name}: the command needs {lf.command.peak_velocity() * lf.piston_area * 15850.3:.3g}"
+                            f" gpm peak, more than the valve passes at this supply ({kq * 15850.3:.3g} gpm).")
+    result: dict[str, Any] = {
+        "lab": {"name": lab.name, "source": lab.source, "description": lab.description},
+        "settings": {"model": model, "seed_capacitance": seed_capacitance,
+                     "max_frequency_hz": lab.analysis.max_frequency, "ripple_frequency_hz": f_r},
+        "choices": [dict(c) for c in lab.choices],
+        "operating_point": {"pressure": net.op.pressure, "flow": net.op.flow,
+                            "pressure_drop": net.op.pressure_drop},
+        "components": _components(net),
+        "filters": filters,
+        "crosstalk": _crosstalk(net, f_r) if f_r else None,
+        "resonances": {
+            "modes": [{"frequency_hz": m.frequency, "damping": m.damping} for m in stability.modes(net)
+                      if m.frequency > 0.01],
+            "lines": stability.line_resonances(net),
+        },
+        "margins": [m.as_dict() for m in lf_m + [pump_m]],
+        "warnings": warnings,
+    }
+    try:
+        from linhydro import audit
+    except ImportError:  # pragma: no cover - audit is part of the package
+        audit = None
+    if audit is not None and lab.name.lower().startswith("seed"):
+        result["audit"] = audit.to_json(audit.audit_seed())
+    return result
+
+
+def _fmt_row(cols: list[str], widths: list[int]) -> str:
+    return "  ".join(c.ljust(w) for c, w in zip(cols, widths, strict=False)).rstrip()
+
+
+def format_text(res: dict[str, Any]) -> str:
+    """Readable tables, SI with US units beside."""
+    L: list[str] = []
+    lab = res["lab"]
+    L.append(f"linhydro analysis: {lab['name']}")
+    L.append(f"  source: {lab['source']}")
+    st = res["settings"]
+    L.append(f"  line model: {st['model']}; accumulator capacitance: "
+             f"{'seed C = V/beta (Eq. 3.2.4)' if st['seed_capacitance'] else 'gas law C = V_gas/(n P)'}")
+    if res["warnings"]:
+        L.append("")
+        L.append("WARNINGS")
+        L += [f"  ! {w}" for w in res["warnings"]]
+    if res["choices"]:
+        L.append("")
+        L.append("Where the seed disagrees with itself, this lab file chose:")
+        for c in res["choices"]:
+            L.append(f"  - {c.get('parameter')}: seed {c.get('seed')} -> {c.get('chosen')}")
+            L.append(f"      why: {c.get('reason')}")
+    L.append("")
+    L.append("Operating point")
+    for n, p in res["operating_point"]["pressure"].items():
+        L.append(f"  {n:<12} {dual(p, 'pressure')}")
+    L.append("")
+    L.append("Components (linearised)")
+    for c in res["components"]:
+        if c["type"] == "line":
+            L.append(f"  line {c['name']:<14} R_lam {dual(c['resistance_laminar'], 'resistance', 3)}  "
+                     f"L {c['inertance']:.3g} Pa s^2/m^3  C {dual(c['capacitance'], 'capacitance', 3)}  "
+                     f"segments {c['segments']} (seed rule at f_max: {c['segments_seed_rule']})")
+        elif c["type"] == "orifice":
+            L.append(f"  orifice {c['name']:<11} d {dual(c['diameter'], 'length', 4)}  Cd {c['cd']}  "
+                     f"at {dual(c['operating_flow'], 'flow', 3)}: R {dual(c['resistance'], 'resistance', 3)}")
+        elif c["type"] == "accumulator":
+            L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} pre {dual(c['precharge'], 'pressure', 4)}"
+                     f" at {dual(c['pressure'], 'pressure', 4)}: C {c['capacitance']:.3g} m^3/Pa "
+                     f"(seed V/beta {c['capacitance_seed']:.3g})")
+        else:
+            L.append(f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s, mean flow "
+                     f"{dual(c['mean_supply_flow'], 'flow', 3)}; Kq {c['kq']:.3g} m^3/s, "
+                     f"Kc = Kps {c['kc']:.3g} m^3/(s Pa); hydraulic resonance "
+                     f"{c['hydraulic_frequency_hz']:.4g} Hz")
+    if res["filters"]:
+        L.append("")
+        L.append("Filters")
+        for flt in res["filters"]:
+            L.append(f"  {flt['loadframe']}: {flt['kind']} from node {flt['tap']}")
+            for key, label in (("isolated_gas", "gas-law C"), ("isolated_seed", "seed C = V/beta")):
+                if key in flt:
+                    r = flt[key]
+                    extra = f", Eq. 3.2.6 {r['seed_eq_3_2_6_hz']:.4g} Hz" if r.get("seed_eq_3_2_6_hz") else ""
+                    att = (f", {r['attenuation_at_ripple_db']:.1f} dB at {res['settings']['ripple_frequency_hz']:g} Hz"
+                           if "attenuation_at_ripple_db" in r else "")
+                    L.append(f"    {label:<16} -3 dB at {r['cutoff_3db_hz']:.4g} Hz (Eq. 3.2.2 "
+                             f"{r['seed_eq_3_2_2_hz']:.4g} Hz{extra}), roll-off "
+                             f"{r['rolloff_db_per_decade']:.1f} dB/dec{att}")
+            if "insertion_loss_tap_db" in flt:
+                L.append(f"    in the lab at {flt['ripple_hz']:g} Hz: {flt['insertion_loss_tap_db']:.1f} dB of "
+                         f"{flt['loadframe']}'s flow ripple reaches the line; "
+                         f"{flt['insertion_loss_loadframe_db']:.1f} dB at the loadframe itself")
+    ct = res.get("crosstalk")
+    if ct:
+        L.append("")
+        L.append(f"Crosstalk at {ct['frequency_hz']:g} Hz")
+        for g in ct["gains"]:
+            L.append(f"  {g['from']} command -> {g['to']} error: {g['command_to_error']:.3g} m/m "
+                     f"({g['command_to_error_db']:.1f} dB); {g['from']} demand -> {g['to']} pressure "
+                     f"{dual(g['demand_to_pressure'], 'resistance', 3)}")
+        for r in ct["ripple"]:
+            amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
+            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz "
+                     f"(flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
+    L.append("")
+    L.append("Resonances")
+    for m in res["resonances"]["modes"][:12]:
+        L.append(f"  mode {m['frequency_hz']:8.3f} Hz  damping {m['damping']:.3f}")
+    for ln in res["resonances"]["lines"]:
+        L.append(f"  line {ln['line']:<14} quarter-wave {ln['quarter_wave_hz']:.4g} Hz, half-wave "
+                 f"{ln['half_wave_hz']:.4g} Hz (c = {ln['wave_speed']:.0f} m/s)")
+    L.append("")
+    L.append("Loop margins")
+    for m in res["margins"]:
+        gm = "inf" if m["gain_margin_db"] is None else f"{m['gain_margin_db']:.1f} dB"
+        pm = "inf" if m["phase_margin_deg"] is None else f"{m['phase_margin_deg']:.1f} deg"
+        wc = "-" if m["gain_crossover_hz"] is None else f"{m['gain_crossover_hz']:.3g} Hz"
+        L.append(f"  {m['loop']:<22} GM {gm:<10} PM {pm:<10} crossover {wc:<10} "
+                 f"{'stable' if m['closed_loop_stable'] else 'UNSTABLE'}")
+    if "audit" in res:
+        from linhydro import audit
+
+        L.append("")
+        L.append("Audit of the seed's numbers")
+        L.append(audit.format_json_table(res["audit"]) if hasattr(audit, "format_json_table")
+                 else f"  {sum(1 for a in res['audit'] if not a['consistent'])} of {len(res['audit'])} "
+                 "printed values disagree with their own formulas (see --json).")
+    return "\n".join(L) + "\n"
+
+
+def _finite(x: Any) -> Any:
+    """Replace non-finite floats for JSON."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, np.floating):
+        return _finite(float(x))
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
+
+
+def to_json_ready(res: dict[str, Any]) -> dict[str, Any]:
+    """``res`` with numpy scalars and non-finite floats made JSON-safe."""
+    return _finite(res)
+
+

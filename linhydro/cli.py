@@ -1,0 +1,116 @@
+"""The ``linhydro`` command: a thin layer over the API (``linhydro --help``)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from linhydro.errors import LabError
+
+__all__ = ["main"]
+
+
+def _fail(msg: str) -> None:
+    click.echo(f"linhydro: error: {msg}", err=True)
+    sys.exit(2)
+
+
+def _lab(ref: str):  # noqa: ANN202
+    from linhydro.lab import load_lab
+
+    return load_lab(ref)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="linhydro")
+def cli() -> None:
+    """Hydraulic crosstalk analysis for multi-loadframe labs.
+
+    LAB is a lab file (TOML) or a built-in example's name (see `linhydro examples`).
+    """
+
+
+@cli.command()
+def examples() -> None:
+    """List the built-in example labs."""
+    from linhydro.lab import list_examples, load_lab
+
+    for name in list_examples():
+        lab = load_lab(name)
+        click.echo(f"{name:<28} {lab.description}")
+
+
+@cli.command()
+@click.argument("lab")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units) instead of tables.")
+@click.option("--seed-capacitance", is_flag=True,
+              help="Accumulators as C = V/beta (the seed's Eq. 3.2.4) instead of the gas law.")
+@click.option("--model", type=click.Choice(["distributed", "lumped"]), default="distributed",
+              show_default=True, help="Line model for frequency responses.")
+def analyze(lab: str, as_json: bool, seed_capacitance: bool, model: str) -> None:
+    """Linear analysis: R and C of each part, filter cutoffs, crosstalk, resonances, margins."""
+    from linhydro.analysis import analyze as run
+    from linhydro.analysis import format_text, to_json_ready
+
+    res = run(_lab(lab), seed_capacitance=seed_capacitance, model=model)
+    if as_json:
+        click.echo(json.dumps(to_json_ready(res), indent=2))
+    else:
+        click.echo(format_text(res), nl=False)
+
+
+@cli.command()
+@click.argument("lab")
+@click.option("--from", "src", required=True, help="Input, e.g. lf1.command, lf2.demand, lf2.flow.")
+@click.option("--to", "dst", required=True, help="Output, e.g. lf2.error, hpu.pressure.")
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False),
+              help="Image file (.png or .svg).")
+@click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
+@click.option("--seed-capacitance", is_flag=True, help="Accumulators as C = V/beta.")
+def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitance: bool) -> None:
+    """Bode plot of one path through the lab, filter cutoffs marked."""
+    from linhydro.filters import analyse_filter, find_filters
+    from linhydro.network import Network
+    from linhydro.plotting import bode_figure
+
+    path = Path(out)
+    if path.suffix.lower() not in (".png", ".svg"):
+        _fail(f"--output {out!r}: the file must end in .png or .svg.")
+    if path.exists() and not overwrite:
+        _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
+    if not path.parent.exists():
+        _fail(f"--output {out!r}: the folder {str(path.parent)!r} does not exist.")
+    the_lab = _lab(lab)
+    net = Network(the_lab, seed_capacitance=seed_capacitance)
+    net.response([1.0], [src], [dst])  # checks the names with a clear message
+    cut = []
+    for flt in find_filters(the_lab):
+        r = analyse_filter(net, flt, None)
+        key = "isolated_seed" if seed_capacitance else "isolated_gas"
+        if key in r:
+            cut.append((f"{flt.loadframe} {flt.kind} -3 dB", r[key]["cutoff_3db_hz"]))
+    a = the_lab.analysis
+    bode_figure(net, src, dst, path, cut, a.min_frequency, a.max_frequency)
+    click.echo(f"wrote {path}")
+
+
+def main() -> None:
+    """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
+    try:
+        cli.main(standalone_mode=False)
+    except LabError as exc:
+        _fail(str(exc))
+    except click.exceptions.Abort:
+        _fail("aborted.")
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+
+
+if __name__ == "__main__":
+    main()
