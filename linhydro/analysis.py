@@ -74,7 +74,7 @@ def _crosstalk(net: Network, f_r: float) -> dict[str, Any]:
             h_err = net.response([f_r], [f"{i}.command"], [f"{j}.error"])[0, 0, 0]
             h_p = net.response([f_r], [f"{i}.demand"], [f"{j}.pressure"])[0, 0, 0]
             gains.append({"from": i, "to": j, "command_to_error": abs(h_err),
-                          "command_to_error_db": 20 * math.log10(abs(h_err)) if h_err else None,
+                          "command_to_error_db": 20 * math.log10(abs(h_err)) if abs(h_err) > 0 else None,
                           "demand_to_pressure": abs(h_p)})
     ripple = []
     for lf in net.lab.loadframes:
@@ -164,7 +164,8 @@ def format_text(res: dict[str, Any]) -> str:
             L.append(f"  orifice {c['name']:<11} d {dual(c['diameter'], 'length', 4)}  Cd {c['cd']}  "
                      f"at {dual(c['operating_flow'], 'flow', 3)}: R {dual(c['resistance'], 'resistance', 3)}")
         elif c["type"] == "accumulator":
-            L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} pre {dual(c['precharge'], 'pressure', 4)}"
+            L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} "
+                     f"pre {dual(c['precharge'], 'pressure', 4)}"
                      f" at {dual(c['pressure'], 'pressure', 4)}: C {c['capacitance']:.3g} m^3/Pa "
                      f"(seed V/beta {c['capacitance_seed']:.3g})")
         else:
@@ -195,8 +196,9 @@ def format_text(res: dict[str, Any]) -> str:
         L.append("")
         L.append(f"Crosstalk at {ct['frequency_hz']:g} Hz")
         for g in ct["gains"]:
+            db = "-inf" if g["command_to_error_db"] is None else f"{g['command_to_error_db']:.1f}"
             L.append(f"  {g['from']} command -> {g['to']} error: {g['command_to_error']:.3g} m/m "
-                     f"({g['command_to_error_db']:.1f} dB); {g['from']} demand -> {g['to']} pressure "
+                     f"({db} dB); {g['from']} demand -> {g['to']} pressure "
                      f"{dual(g['demand_to_pressure'], 'resistance', 3)}")
         for r in ct["ripple"]:
             amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())

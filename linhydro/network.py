@@ -53,9 +53,15 @@ def choose_segments(lab: Lab, f_max: float | None = None, bound: float | None = 
     f = lab.fluid
     out = {}
     for ln in lab.lines:
-        n, _ = pipeline.segments_for_error(ln.length, ln.inner_diameter, f.density,
-                                           f.kinematic_viscosity, ln.beta_e(f.bulk_modulus),
-                                           f_max, bound)
+        # discretisation error only (reference="steady"): the lumped line's frequency-independent
+        # friction differs from the exact laminar line near resonances whatever n is
+        try:
+            n, _ = pipeline.segments_for_error(ln.length, ln.inner_diameter, f.density,
+                                               f.kinematic_viscosity, ln.beta_e(f.bulk_modulus),
+                                               f_max, bound, reference="steady")
+        except ValueError as exc:
+            raise LabError(f"line.{ln.name}", f"{exc}; lower analysis.max_frequency or raise "
+                           "analysis.segment_error.") from None
         out[ln.name] = int(n)
     return out
 
@@ -237,7 +243,7 @@ class Network:
         Dzp = np.zeros((nz, nn))
         Dzw = np.zeros((nz, nw))
         iw = iz = 0
-        for comp, lp, idx, x0 in blocks:
+        for _comp, lp, idx, x0 in blocks:
             k, ns = lp.nports, lp.A.shape[0]
             ni, no = len(lp.inputs), len(lp.outputs)
             sx = slice(x0, x0 + ns)

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from linhydro import pipeline
-from linhydro.components import LinearContext, Line, Orifice
+from linhydro.components import Line, LinearContext, Orifice
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.lab import Lab
 

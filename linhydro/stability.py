@@ -117,7 +117,7 @@ def pump_margins(net: Network, freqs: np.ndarray | None = None) -> LoopMargins:
     lab = net.lab
     pump = lab.pump
     bare = replace(pump, kp=0.0, ki=0.0, kd=0.0)
-    rest = Network(lab.replace(pump=bare), "lumped", net.seed_capacitance, net.segments)
+    rest = Network(lab.replace(pump=bare), net.model, net.seed_capacitance, net.segments)
     freqs = np.logspace(-2, math.log10(5 * lab.analysis.max_frequency), 3000) if freqs is None else freqs
     node = pump.ports[0]
     z = rest.response(freqs, [f"{node}.flow"], [f"{node}.pressure"])[0, 0]

@@ -90,7 +90,7 @@ def to_si(value: object, unit: str, field: str) -> float:
         text = value.strip()
         try:
             q = UREG.Quantity(text)
-        except (pint.errors.UndefinedUnitError,) as exc:
+        except pint.errors.UndefinedUnitError as exc:
             raise LabError(field, f"unknown unit in {value!r} ({exc}); expected {unit or 'no unit'}.") from None
         except Exception:
             raise LabError(field, f"cannot read {value!r} as a quantity; expected e.g. \"10 {unit}\".") from None
@@ -104,7 +104,8 @@ def to_si(value: object, unit: str, field: str) -> float:
             )
         mag = float(q.to(unit).magnitude) if unit else float(q.to("").magnitude)
     else:
-        raise LabError(field, f"got {value!r} of type {type(value).__name__}; expected a quantity such as \"10 {unit}\".")
+        raise LabError(field, f"got {value!r} of type {type(value).__name__}; "
+                       f"expected a quantity such as \"10 {unit}\".")
     if not math.isfinite(mag):
         raise LabError(field, f"{value!r} is not a finite number.")
     return mag

@@ -35,7 +35,7 @@ kd = "0 m^3/Pa"
 pressure = "0 psi"
 
 [analysis]
-max_frequency = "200 Hz"
+max_frequency = "100 Hz"
 segment_error = 0.05
 
 [[line]]

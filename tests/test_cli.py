@@ -1,0 +1,73 @@
+"""The command line as a user runs it: real subprocesses, exit codes, no tracebacks."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "linhydro.cli", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+def test_examples_lists_every_seed_case():
+    out = run("examples").stdout
+    for name in ("seed_baseline", "seed_rc_filter", "seed_second_order_3b"):
+        assert name in out
+
+
+@pytest.fixture(scope="module")
+def rc_json():
+    r = run("analyze", "seed_rc_filter", "--json", "--seed-capacitance")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_analyze_json_reproduces_seed_rc_cutoff(rc_json):
+    lf2 = next(f for f in rc_json["filters"] if f["loadframe"] == "lf2")
+    assert lf2["isolated_seed"]["cutoff_3db_hz"] == pytest.approx(12.98, rel=0.01)   # Table 3.3
+    orifice = next(c for c in rc_json["components"] if c["name"] == "orifice_lf2")
+    assert orifice["resistance"] == pytest.approx(7.81e9, rel=0.01)
+    assert rc_json["choices"] and rc_json["margins"]
+    assert rc_json["crosstalk"]["frequency_hz"] == 20.0
+
+
+def test_analyze_text_shows_both_unit_systems():
+    r = run("analyze", "seed_baseline")
+    assert r.returncode == 0, r.stderr
+    assert "MPa" in r.stdout and "psi" in r.stdout and "gpm" in r.stdout
+    assert "Where the seed disagrees with itself" in r.stdout
+
+
+def test_bode_writes_and_refuses_to_overwrite(tmp_path):
+    out = tmp_path / "rc.png"
+    r = run("bode", "seed_rc_filter", "--from", "lf2.demand", "--to", "tap2.pressure", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 1000
+    r = run("bode", "seed_rc_filter", "--from", "lf2.demand", "--to", "tap2.pressure", "-o", str(out))
+    assert r.returncode == 2 and "exists" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (("analyze", "no_such_lab"), "no built-in example"),
+    (("analyze", "missing/file.toml"), "does not exist"),
+    (("bode", "seed_baseline", "--from", "lf9.command", "--to", "lf2.error", "-o", "x.png"), "lf9"),
+    (("bode", "seed_baseline", "--from", "lf1.command", "--to", "lf2.error", "-o", "x.jpg"), ".png or .svg"),
+])
+def test_bad_input_is_one_sentence_and_exit_2(args, words, tmp_path):
+    r = run(*args, cwd=tmp_path)
+    assert r.returncode == 2
+    assert words in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+def test_bad_lab_file_names_the_field(tmp_path):
+    from linhydro.lab import example_path
+
+    text = example_path("seed_baseline").read_text().replace('"3000 psi"', '"3000 psx"', 1)
+    p = tmp_path / "lab.toml"
+    p.write_text(text)
+    r = run("analyze", str(p))
+    assert r.returncode == 2 and "hpu.set_pressure" in r.stderr and "Traceback" not in r.stderr

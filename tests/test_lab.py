@@ -1,0 +1,128 @@
+"""Lab files: every built-in example loads; each kind of bad input gets the tool's own error."""
+
+import re
+import tomllib
+
+import pytest
+
+from linhydro.errors import LabError
+from linhydro.lab import example_path, lab_from_dict, list_examples, load_lab
+
+
+def test_examples_load_and_record_their_choices():
+    names = list_examples()
+    assert {"seed_baseline", "seed_close_coupled_0p5gal", "seed_close_coupled_1p5gal",
+            "seed_close_coupled_2p0gal", "seed_rc_filter", "seed_second_order_3a",
+            "seed_second_order_3b"} <= set(names)
+    for n in names:
+        lab = load_lab(n)
+        assert lab.choices, f"{n} records no choices"
+        assert all({"parameter", "seed", "chosen", "reason"} <= set(c) for c in lab.choices)
+
+
+def test_example_values_are_the_seed_values_in_si(baseline):
+    psi = 6894.757293168361
+    assert baseline.pump.set_pressure == pytest.approx(3000 * psi)
+    assert baseline.pump.max_flow == pytest.approx(30 * 3.785411784e-3 / 60)
+    lf2 = baseline.loadframe("lf2")
+    assert lf2.command.frequency == 10 and lf2.command.amplitude == pytest.approx(3e-3)
+    lengths = sorted(ln.length for ln in baseline.lines)
+    assert sum(lengths) == pytest.approx(13.0)      # 8 m to LF1 + 5 m to LF2 (section 2.2.2.6)
+
+
+def _doc():
+    return tomllib.loads(example_path("seed_baseline").read_text())
+
+
+def _expect(doc, *words):
+    with pytest.raises(LabError) as err:
+        lab_from_dict(doc)
+    msg = str(err.value)
+    for w in words:
+        assert re.search(w, msg), msg
+
+
+def test_unknown_unit():
+    d = _doc()
+    d["hpu"]["set_pressure"] = "3000 psy"
+    _expect(d, r"hpu\.set_pressure", "unknown unit")
+
+
+def test_wrong_dimension():
+    d = _doc()
+    d["line"][0]["length"] = "3 gpm"
+    _expect(d, r"line\.pump_hose\.length", "dimension")
+
+
+def test_negative_length():
+    d = _doc()
+    d["line"][1]["length"] = "-2 m"
+    _expect(d, r"line\.hardline_1\.length", "not allowed")
+
+
+def test_precharge_at_or_above_operating_pressure():
+    d = _doc()
+    acc = next(a for a in d["accumulator"] if a.get("side") != "return")
+    acc["precharge"] = "3000 psi"
+    _expect(d, r"precharge", "at or above the operating pressure")
+
+
+def test_loadframe_not_connected():
+    d = _doc()
+    d["loadframe"][1]["node"] = "island"
+    _expect(d, r"loadframe\.lf2\.node", "not connected")
+
+
+def test_name_used_twice():
+    d = _doc()
+    d["line"][1]["name"] = "pump_hose"
+    _expect(d, "used twice")
+
+
+def test_typo_key():
+    d = _doc()
+    d["line"][0]["lenght"] = d["line"][0].pop("length")
+    _expect(d, "unknown key 'lenght'")
+
+
+def test_step_beyond_stroke():
+    d = _doc()
+    d["loadframe"][0]["command"]["amplitude"] = "100 mm"
+    _expect(d, r"loadframe\.lf1\.command", "beyond")
+
+
+def test_loop_is_refused_clearly():
+    d = _doc()
+    d["line"].append({"name": "bypass", "from": "hpu", "to": "lf2", "length": "9 m",
+                      "inner_diameter": "1 in"})
+    _expect(d, "loop")
+
+
+def test_hose_needs_wall_modulus():
+    d = _doc()
+    d["line"][0]["kind"] = "hose"
+    _expect(d, "wall bulk modulus")
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(LabError, match="does not exist"):
+        load_lab(tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[hpu\nset_pressure = 1")
+    with pytest.raises(LabError, match="not valid TOML"):
+        load_lab(bad)
+    with pytest.raises(LabError, match="no built-in example"):
+        load_lab("no_such_example")
+
+
+def test_any_number_of_loadframes_on_a_tree():
+    d = _doc()
+    # a third loadframe on a branch off LF1's tap, and a fitting volume
+    d["line"].append({"name": "branch", "from": "lf1", "to": "lf3", "length": "4 m",
+                      "inner_diameter": "0.75 in"})
+    lf3 = dict(d["loadframe"][1])
+    lf3.update(name="lf3", node="lf3")
+    d["loadframe"].append(lf3)
+    d["node"] = [{"name": "lf3", "volume": "0.1 L"}]
+    lab = lab_from_dict(d)
+    assert [lf.name for lf in lab.loadframes] == ["lf1", "lf2", "lf3"]
