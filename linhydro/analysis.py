@@ -121,7 +121,7 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
         from linhydro import audit
     except ImportError:  # pragma: no cover - audit is part of the package
         audit = None
-    if audit is not None and lab.name.lower().startswith("seed"):
+    if audit is not None and lab.raw.get("lab", {}).get("reference") == "seed":
         result["audit"] = audit.to_json(audit.audit_seed())
     return result
 
@@ -224,9 +224,7 @@ def format_text(res: dict[str, Any]) -> str:
 
         L.append("")
         L.append("Audit of the seed's numbers")
-        L.append(audit.format_json_table(res["audit"]) if hasattr(audit, "format_json_table")
-                 else f"  {sum(1 for a in res['audit'] if not a['consistent'])} of {len(res['audit'])} "
-                 "printed values disagree with their own formulas (see --json).")
+        L.append(audit.format_table(audit.audit_seed()))
     return "\n".join(L) + "\n"
 
 

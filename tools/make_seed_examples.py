@@ -14,6 +14,7 @@ HEADER = """# {title}
 # seed disagrees with itself, the value chosen and why.  `linhydro analyze {name}` prints them.
 
 [lab]
+reference = "seed"                       # `analyze` adds the audit of the seed's numbers
 name = "{title}"
 description = "{description}"
 
