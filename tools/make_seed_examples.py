@@ -112,7 +112,7 @@ CHOICES = """
 parameter = "loadframe.piston_area"
 seed = "5.148e-4 m^2 (Table 2.1, Table 2.3)"
 chosen = "5.148e-3 m^2"
-reason = "5.148e-4 m^2 cannot carry the flows the seed reports: a 3 mm, 10 Hz sine would draw 1.5 gpm peak, not the 12 gpm of section 2.3, and the 100 kN Landmark 370.10 frame needs 4.8e-3 m^2 at 3000 psi. A decimal slip to 5.148e-3 m^2 gives 106 kN and 15.4 gpm peak (12 gpm at 78 % tracked amplitude)."
+reason = "5.148e-4 m^2 cannot carry the flows the seed reports: a 3 mm, 10 Hz sine would draw 1.5 gpm peak, not the 12 gpm of section 2.3, and the 100 kN Landmark 370.10 frame needs 4.8e-3 m^2 at 3000 psi. A decimal slip to 5.148e-3 m^2 gives 106 kN and 15.4 gpm peak for the full 3 mm (the seed's 12 gpm if 78 % of the amplitude is tracked)."
 
 [[choice]]
 parameter = "fluid.bulk_modulus"
@@ -124,7 +124,7 @@ reason = "The seed's capacitances C = V/beta (Table 3.3: 1.57e-12, 4.71e-12, 6.2
 parameter = "orifice.cd"
 seed = "0.7 (section 3.2.2) and 0.6 (Eq. 2.2.1)"
 chosen = "0.6"
-reason = "The seed's own resistance 7.81e9 Pa s/m^3 for a 4 mm orifice at 8 gpm needs Cd = 0.60 (Cd = 0.7 gives 5.73e9); 0.6 is also the textbook sharp-edged value."
+reason = "The seed's own resistance 7.81e9 Pa s/m^3 for a 4 mm orifice at 8 gpm needs Cd = 0.60 (Cd = 0.7 gives 5.74e9); 0.6 is also the textbook sharp-edged value."
 
 [[choice]]
 parameter = "line lengths"
@@ -172,7 +172,7 @@ reason = "Eq. 2.2.11 with the seed's own 15 gpm at 1000 psi gives 1.26e-5 m^2 (1
 parameter = "accumulator capacitance"
 seed = "C = V/beta (Eq. 3.2.4)"
 chosen = "C = V_gas/(n P) of the gas-charged accumulator"
-reason = "V/beta treats the accumulator as a volume of oil; its gas is 10-20 times more compliant (0.5 gal at 1000/3000 psi, n = 1.4: 2.2e-11 vs 1.57e-12 m^3/Pa). The seed's convention is kept as an option (--seed-capacitance) to reproduce Table 3.3."
+reason = "V/beta treats the accumulator as a volume of oil; its gas is 19 times more compliant (0.5 gal at 1000/3000 psi, n = 1.4: 2.98e-11 vs 1.57e-12 m^3/Pa). The seed's convention is kept as an option (--seed-capacitance) to reproduce Table 3.3."
 """
 
 FILTER_CHOICE = """

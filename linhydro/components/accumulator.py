@@ -11,7 +11,7 @@ Linear (small-signal) capacitance at a steady pressure P > P_pre::
 Below the precharge the accumulator holds no oil and only the oil in its port is compliant:
 ``C = V_port / beta``.  The seed (Eq. 3.2.4) instead used ``C = V_T / beta`` -- the accumulator's
 volume treated as oil -- which understates a gas-charged accumulator's compliance by a factor
-``beta (P_pre/P)^(1/n) / (n P)`` (about 14 for the seed's 1000/3000 psi, n = 1.4, beta = 1.2 GPa).
+``beta (P_pre/P)^(1/n) / (n P)`` (about 19 for the seed's 1000/3000 psi, n = 1.4, beta = 1.2 GPa).
 It is kept as the named alternative :func:`capacitance_seed` so the seed's Table 3.3 can be
 reproduced.
 """
