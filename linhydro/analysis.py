@@ -97,8 +97,9 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
     for lf in lab.loadframes:
         kq, _, _ = lf.coefficients(net.ctx)
         if hasattr(lf.command, "peak_velocity") and lf.command.peak_velocity() * lf.piston_area > kq:
-            warnings.append(f"{lf.name}: the command needs {lf.command.peak_velocity() * lf.piston_area * 15850.3:.3g}"
-                            f" gpm peak, more than the valve passes at this supply ({kq * 15850.3:.3g} gpm).")
+            need = dual(lf.command.peak_velocity() * lf.piston_area, "flow", 3)
+            warnings.append(f"{lf.name}: the command needs {need} peak, more than the valve passes "
+                            f"at this supply ({dual(kq, 'flow', 3)}).")
     result: dict[str, Any] = {
         "lab": {"name": lab.name, "source": lab.source, "description": lab.description},
         "settings": {"model": model, "seed_capacitance": seed_capacitance,
