@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from linhydro import pipeline, stability
+from linhydro.components.accumulator import capacitance_seed
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
@@ -53,7 +54,7 @@ def _components(net: Network) -> list[dict[str, Any]]:
         out.append({"name": a.name, "type": "accumulator", "node": a.ports[0], "volume": a.volume,
                     "precharge": a.precharge, "n": a.polytropic_exponent, "pressure": p,
                     "capacitance": a.capacitance(ctx),
-                    "capacitance_seed": a.volume / f.bulk_modulus})
+                    "capacitance_seed": capacitance_seed(a.volume, f.bulk_modulus)})
     for lf in net.lab.loadframes:
         kq, kc, kps = lf.coefficients(ctx)
         out.append({"name": lf.name, "type": "loadframe", "node": lf.ports[0],

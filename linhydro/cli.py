@@ -9,6 +9,7 @@ from pathlib import Path
 import click
 
 from linhydro.errors import LabError
+from linhydro.lab import Lab
 
 __all__ = ["main"]
 
@@ -18,7 +19,7 @@ def _fail(msg: str) -> None:
     sys.exit(2)
 
 
-def _lab(ref: str):  # noqa: ANN202
+def _lab(ref: str) -> Lab:
     from linhydro.lab import load_lab
 
     return load_lab(ref)

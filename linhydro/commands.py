@@ -36,6 +36,10 @@ class Hold:
         """Mean |dr/dt| [m/s]."""
         return 0.0
 
+    def reach(self) -> float:
+        """Largest |r| [m]."""
+        return 0.0
+
     def flow_harmonics(self, area: float, count: int = 4) -> list[tuple[float, float]]:
         """(frequency [Hz], amplitude [m^3/s]) of the supply-flow harmonics; none."""
         return []
@@ -55,6 +59,10 @@ class Step:
     def mean_abs_velocity(self) -> float:
         """Zero: a step is a transient, not an operating point."""
         return 0.0
+
+    def reach(self) -> float:
+        """Largest |r| [m]."""
+        return abs(self.amplitude)
 
     def flow_harmonics(self, area: float, count: int = 4) -> list[tuple[float, float]]:
         """None (not periodic)."""
@@ -84,6 +92,10 @@ class Sine:
         """(2/pi) omega X [m/s]."""
         return 2.0 / math.pi * self.peak_velocity()
 
+    def reach(self) -> float:
+        """Largest |r| [m]."""
+        return abs(self.offset) + abs(self.amplitude)
+
     def flow_harmonics(self, area: float, count: int = 4) -> list[tuple[float, float]]:
         """Supply-flow harmonics of ``A |v|``: at 2k f, amplitude 4 A w X / (pi (4k^2 - 1))."""
         q = area * self.peak_velocity()
@@ -107,6 +119,10 @@ class Ramp:
         """|rate| [m/s] (the velocity while ramping)."""
         return abs(self.rate)
 
+    def reach(self) -> float:
+        """Largest |r| [m]."""
+        return abs(self.rate) * self.duration
+
     def flow_harmonics(self, area: float, count: int = 4) -> list[tuple[float, float]]:
         """None (not periodic)."""
         return []
@@ -128,6 +144,10 @@ class Profile:
         """Time-average of |dr/dt| over the profile [m/s]."""
         span = self.time[-1] - self.time[0]
         return float(np.sum(np.abs(np.diff(self.values))) / span) if span > 0 else 0.0
+
+    def reach(self) -> float:
+        """Largest |r| [m]."""
+        return float(np.max(np.abs(self.values)))
 
     def flow_harmonics(self, area: float, count: int = 4) -> list[tuple[float, float]]:
         """Not computed for a general profile."""

@@ -5,9 +5,10 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
+from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 
-__all__ = ["LinearContext"]
+__all__ = ["LinearContext", "two_ports"]
 
 
 @dataclass(frozen=True)
@@ -38,3 +39,14 @@ class LinearContext:
     tank_pressure: float = 0.0
     seed_capacitance: bool = False
     line_segments: Mapping[str, int] = field(default_factory=dict)
+
+
+def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:
+    """Read and check the ``from`` / ``to`` node names of a two-port component."""
+    a, b = table.get("from"), table.get("to")
+    for key, v in (("from", a), ("to", b)):
+        if not isinstance(v, str) or not v.strip():
+            raise LabError(f"{path}.{key}", f"got {v!r}; expected the name of a node.")
+    if a == b:
+        raise LabError(f"{path}.to", f"both ends are the node {a!r}; a two-port must join two nodes.")
+    return str(a), str(b)

@@ -21,23 +21,12 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro import pipeline
-from linhydro.components.base import LinearContext
+from linhydro.components.base import LinearContext, two_ports
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 
-__all__ = ["Line", "two_ports"]
-
-
-def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:
-    """Read and check the ``from`` / ``to`` node names of a two-port component."""
-    a, b = table.get("from"), table.get("to")
-    for key, v in (("from", a), ("to", b)):
-        if not isinstance(v, str) or not v.strip():
-            raise LabError(f"{path}.{key}", f"got {v!r}; expected the name of a node.")
-    if a == b:
-        raise LabError(f"{path}.to", f"both ends are the node {a!r}; a two-port must join two nodes.")
-    return str(a), str(b)
+__all__ = ["Line"]
 
 
 @dataclass(frozen=True)

@@ -138,9 +138,7 @@ class Loadframe:
 
     def check_command(self, path: str) -> None:
         """Refuse a command the actuator cannot make (beyond half the stroke from mid-stroke)."""
-        t = np.linspace(0.0, 60.0, 6001)
-        r = self.command.position(t)
-        reach = float(np.max(np.abs(r))) if r.size else 0.0
+        reach = self.command.reach()
         if reach > self.stroke / 2 * (1 + 1e-9):
             raise LabError(f"{path}.command", f"it reaches {reach * 1e3:.4g} mm from mid-stroke, beyond "
                            f"half the stroke ({self.stroke / 2 * 1e3:.4g} mm).")

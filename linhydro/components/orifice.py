@@ -21,7 +21,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext
+from linhydro.components.base import LinearContext, two_ports
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 
@@ -105,8 +105,6 @@ class Orifice:
     @classmethod
     def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Orifice:
         """Build from a lab file's ``[[orifice]]`` table (keys ``from``, ``to`` and PARAMS)."""
-        from linhydro.components.line import two_ports
-
         vals = parse_params(cls.PARAMS, {k: v for k, v in table.items() if k != "operating_flow"},
                             path, extra_keys=("name", "from", "to"))
         op = None
