@@ -107,7 +107,8 @@ def loadframe_margins(net: Network) -> list[LoopMargins]:
         pid = control.ss(*lf.pid())
         loop = control.series(pid, plant)
         closed = control.feedback(loop, 1)
-        stable = bool(np.all(np.real(closed.poles()) < 0))
+        ev = closed.poles()
+        stable = bool(np.all(ev.real < 1e-9 * np.abs(ev).max()))
         out.append(_margins(f"{lf.name} position loop", loop, stable))
     return out
 
@@ -126,5 +127,7 @@ def pump_margins(net: Network, freqs: np.ndarray | None = None) -> LoopMargins:
     loop = control.frd(loop_h, 2 * math.pi * freqs)
     # closed-loop stability from the lumped state space of the whole network (pump included)
     lumped = Network(lab, "lumped", net.seed_capacitance, net.segments)
-    stable = bool(np.all(np.real(np.linalg.eigvals(lumped.state_space().A)) < 0))
+    ev = np.linalg.eigvals(lumped.state_space().A)
+    # a pole at the origin (a loadframe at null: sealed chambers) is marginal, not unstable
+    stable = bool(np.all(ev.real < 1e-9 * np.abs(ev).max()))
     return _margins("pump pressure loop", loop, stable)

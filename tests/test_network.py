@@ -32,7 +32,13 @@ def test_state_space_equals_nodal_response(baseline):
 
 def test_lumped_network_is_stable(baseline):
     ss = Network(baseline, model="lumped", segments=SEGMENTS).state_space()
-    assert np.all(np.linalg.eigvals(ss.A).real < 0)
+    ev = np.linalg.eigvals(ss.A)
+    scale = np.abs(ev).max()
+    assert np.all(ev.real < 1e-9 * scale)
+    # LF1 holds still: its critically lapped valve seals both chambers, so their common-mode
+    # pressure (p_A + p_B) is conserved -- exactly one pole at the origin, and no other.
+    zero = np.abs(ev) < 1e-9 * scale
+    assert zero.sum() == 1
 
 
 def test_rc_filter_in_the_network_follows_the_ladder(rc_lab):

@@ -15,10 +15,17 @@ Linearised at the operating spool u0 >= 0 (flow ``Q_L0 = A v0``, load pressure `
 A critically lapped valve at null (u0 = 0) has Kc = Kps = 0: no damping, and the supply
 pressure does not reach the piston -- the coupling grows with the valve's working flow.
 
-Actuator (seed Eqs. 2.2.12-2.2.15, load-pressure form, Merritt 1967 section 5.4)::
+Actuator (seed Eqs. 2.2.12-2.2.15), two chambers, each with its own compliance::
 
-    (V_t / 4 beta) dP_L/dt = Q_L - A v - C_l P_L
-    m dv/dt = A P_L - b v,   dx/dt = v,   V_t = A stroke + 2 V_dead
+    (V_A / beta) dP_A/dt = Q_PA - Q_AT - A v - C_l (P_A - P_B),   V_A = V_dead + A (stroke/2 + x)
+    (V_B / beta) dP_B/dt = Q_PB - Q_BT + A v + C_l (P_A - P_B),   V_B = V_dead + A (stroke/2 - x)
+    m dv/dt = A (P_A - P_B) - b v,   dx/dt = v
+
+Each land is ``Q = Q_r |u| sqrt(dp / (dP_r/2))`` (laminar-blended near dp = 0 in the
+nonlinear model, :func:`land_flows`); the linear model is the exact linearisation of these same
+equations at mid-stroke and the operating spool u0 >= 0 (:meth:`Loadframe.linear`), with
+``dQ/du = kq = Q_r sqrt(dp0/(dP_r/2))`` and ``dQ/d(dp) = kl = Q0/(2 dp0)`` per land.
+(:func:`valve_coefficients` gives the same valve in the textbook load-pressure summary.)
 
 Position loop: ``u = PID(r - x)`` (seed Table 2.4), optionally through first-order spool
 dynamics of bandwidth ``f_v``.  The supply flow drawn from the node equals Q_L for the symmetric
@@ -67,6 +74,32 @@ def valve_coefficients(rated_flow: float, rated_drop: float, supply_drop: float,
     kq = rated_flow * math.sqrt(supply_drop / rated_drop)
     kc = abs(load_flow) / (2.0 * supply_drop)
     return kq, kc, kc
+
+
+def land_flow(u_abs: float, dp: float, k_land: float, p_cr: float) -> float:
+    """Flow through one valve land open to ``u_abs`` in [0, 1] under a drop ``dp`` [Pa].
+
+    ``Q = k u dp / (dp^2 + p_cr^2)^(1/4)``: ``k u sqrt|dp|`` for ``|dp| >> p_cr`` (Eq. 2.2.1 with the
+    area of Eq. 2.2.10), laminar near zero drop (as :func:`linhydro.components.orifice.orifice_flow`).
+    ``k_land = Q_r / sqrt(dP_r/2)``.
+    """
+    return k_land * u_abs * dp / (dp * dp + p_cr * p_cr) ** 0.25
+
+
+def land_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float,
+               p_cr: float) -> tuple[float, float]:
+    """Net flows into chambers A and B of the critically lapped 4-way valve (Eqs. 2.2.10-2.2.11).
+
+    For u > 0 the lands P->A and B->T are open, for u < 0 P->B and A->T.  Returns
+    ``(q_a, q_b, q_supply, q_return)`` where q_supply is drawn from the supply node.
+    """
+    if u >= 0.0:
+        q_pa = land_flow(u, ps - pa, k_land, p_cr)
+        q_bt = land_flow(u, pb - pt, k_land, p_cr)
+        return q_pa, -q_bt, q_pa, q_bt
+    q_pb = land_flow(-u, ps - pb, k_land, p_cr)
+    q_at = land_flow(-u, pa - pt, k_land, p_cr)
+    return -q_at, q_pb, q_pb, q_at
 
 
 @dataclass(frozen=True)
@@ -169,38 +202,77 @@ class Loadframe:
         return valve_coefficients(self.valve_rated_flow, self.valve_rated_pressure_drop,
                                   ps - ctx.tank_pressure, self.mean_supply_flow())
 
-    def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Actuator + valve with states [x, v, pL(, u)]: returns A, B_u (spool), B_ps, Kc-free D."""
-        kq, kc, kps = self.coefficients(ctx)
+    @property
+    def k_land(self) -> float:
+        """Land coefficient Q_r / sqrt(dP_r/2) [m^3/s/Pa^0.5]."""
+        return self.valve_rated_flow / math.sqrt(self.valve_rated_pressure_drop / 2.0)
+
+    def operating_state(self, ps: float, pt: float) -> dict[str, float]:
+        """Steady state of the moving actuator at v0: chamber pressures, spool, land coefficients.
+
+        Friction needs ``P_L0 = b v0 / A``; equal land drops give ``P_A0 = (ps + pt + P_L0)/2``.
+        """
+        v0 = abs(self.v0())
+        a = self.piston_area
+        pl0 = self.viscous_friction * v0 / a
+        pa0 = 0.5 * (ps + pt + pl0)
+        pb0 = 0.5 * (ps + pt - pl0)
+        dp0 = ps - pa0
+        if dp0 <= 0:
+            raise LabError(f"loadframe.{self.name}", "the supply pressure cannot move the piston "
+                           "at its operating velocity (friction exceeds the supply).")
+        kq = self.k_land * math.sqrt(dp0)
+        q0 = a * v0
+        return {"pa": pa0, "pb": pb0, "u": q0 / kq, "kq": kq, "kl": q0 / (2.0 * dp0), "q0": q0}
+
+    def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Linearised valve + actuator, states [x, v, pA, pB(, spool)].
+
+        Returns (A, B_u, B_ps): spool-fraction and supply-pressure input columns.
+        """
+        ps = ctx.pressure[self.ports[0]]
+        op = self.operating_state(ps, ctx.tank_pressure)
+        kq, kl = op["kq"], op["kl"]
         a, m, b = self.piston_area, self.rod_mass, self.viscous_friction
-        ce = self.total_volume / (4 * ctx.fluid.bulk_modulus)
+        beta = ctx.fluid.bulk_modulus
+        v_half = self.dead_volume + a * self.stroke / 2.0
+        c = v_half / beta
         cl = self.leakage_coefficient
         static = self.valve_bandwidth == 0
-        n = 3 if static else 4
+        n = 4 if static else 5
         A = np.zeros((n, n))
         A[0, 1] = 1.0
         A[1, 1] = -b / m
         A[1, 2] = a / m
-        A[2, 1] = -a / ce
-        A[2, 2] = -(kc + cl) / ce
+        A[1, 3] = -a / m
+        # c dpA = kq u + kl (ps - pA) - a v - cl (pA - pB)
+        A[2, 1] = -a / c
+        A[2, 2] = -(kl + cl) / c
+        A[2, 3] = cl / c
+        # c dpB = a v - (kq u + kl pB) + cl (pA - pB)
+        A[3, 1] = a / c
+        A[3, 2] = cl / c
+        A[3, 3] = -(kl + cl) / c
         bu = np.zeros(n)
         bps = np.zeros(n)
-        bps[2] = kps / ce
+        bps[2] = kl / c
         if static:
-            bu[2] = kq / ce
+            bu[2] = kq / c
+            bu[3] = -kq / c
         else:
             wv = 2 * math.pi * self.valve_bandwidth
-            A[2, 3] = kq / ce
-            A[3, 3] = -wv
-            bu[3] = wv
-        return A, bu, bps, kq
+            A[2, 4] = kq / c
+            A[3, 4] = -kq / c
+            A[4, 4] = -wv
+            bu[4] = wv
+        return A, bu, bps
 
     def plant_state_space(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
         """Open position loop plant: spool command u -> position x, supply pressure held.
 
         Returns (A, B, C, D) with one input (u) and one output (x).
         """
-        A, bu, _, _ = self._plant(ctx)
+        A, bu, _ = self._plant(ctx)
         C = np.zeros((1, A.shape[0]))
         C[0, 0] = 1.0
         return A, bu[:, None], C, np.zeros((1, 1))
@@ -210,14 +282,17 @@ class Loadframe:
         return pid_state_space(self.kp, self.ki, self.kd, self.derivative_time_constant)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
-        """Closed position loop; inputs [p_s, command], outputs [q_s, position, error, spool]."""
-        Ap, bu, bps, kq = self._plant(ctx)
-        _, kc, kps = self.coefficients(ctx)
+        """Closed position loop; inputs [p_s, command], outputs [q_s, flow, position, error, spool].
+
+        The supply flow is the P->A land's: ``q_s = kq u + kl (p_s - p_A)``.
+        """
+        Ap, bu, bps = self._plant(ctx)
+        op = self.operating_state(ctx.pressure[self.ports[0]], ctx.tank_pressure)
+        kq, kl = op["kq"], op["kl"]
         ac, bc, cc, dc = self.pid()
         npl, nc = Ap.shape[0], ac.shape[0]
         n = npl + nc
         static = self.valve_bandwidth == 0
-        # spool (static) u = cc z + dc (r - x);  e = r - x
         A = np.zeros((n, n))
         A[:npl, :npl] = Ap
         A[npl:, npl:] = ac
@@ -225,14 +300,10 @@ class Loadframe:
         B = np.zeros((n, 2))
         B[:npl, 0] = bps
         B[npl:, 1] = bc[:, 0]
-        # spool command enters the plant through bu
+        # spool command u_c = cc z + dc (r - x) enters the plant through bu
         A[:npl, npl:] += np.outer(bu, cc[0])
         A[:npl, 0] += -bu * dc[0, 0]
         B[:npl, 1] += bu * dc[0, 0]
-        # outputs: [q_s (port), flow (= q_s, named), position, error, spool]
-        C = np.zeros((5, n))
-        D = np.zeros((5, 2))
-        # spool fraction (valve position): static -> controller output, dynamic -> state 3
         spool_c = np.zeros(n)
         spool_d = np.zeros(2)
         if static:
@@ -240,18 +311,19 @@ class Loadframe:
             spool_c[0] = -dc[0, 0]
             spool_d[1] = dc[0, 0]
         else:
-            spool_c[3] = 1.0
-        # q_s = Kq u - Kc pL + Kps ps
+            spool_c[4] = 1.0
+        C = np.zeros((5, n))
+        D = np.zeros((5, 2))
         C[0] = kq * spool_c
-        C[0, 2] += -kc
+        C[0, 2] += -kl
         D[0] = kq * spool_d
-        D[0, 0] += kps
+        D[0, 0] += kl
         C[1], D[1] = C[0], D[0]
         C[2, 0] = 1.0                     # position
         C[3, 0] = -1.0                    # error = r - x
         D[3, 1] = 1.0
         C[4] = spool_c
         D[4] = spool_d
-        states = ("x", "v", "pL") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
+        states = ("x", "v", "pA", "pB") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
         return LinearPort(A, B, C, D, 1, np.zeros(1), ("command",),
                           ("flow", "position", "error", "spool"), states)
