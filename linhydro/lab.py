@@ -33,6 +33,7 @@ class Analysis:
     ripple_frequency: float | None
     segment_error: float
     min_frequency: float
+    node_volume: float
 
     PARAMS = (
         Param("max_frequency", "Hz", "frequency", "Highest frequency analysed (sets line segments)",
@@ -41,6 +42,8 @@ class Analysis:
         Param("segment_error", "", "dimensionless",
               "Bound on the lumped line's relative error up to max_frequency", default=0.05,
               maximum=0.5),
+        Param("node_volume", "m^3", "volume", "Oil at every node besides its lines (valve manifold, "
+              "fittings, tee); both models use it", default="0.05 L", inclusive=True),
     )
     RIPPLE = Param("ripple_frequency", "Hz", "frequency",
                    "Frequency at which attenuations and crosstalk gains are reported "
@@ -182,14 +185,18 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
     orifices = build("orifice", Orifice)
     accs = build("accumulator", Accumulator)
     lfs = build("loadframe", Loadframe, base_dir=base_dir)
-    volumes = []
-    node_names: set[str] = set()
+    extra: dict[str, float] = {}
     for i, t in enumerate(_table_list(doc, "node")):
         name = _name(t, f"node[{i}]")
-        if name in node_names:
+        if name in extra:
             raise LabError(f"node.{name}.name", f"the node name {name!r} is used twice.")
-        node_names.add(name)
-        volumes.append(Volume.from_table(name, t, f"node.{name}"))
+        extra[name] = Volume.from_table(name, t, f"node.{name}").volume
+    used = {pump.ports[0]} | {p for c in (*lines, *orifices, *lfs) for p in c.ports} | {
+        a.ports[0] for a in accs if a.side == "pressure"}
+    for name in extra:
+        if name not in used:
+            raise LabError(f"node.{name}.name", f"no line, orifice, accumulator or loadframe uses the node {name!r}.")
+    volumes = [Volume(f"{n}_oil", (n,), analysis.node_volume + extra.get(n, 0.0)) for n in sorted(used)]
     choices = tuple(_table_list(doc, "choice"))
     lab = Lab(
         name=str(meta.get("name", Path(source).stem)), description=str(meta.get("description", "")),

@@ -31,6 +31,7 @@ from scipy import special
 from linhydro.linear import LinearPort
 
 __all__ = [
+    "darcy_drop",
     "area",
     "hagen_poiseuille_resistance",
     "inertance",
@@ -245,6 +246,25 @@ def darcy_pressure_drop(
     re = np.atleast_1d(reynolds_number(q_arr, d, nu))
     fre = _friction_times_re(re, rel_roughness, re_lam, re_turb).reshape(q_arr.shape)
     return fre * rho * nu * length * q_arr / (2.0 * area(d) * d * d)
+
+
+def darcy_drop(q: float, length: float, d: float, rho: float, nu: float, rel_roughness: float) -> float:
+    """Scalar form of :func:`darcy_pressure_drop` (Re_L = 2000, Re_T = 4000), loop-friendly.
+
+    The nonlinear kernel calls this (numba compiles it); a test ties it to the array form.
+    ``dp = (f Re) rho nu L q / (2 A d^2)`` with ``f Re`` from seed Eq. 2.2.6.
+    """
+    a = math.pi * d * d / 4.0
+    re = abs(q) * d / (a * nu)
+    if re <= 2000.0:
+        fre = 64.0
+    else:
+        f_t = 1.0 / (-1.8 * math.log10(6.9 / 4000.0 + (rel_roughness / 3.7) ** 1.11)) ** 2
+        if re < 4000.0:
+            fre = (0.032 + (f_t - 0.032) / 2000.0 * (re - 2000.0)) * re
+        else:
+            fre = re / (-1.8 * math.log10(6.9 / re + (rel_roughness / 3.7) ** 1.11)) ** 2
+    return fre * rho * nu * length * q / (2.0 * a * d * d)
 
 
 def segments_for_frequency(length: float, c: float, f: float, fraction: float = 0.15) -> int:

@@ -260,12 +260,13 @@ def test_gas_capacitance(items: dict[str, AuditItem]) -> None:
         vol = g * GAL
         for n, key_n in ((1.4, "1p4"), (1.0, "1p0")):
             v_gas = vol * (p_pre / p) ** (1 / n)
-            c_gas = v_gas / (n * p)
+            c_gas = v_gas / (n * p) + (vol - v_gas) / BETA   # the gas, and the oil it holds
             it = items[f"gas_C_{key_g}gal_n{key_n}"]
             assert it.recomputed == pytest.approx(c_gas, rel=1e-9)
             assert c_gas / (vol / BETA) > 10
             assert not it.consistent
-    c_gas = 0.5 * GAL * (1 / 3) ** (1 / 1.4) / (1.4 * p)
+    vg = 0.5 * GAL * (1 / 3) ** (1 / 1.4)
+    c_gas = vg / (1.4 * p) + (0.5 * GAL - vg) / BETA
     fc = 1 / (2 * math.pi * R_HAND * c_gas)
     assert items["gas_fc_rc_n1p4"].recomputed == pytest.approx(fc, rel=1e-6)
     assert fc < 1.0

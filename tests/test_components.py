@@ -50,7 +50,7 @@ def test_accumulator_gas_law_and_capacitance():
     # C = -dV_gas/dP by central difference of the gas law
     h = 1.0
     num = -(gas_volume(p + h, v, pre, n) - gas_volume(p - h, v, pre, n)) / (2 * h)
-    assert c == pytest.approx(num, rel=1e-6)
+    assert c == pytest.approx(num + (v - vg) / 1.2e9, rel=1e-6)   # gas + the oil it holds
     # the gas is >10x more compliant than the seed's V/beta
     assert c / (v / 1.207e9) > 10
     # below precharge only the port oil is compliant

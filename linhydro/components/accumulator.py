@@ -6,7 +6,7 @@ bladder fully extended (no oil, ``V_gas = V_T``) at or below the precharge; oil 
 
 Linear (small-signal) capacitance at a steady pressure P > P_pre::
 
-    C = -dV_gas/dP = V_gas / (n P),   V_gas = V_T (P_pre / P)^(1/n)
+    C = -dV_gas/dP + V_F/beta = V_gas / (n P) + (V_T - V_gas)/beta,   V_gas = V_T (P_pre / P)^(1/n)
 
 Below the precharge the accumulator holds no oil and only the oil in its port is compliant:
 ``C = V_port / beta``.  The seed (Eq. 3.2.4) instead used ``C = V_T / beta`` -- the accumulator's
@@ -66,12 +66,14 @@ def capacitance_gas(p: float, v_total: float, p_pre: float, n: float,
                     v_port: float, beta: float) -> float:
     """Small-signal capacitance [m^3/Pa] of a gas-charged accumulator at pressure p.
 
-    ``V_gas/(n p) + V_port/beta`` above precharge; ``V_port/beta`` at or below it.
+    ``V_gas/(n p) + (V_F + V_port)/beta`` above precharge (the gas, and the oil it holds,
+    ``V_F = V_T - V_gas``); ``V_port/beta`` at or below it.
     """
     c_oil = v_port / beta
     if p <= p_pre:
         return c_oil
-    return gas_volume(p, v_total, p_pre, n) / (n * p) + c_oil
+    vg = gas_volume(p, v_total, p_pre, n)
+    return vg / (n * p) + (v_total - vg) / beta + c_oil
 
 
 def capacitance_seed(v_total: float, beta: float) -> float:

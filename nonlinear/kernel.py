@@ -1,0 +1,217 @@
+"""The nonlinear lab equations as one loop-style kernel, compiled by numba when it is present.
+
+The kernel is written once.  ``rhs`` runs compiled (``numba.njit``) or, with
+``compiled=False``, as plain Python/NumPy -- the same source either way, so the speed benchmark
+compares like with like.  The physics functions it calls are the components' own
+(:func:`linhydro.components.orifice.orifice_flow`, :func:`linhydro.components.loadframe.land_flow`,
+:func:`linhydro.pipeline.darcy_drop`); numba compiles those same functions.
+
+State layout (see :class:`nonlinear.model.Plant`)::
+
+    y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u]
+
+Equations (the seed's numbers):
+
+* node:   (sum_k V_k/beta_k + C_acc(P)) dP/dt = sum of flows in  (Eq. 2.2.7 with the accumulators'
+  gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge);
+* branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
+* orifice: Q = K dp/(dp^2 + p_cr^2)^(1/4)                         (Eq. 2.2.1, laminar near 0);
+* pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e unless clipped further (no wind-up),
+  leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
+* loadframe: 4-way valve lands, two chambers, rod mass, end stops, position PI with anti-wind-up,
+  optional first-order spool                                      (Eqs. 2.2.10-2.2.15).
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections.abc import Callable
+
+import numpy as np
+
+from linhydro.components.loadframe import land_flow
+from linhydro.components.orifice import orifice_flow
+from linhydro.pipeline import darcy_drop
+
+__all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
+
+#: columns of the loadframe parameter table
+LF_FIELDS = ("area", "mass", "stroke", "v_dead", "friction", "leak", "k_land", "p_cr", "kp", "ki",
+             "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4")
+N_LF_STATES = 6
+
+
+
+def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: float) -> float:
+    """Position command r(t) [m] of a loadframe, as :mod:`linhydro.commands` defines it.
+
+    kind 0 hold; 1 step (c1 amplitude, c2 time); 2 sine (c1 amplitude, c2 frequency, c3 offset,
+    c4 start); 3 ramp (c1 rate, c2 start, c3 duration).
+    """
+    if kind == 1.0:
+        return c1 if t >= c2 else 0.0
+    if kind == 2.0:
+        tt = t - c4
+        if tt < 0.0:
+            tt = 0.0
+        return c3 + c1 * math.sin(2.0 * math.pi * c2 * tt)
+    if kind == 3.0:
+        tt = t - c2
+        if tt < 0.0:
+            tt = 0.0
+        if tt > c3:
+            tt = c3
+        return c1 * tt
+    return 0.0
+
+
+def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
+         br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
+         pump_node, pump_p, lf_node, lf_p, fluid):
+    orifice_fn, land_fn, darcy_fn, command_fn = _orifice, _land, _darcy, _command  # noqa: F823
+    nn = c_oil.shape[0]
+    nb = br_a.shape[0]
+    beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
+    qin = np.zeros(nn)
+    # line segments
+    for k in range(nb):
+        a = br_a[k]
+        b = br_b[k]
+        q = y[nn + k]
+        dp_f = darcy_fn(q, br_len[k], br_d[k], rho, nu, br_eps[k])
+        dy[nn + k] = (y[a] - y[b] - dp_f) / br_inert[k]
+        qin[a] -= q
+        qin[b] += q
+    # orifices
+    iaux = 1 + 3 * lf_node.shape[0]
+    for k in range(or_a.shape[0]):
+        a = or_a[k]
+        b = or_b[k]
+        q = orifice_fn(y[a] - y[b], or_k[k], or_pcr[k])
+        qin[a] -= q
+        qin[b] += q
+        aux[iaux + k] = q
+    # pump
+    iz = nn + nb
+    pn = pump_node
+    e = pump_p[0] - y[pn]
+    u = pump_p[3] * e + pump_p[4] * y[iz]
+    qp = u
+    dz = e
+    if u > pump_p[1]:
+        qp = pump_p[1]
+        if e > 0.0:
+            dz = 0.0
+    elif u < 0.0:
+        qp = 0.0
+        if e < 0.0:
+            dz = 0.0
+    dy[iz] = dz
+    qin[pn] += qp - pump_p[2] * y[pn]
+    aux[0] = qp
+    # loadframes
+    nl = lf_node.shape[0]
+    for j in range(nl):
+        s = nn + nb + 1 + N_LF_STATES * j
+        x = y[s]
+        v = y[s + 1]
+        pa = y[s + 2]
+        pb = y[s + 3]
+        zi = y[s + 4]
+        p = lf_p[j]
+        area = p[0]
+        r = command_fn(p[13], p[14], p[15], p[16], p[17], t)
+        err = r - x
+        uc = p[8] * err + p[9] * zi
+        dzi = err
+        if uc > 1.0:
+            uc = 1.0
+            if err > 0.0:
+                dzi = 0.0
+        elif uc < -1.0:
+            uc = -1.0
+            if err < 0.0:
+                dzi = 0.0
+        if p[10] > 0.0:
+            us = y[s + 5]
+            dy[s + 5] = p[10] * (uc - us)
+        else:
+            us = uc
+            dy[s + 5] = -y[s + 5]   # unused state when the spool is static: keep it at 0
+        ps = y[lf_node[j]]
+        if us >= 0.0:
+            q_s = land_fn(us, ps - pa, p[6], p[7])
+            q_r = land_fn(us, pb - p_tank, p[6], p[7])
+            qa = q_s
+            qb = -q_r
+        else:
+            q_s = land_fn(-us, ps - pb, p[6], p[7])
+            q_r = land_fn(-us, pa - p_tank, p[6], p[7])
+            qa = -q_r
+            qb = q_s
+        half = p[2] * 0.5
+        v_min = 0.05 * area * half + p[3]
+        va = p[3] + area * (half + x)
+        vb = p[3] + area * (half - x)
+        if va < v_min:
+            va = v_min
+        if vb < v_min:
+            vb = v_min
+        leak = p[5] * (pa - pb)
+        dy[s + 2] = beta / va * (qa - area * v - leak)
+        dy[s + 3] = beta / vb * (qb + area * v + leak)
+        f_stop = 0.0
+        if x > half:
+            f_stop = -p[11] * (x - half) - p[12] * v
+        elif x < -half:
+            f_stop = -p[11] * (x + half) - p[12] * v
+        dy[s + 1] = (area * (pa - pb) - p[4] * v + f_stop) / p[1]
+        dy[s] = v
+        dy[s + 4] = dzi
+        qin[lf_node[j]] -= q_s
+        aux[1 + j] = q_s
+        aux[1 + nl + j] = us
+        aux[1 + 2 * nl + j] = r
+    # nodes: oil compliance plus the accumulators' gas
+    cap = c_oil.copy()
+    for k in range(acc_node.shape[0]):
+        n = acc_node[k]
+        pk = y[n]
+        if pk > acc_pre[k]:
+            vg = acc_vt[k] * (acc_pre[k] / pk) ** (1.0 / acc_n[k])
+            if vg > acc_vmin[k]:
+                cap[n] += vg / (acc_n[k] * pk) + (acc_vt[k] - vg) / beta
+            else:
+                cap[n] += (acc_vt[k] - acc_vmin[k]) / beta
+    for n in range(nn):
+        dy[n] = qin[n] / cap[n]
+
+
+# The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
+# their numba-compiled twins for the compiled one (the same source either way).
+_orifice, _land, _darcy, _command = orifice_flow, land_flow, darcy_drop, command_value
+_PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
+try:
+    import numba
+
+    _JIT = numba.njit(cache=True)
+    _orifice, _land, _darcy, _command = (_JIT(orifice_flow), _JIT(land_flow), _JIT(darcy_drop),
+                                         _JIT(command_value))
+    _COMPILED = _JIT(_rhs)
+except ImportError:  # pragma: no cover - numba is a dependency
+    _COMPILED = None
+
+
+def make_kernel(compiled: bool = True) -> tuple[Callable[..., None], bool]:
+    """The RHS kernel ``rhs(t, y, dy, aux, *plant_arrays)``: numba-compiled, or plain Python.
+
+    Returns
+    -------
+    (callable, bool)
+        The kernel and whether it is the compiled one.  Compilation happens on the first call
+        and is cached on disk (``__pycache__``) for later runs.
+    """
+    if compiled and _COMPILED is not None:
+        return _COMPILED, True
+    return _PLAIN, False

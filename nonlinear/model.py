@@ -1,0 +1,350 @@
+"""Build the nonlinear model of a lab from the same component objects as the linear analysis.
+
+:func:`build_plant` turns a :class:`linhydro.lab.Lab` into flat arrays (nodes, line segments,
+orifices, accumulators, pump, loadframes) for the kernel in :mod:`nonlinear.kernel`;
+:func:`simulate` integrates it and returns :class:`nonlinear.measures.Traces`.
+
+Where the nonlinear model needs what the linear one does not, it says so here:
+
+* every node holds the lab's ``analysis.node_volume`` of oil (valve manifold, fittings) -- the
+  linear model has the same volumes, as :class:`linhydro.components.Volume` components;
+* line segments per line: the seed's rule (Eqs. 2.2.2-2.2.3, 15 % of the wavelength at the
+  analysis frequency) unless given;
+* a chamber never shrinks below 5 % of its half-stroke volume; the end stops are a stiff
+  spring-damper (``K_STOP``, ``C_STOP``);
+* the return side is the tank pressure (return-line accumulators are not simulated yet);
+* the valve lands' laminar transition is at ``VALVE_P_CR``.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.sparse import lil_matrix
+
+from linhydro import pipeline
+from linhydro.commands import Hold, Ramp, Sine, Step
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from nonlinear.kernel import LF_FIELDS, N_LF_STATES, make_kernel
+
+__all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state"]
+
+K_STOP = 1e8                # N/m
+C_STOP = 1e5                # N s/m
+VALVE_P_CR = 1e4            # Pa
+
+
+@dataclass
+class Plant:
+    """Flat arrays of the lab for the kernel, plus the names to read the state by."""
+
+    lab: Lab
+    node_names: list[str]
+    named_nodes: dict[str, int]
+    arrays: tuple
+    segments: dict[str, int]
+    n_states: int
+    lf_names: list[str]
+    orifice_names: list[str]
+
+    @property
+    def nn(self) -> int:
+        """Number of nodes (named and interior line nodes)."""
+        return len(self.node_names)
+
+    @property
+    def nb(self) -> int:
+        """Number of line segments."""
+        return len(self.arrays[6])
+
+    def lf_slice(self, j: int) -> slice:
+        """Slice of loadframe j's states [x, v, pA, pB, z, u]."""
+        s = self.nn + self.nb + 1 + N_LF_STATES * j
+        return slice(s, s + N_LF_STATES)
+
+
+def _command_row(cmd: object, path: str) -> list[float]:
+    if isinstance(cmd, Hold):
+        return [0.0, 0, 0, 0, 0]
+    if isinstance(cmd, Step):
+        return [1.0, cmd.amplitude, cmd.time, 0, 0]
+    if isinstance(cmd, Sine):
+        return [2.0, cmd.amplitude, cmd.frequency, cmd.offset, cmd.start]
+    if isinstance(cmd, Ramp):
+        return [3.0, cmd.rate, cmd.start, cmd.duration, 0]
+    raise LabError(path, "CSV profile commands are not simulated by the nonlinear checker yet.")
+
+
+def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float | None = None) -> Plant:
+    """Arrays of ``lab`` for the kernel (see module docstring for the modelling choices)."""
+    fl = lab.fluid
+    f_max = f_max or lab.analysis.max_frequency
+    if lab.pump.kd != 0.0:
+        raise LabError("hpu.kd", "a derivative gain is not simulated by the nonlinear checker yet; set kd = 0.")
+    names = lab.nodes()
+    index = {n: i for i, n in enumerate(names)}
+    vol_over_beta = {n: 0.0 for n in names}
+    br_a, br_b, br_inert, br_len, br_d, br_eps = [], [], [], [], [], []
+    segs: dict[str, int] = {}
+    for ln in lab.lines:
+        be = ln.beta_e(fl.bulk_modulus)
+        n = (segments or {}).get(ln.name) or pipeline.segments_for_frequency(
+            ln.length, ln.wave_speed(fl.bulk_modulus, fl.density), f_max)
+        segs[ln.name] = n
+        seg_len = ln.length / n
+        a_pipe = pipeline.area(ln.inner_diameter)
+        chain = [index[ln.ports[0]]]
+        for k in range(1, n):
+            nm = f"{ln.name}#{k}"
+            index[nm] = len(names)
+            names.append(nm)
+            vol_over_beta[nm] = 0.0
+            chain.append(index[nm])
+        chain.append(index[ln.ports[1]])
+        for k in range(n):
+            a, b = chain[k], chain[k + 1]
+            br_a.append(a)
+            br_b.append(b)
+            br_inert.append(fl.density * seg_len / a_pipe)
+            br_len.append(seg_len)
+            br_d.append(ln.inner_diameter)
+            br_eps.append(ln.roughness / ln.inner_diameter)
+            for node, share in ((a, 0.5), (b, 0.5)):
+                vol_over_beta[names[node]] += share * a_pipe * seg_len / be
+    for v in lab.volumes:
+        vol_over_beta[v.ports[0]] += v.volume / fl.bulk_modulus
+    accs = [a for a in lab.accumulators if a.side == "pressure"]
+    for a in accs:
+        vol_over_beta[a.ports[0]] += a.port_volume / fl.bulk_modulus
+    c_oil = np.array([vol_over_beta[n] for n in names])
+    acc_arrays = (np.array([index[a.ports[0]] for a in accs], dtype=np.int64),
+                  np.array([a.volume for a in accs]), np.array([a.precharge for a in accs]),
+                  np.array([a.polytropic_exponent for a in accs]),
+                  np.array([a.min_gas_fraction * a.volume for a in accs]))
+    ors = list(lab.orifices)
+    or_arrays = (np.array([index[o.ports[0]] for o in ors], dtype=np.int64),
+                 np.array([index[o.ports[1]] for o in ors], dtype=np.int64),
+                 np.array([o.k(fl.density) for o in ors]),
+                 np.array([o.p_cr(fl.density, fl.kinematic_viscosity) for o in ors]))
+    pump = lab.pump
+    pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki])
+    rows = []
+    for lf in lab.loadframes:
+        rows.append([lf.piston_area, lf.rod_mass, lf.stroke, lf.dead_volume, lf.viscous_friction,
+                     lf.leakage_coefficient, lf.k_land, VALVE_P_CR, lf.kp, lf.ki,
+                     2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
+                    + _command_row(lf.command, f"loadframe.{lf.name}.command"))
+    lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
+    arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
+              np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
+              int(index[pump.ports[0]]), pump_p,
+              np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
+              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]))
+    n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
+    return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states,
+                 [lf.name for lf in lab.loadframes], [o.name for o in ors])
+
+
+def initial_state(plant: Plant) -> np.ndarray:
+    """Everything at rest at the set pressure: pump integral delivering the leakage flow."""
+    lab = plant.lab
+    y = np.zeros(plant.n_states)
+    p_set = lab.pump.set_pressure
+    y[: plant.nn] = p_set
+    y[plant.nn + plant.nb] = lab.pump.leakage / lab.pump.ki if lab.pump.ki else 0.0
+    for j in range(len(lab.loadframes)):
+        s = plant.lf_slice(j)
+        y[s.start + 2] = y[s.start + 3] = 0.5 * (p_set + lab.tank_pressure)
+    return y
+
+
+def jacobian_sparsity(plant: Plant) -> lil_matrix:
+    """Which states each derivative depends on (for grouped finite differences)."""
+    n = plant.n_states
+    nn, nb = plant.nn, plant.nb
+    c_oil, *_ = plant.arrays
+    br_a, br_b = plant.arrays[6], plant.arrays[7]
+    or_a, or_b = plant.arrays[12], plant.arrays[13]
+    pump_node, lf_node = plant.arrays[16], plant.arrays[18]
+    S = lil_matrix((n, n), dtype=bool)
+    for i in range(nn):
+        S[i, i] = True
+    for k in range(nb):
+        a, b, q = br_a[k], br_b[k], nn + k
+        S[q, a] = S[q, b] = S[q, q] = True
+        S[a, q] = S[b, q] = True
+    for k in range(len(or_a)):
+        a, b = or_a[k], or_b[k]
+        S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
+    iz = nn + nb
+    S[iz, pump_node] = S[iz, iz] = S[pump_node, iz] = True
+    for j in range(len(lf_node)):
+        s = plant.lf_slice(j)
+        idx = list(range(s.start, s.stop)) + [int(lf_node[j])]
+        for r in idx:
+            for c in idx:
+                S[r, c] = True
+    return S
+
+
+@dataclass
+class SimResult:
+    """Time traces and solver statistics of one run."""
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    nfev: int
+    njev: int
+    nsteps: int
+    wall_time: float
+    compiled: bool
+    success: bool
+    message: str
+    warnings: list[str]
+    states: np.ndarray
+    plant: Plant
+
+
+def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-3,
+             method: str = "LSODA", compiled: bool = True, sample_rate: float = 2000.0,
+             segments: dict[str, int] | None = None, max_wall: float = 600.0) -> SimResult:
+    """Integrate the lab's nonlinear model from rest for ``t_end`` seconds.
+
+    Parameters
+    ----------
+    lab : Lab
+        The lab (commands from its loadframes).
+    t_end : float
+        Simulated time [s], > 0.
+    rtol : float
+        Relative tolerance, in (0, 0.1].
+    atol_scale : float
+        Absolute tolerance per state as a fraction of rtol times its typical size (as the seed's
+        ode23t: 1 psi... scaled): pressures ``rtol*atol_scale*P_set``, flows ``... * Q_max``,
+        positions ``... * stroke``.
+    method : str
+        A ``scipy.integrate.solve_ivp`` method; LSODA is the default (measured fastest on the
+        seed baseline, ``benchmarks/bench_baseline.py``).
+    compiled : bool
+        Use the numba-compiled kernel (False: the same kernel in plain Python/NumPy).
+    sample_rate : float
+        Output sample rate [Hz].
+    segments : dict, optional
+        Segments per line (default: the seed's rule at the analysis frequency).
+    max_wall : float
+        Give up after this many seconds of wall time (a clear message, never a hang).
+    """
+    if not (t_end > 0 and math.isfinite(t_end)):
+        raise LabError("t_end", f"got {t_end!r}; the simulated time must be a positive number of seconds.")
+    if not (0 < rtol <= 0.1):
+        raise LabError("rtol", f"got {rtol!r}; the relative tolerance must be in (0, 0.1].")
+    plant = build_plant(lab, segments)
+    rhs, is_compiled = make_kernel(compiled)
+    arrays = plant.arrays
+    nl = len(plant.lf_names)
+    n_aux = 1 + 3 * nl + len(plant.orifice_names)
+    aux = np.zeros(n_aux)
+    t_start = _time.perf_counter()
+
+    class _TooSlow(Exception):
+        pass
+
+    def f(t: float, y: np.ndarray) -> np.ndarray:
+        dy = np.empty_like(y)
+        rhs(t, y, dy, aux, *arrays)
+        if _time.perf_counter() - t_start > max_wall:
+            raise _TooSlow
+        return dy
+
+    y0 = initial_state(plant)
+    scale = np.empty(plant.n_states)
+    scale[: plant.nn] = lab.pump.set_pressure
+    scale[plant.nn: plant.nn + plant.nb] = lab.pump.max_flow
+    scale[plant.nn + plant.nb] = lab.pump.max_flow / max(lab.pump.ki, 1e-30)
+    for j, lf in enumerate(lab.loadframes):
+        s = plant.lf_slice(j)
+        scale[s] = [lf.stroke, lf.stroke * 10, lab.pump.set_pressure, lab.pump.set_pressure,
+                    lf.stroke / max(lf.ki, 1e-12) if lf.ki else 1.0, 1.0]
+    atol = rtol * atol_scale * scale
+    t_eval = np.arange(0.0, t_end, 1.0 / sample_rate)
+    kw = {"jac_sparsity": jacobian_sparsity(plant)} if method in ("BDF", "Radau") else {}
+    try:
+        sol = solve_ivp(f, (0.0, t_end), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
+                        first_step=1e-6, **kw)
+    except _TooSlow:
+        raise LabError("simulation", f"stopped after {max_wall:.0f} s of wall time before reaching "
+                       f"t = {t_end:g} s; loosen rtol or shorten the run.") from None
+    wall = _time.perf_counter() - t_start
+    signals = _record(plant, rhs, sol.t, sol.y, n_aux)
+    warnings = []
+    pmin = min(float(signals[f"{n}.pressure"].min()) for n in plant.named_nodes)
+    if pmin < lab.tank_pressure:
+        warnings.append(f"a node pressure fell to {pmin / 1e6:.3g} MPa, below the tank pressure: the "
+                        "model has no cavitation and its results there are not physical.")
+    for lf in lab.loadframes:
+        if np.any(np.abs(signals[f"{lf.name}.spool"]) >= 1.0 - 1e-12):
+            warnings.append(f"{lf.name}: the servovalve saturated (full opening) during the run.")
+        if np.any(np.abs(signals[f"{lf.name}.position"]) > lf.stroke / 2):
+            warnings.append(f"{lf.name}: the piston hit an end stop.")
+    if not sol.success:
+        raise LabError("simulation", f"the integrator failed at t = {sol.t[-1] if sol.t.size else 0:g} s: "
+                       f"{sol.message}")
+    return SimResult(sol.t, signals, sol.nfev, sol.njev, len(sol.t), wall, is_compiled,
+                     bool(sol.success), str(sol.message), warnings, sol.y, plant)
+
+
+def jacobian(plant: Plant, y: np.ndarray, t: float = 0.0, eps: float = 1e-7) -> np.ndarray:
+    """Forward-difference Jacobian of the kernel at (t, y), each state stepped by eps*max(|y|, scale).
+
+    Forward (not central) differences: at a closed spool the valve law has a kink, and the linear
+    model takes the u >= 0 side (:meth:`linhydro.components.Loadframe.linear`).
+    """
+    rhs, _ = make_kernel(True)
+    n = y.size
+    aux = np.zeros(1 + 3 * len(plant.lf_names) + len(plant.orifice_names))
+    f0 = np.empty(n)
+    rhs(t, y, f0, aux, *plant.arrays)
+    J = np.empty((n, n))
+    f1 = np.empty(n)
+    for k in range(n):
+        h = eps * max(abs(y[k]), 1.0)
+        yk = y.copy()
+        yk[k] += h
+        rhs(t, yk, f1, aux, *plant.arrays)
+        J[:, k] = (f1 - f0) / h
+    return J
+
+
+def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict[str, np.ndarray]:
+    """Evaluate the algebraic outputs (flows, spool, command) at the output samples."""
+    nl = len(plant.lf_names)
+    aux_all = np.zeros((n_aux, t.size))
+    dy = np.empty(plant.n_states)
+    aux = np.zeros(n_aux)
+    for k in range(t.size):
+        rhs(t[k], y[:, k], dy, aux, *plant.arrays)
+        aux_all[:, k] = aux
+    sig: dict[str, np.ndarray] = {}
+    for name, i in plant.named_nodes.items():
+        sig[f"{name}.pressure"] = y[i]
+    sig[f"{plant.lab.pump.name}.flow"] = aux_all[0]
+    for j, name in enumerate(plant.lf_names):
+        s = plant.lf_slice(j)
+        sig[f"{name}.position"] = y[s.start]
+        sig[f"{name}.velocity"] = y[s.start + 1]
+        sig[f"{name}.pressure_a"] = y[s.start + 2]
+        sig[f"{name}.pressure_b"] = y[s.start + 3]
+        sig[f"{name}.flow"] = aux_all[1 + j]
+        sig[f"{name}.spool"] = aux_all[1 + nl + j]
+        sig[f"{name}.command"] = aux_all[1 + 2 * nl + j]
+        sig[f"{name}.error"] = sig[f"{name}.command"] - sig[f"{name}.position"]
+    for k, name in enumerate(plant.orifice_names):
+        o = plant.lab.component(name)
+        sig[f"{name}.flow"] = aux_all[1 + 3 * nl + k]
+        sig[f"{name}.dp"] = y[plant.named_nodes[o.ports[0]]] - y[plant.named_nodes[o.ports[1]]]
+    return sig

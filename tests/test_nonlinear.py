@@ -1,0 +1,109 @@
+"""The nonlinear checker: tied to the linear model, conserving oil, settling where it must."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from linhydro.commands import Hold, Ramp
+from linhydro.errors import LabError
+from linhydro.lab import load_lab
+from linhydro.network import Network
+from linhydro.operating import operating_point
+from nonlinear.model import build_plant, initial_state, jacobian, simulate
+
+
+def _hold(lab):
+    # at rest, and orifices linearised at their actual (zero) flow, as the kernel sees them
+    return lab.replace(loadframes=tuple(replace(lf, command=Hold()) for lf in lab.loadframes),
+                       orifices=tuple(replace(o, operating_flow=None) for o in lab.orifices))
+
+
+@pytest.mark.parametrize("name", ["seed_baseline", "seed_rc_filter", "seed_second_order_3a"])
+def test_linearised_kernel_equals_linear_network(name):
+    # One description, two models: at rest (every loadframe holding, all nodes at the set
+    # pressure) the kernel's Jacobian must have the lumped linear network's poles, and the same
+    # input impedance at every loadframe node.  Forward differences of relative step 1e-7 leave
+    # ~1e-6 relative error; the only extra poles are the static spools' unused states at -1.
+    lab = _hold(load_lab(name))
+    plant = build_plant(lab)
+    y = initial_state(plant)
+    J = jacobian(plant, y, eps=1e-9)   # 0.02 Pa steps: well inside the orifices' 20 Pa laminar zone
+    net = Network(lab, model="lumped", segments=plant.segments)
+    A = net.state_space().A
+    ev_nl = np.linalg.eigvals(J)
+    ev_l = np.linalg.eigvals(A)
+    extra = np.abs(ev_nl + 1.0) < 1e-6
+    assert extra.sum() == len(lab.loadframes)
+    ev_nl = ev_nl[~extra]
+    assert ev_nl.size == ev_l.size
+    scale = np.abs(ev_l).max()
+    for lam in ev_l:
+        assert np.min(np.abs(ev_nl - lam)) < 1e-5 * scale + 1e-6 * abs(lam), lam
+    f = np.array([0.7, 5.0, 20.0, 60.0])
+    for lf in lab.loadframes:
+        i = plant.named_nodes[lf.ports[0]]
+        dy = np.zeros(y.size)
+        plant_cap = plant.arrays[0][i] + sum(
+            a.capacitance(net.ctx) for a in lab.accumulators if a.side == "pressure" and a.ports[0] == lf.ports[0])
+        dy[i] = 1.0 / plant_cap
+        z_nl = np.array([np.linalg.solve(2j * np.pi * fk * np.eye(y.size) - J, dy)[i] for fk in f])
+        z_l = net.impedance(lf.ports[0], f)
+        assert np.allclose(z_nl, z_l, rtol=1e-4), lf.name
+
+
+def test_oil_is_conserved():
+    # pump delivery - case leakage = oil stored at the nodes (oil compliance + accumulators)
+    # (the gas volume change and the compression of the oil held) + the flow the loadframes draw; trapezoid sums at 20 kHz keep the error well under 0.5 %.
+    lab = load_lab("seed_rc_filter")
+    lab = lab.replace(loadframes=(replace(lab.loadframes[0], command=Ramp(0.1, 0.1, 0.4)),
+                                  lab.loadframes[1]))
+    res = simulate(lab, 0.6, rtol=1e-7, sample_rate=20000)
+    plant, t, y = res.plant, res.t, res.states
+    c_oil = plant.arrays[0]
+    acc_node, vt, pre, n = plant.arrays[1], plant.arrays[2], plant.arrays[3], plant.arrays[4]
+    p = y[: plant.nn]
+    stored = c_oil @ (p[:, -1] - p[:, 0])
+    for k in range(acc_node.size):
+        pk = p[acc_node[k]]
+        v_oil = vt[k] - vt[k] * (pre[k] / np.maximum(pk, pre[k])) ** (1 / n[k])
+        stored += v_oil[-1] - v_oil[0]
+        stored += np.trapezoid(v_oil / lab.fluid.bulk_modulus, pk)     # compressing the oil it holds
+    leak = lab.pump.leak_conductance * res.signals["hpu.pressure"]
+    pumped = np.trapezoid(res.signals["hpu.flow"] - leak, t)
+    drawn = sum(np.trapezoid(res.signals[f"{lf.name}.flow"], t) for lf in lab.loadframes)
+    assert pumped - drawn == pytest.approx(stored, rel=5e-3, abs=1e-3 * abs(pumped))
+    assert abs(drawn) > 1e-5          # the check is not vacuous: LF1 moved 40 mm
+
+
+def test_steady_running_pressures_match_the_linear_operating_point():
+    # LF2 ramps at constant speed through the RC filter: the orifice drop and line friction the
+    # linear model's operating point computes must appear in the nonlinear pressures (within
+    # 2 % of the orifice drop, the residual of the pump's PI settling over the window).
+    lab = load_lab("seed_rc_filter")
+    lfs = (replace(lab.loadframes[0], command=Hold()),
+           replace(lab.loadframes[1], command=Ramp(0.05, 0.2, 1.4)))
+    lab = lab.replace(orifices=tuple(replace(o, operating_flow=None) for o in lab.orifices), loadframes=lfs)
+    op = operating_point(lab)
+    res = simulate(lab, 1.5, rtol=1e-6)
+    w = (res.t > 1.0) & (res.t < 1.5)
+    drop = op.pressure["tap2"] - op.pressure["lf2"]
+    assert drop > 1e5
+    for node in ("hpu", "tap2", "lf2"):
+        assert res.signals[f"{node}.pressure"][w].mean() == pytest.approx(op.pressure[node], abs=0.02 * drop)
+
+
+def test_ripple_sits_at_twice_the_sine_frequency():
+    lab = load_lab("seed_baseline")
+    res = simulate(lab, 1.5, rtol=1e-5)
+    w = res.t >= 0.5
+    p = res.signals["lf2.pressure"][w] - res.signals["lf2.pressure"][w].mean()
+    spec = np.abs(np.fft.rfft(p))
+    freqs = np.fft.rfftfreq(p.size, res.t[1] - res.t[0])
+    assert freqs[np.argmax(spec)] == pytest.approx(20.0, abs=1.0)
+
+
+@pytest.mark.parametrize("kw, words", [({"t_end": 0.0}, "positive"), ({"t_end": 1.0, "rtol": 0.0}, "tolerance")])
+def test_bad_runs_get_a_clear_error(kw, words):
+    with pytest.raises(LabError, match=words):
+        simulate(load_lab("seed_baseline"), **kw)
