@@ -53,8 +53,9 @@ def test_linearised_kernel_equals_linear_network(name):
 
 
 def test_oil_is_conserved():
-    # pump delivery - case leakage = oil stored at the nodes (oil compliance + accumulators)
-    # (the gas volume change and the compression of the oil held) + the flow the loadframes draw; trapezoid sums at 20 kHz keep the error well under 0.5 %.
+    # pump delivery - case leakage = oil stored at the nodes: oil compliance, the accumulators'
+    # gas volume change and the compression of the oil they hold; plus the flow the loadframes
+    # draw.  Trapezoid sums at 20 kHz keep the error well under 0.5 %.
     lab = load_lab("seed_rc_filter")
     lab = lab.replace(loadframes=(replace(lab.loadframes[0], command=Ramp(0.1, 0.1, 0.4)),
                                   lab.loadframes[1]))
