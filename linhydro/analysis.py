@@ -236,6 +236,10 @@ def _finite(x: Any) -> Any:
         return None
     if isinstance(x, np.floating):
         return _finite(float(x))
+    if isinstance(x, np.integer | np.bool_):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
     if isinstance(x, dict):
         return {k: _finite(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

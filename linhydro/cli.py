@@ -98,6 +98,46 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
     click.echo(f"wrote {path}")
 
 
+@cli.command()
+@click.argument("lab")
+@click.option("--scenario", type=click.Choice(["baseline"]), default="baseline", show_default=True,
+              help="The lab's own commands: one loadframe steps, one tracks a sine.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
+@click.option("--t-end", type=float, default=None, help="Simulated time [s] (default: step + 5 s).")
+@click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
+@click.option("--target", type=float, default=1.0, show_default=True,
+              help="Pass if the disturbed loadframe's tracking error stays under this many %.")
+@click.option("--traces", type=click.Path(dir_okay=False), default=None, help="Save time traces (CSV).")
+@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Save a plot of the traces (png/svg).")
+@click.option("--overwrite", is_flag=True, help="Replace existing output files.")
+def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: float, target: float,
+          traces: str | None, plot: str | None, overwrite: bool) -> None:
+    """Nonlinear time-domain check: the seed's crosstalk measures, pass/fail against a target."""
+    from nonlinear.check import run_check, write_traces
+
+    for opt, val in (("--traces", traces), ("--plot", plot)):
+        if val and Path(val).exists() and not overwrite:
+            _fail(f"{opt} {val!r} exists; pass --overwrite to replace it.")
+    the_lab = _lab(lab)
+    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, target_error=target)
+    if traces:
+        write_traces(sim, Path(traces), overwrite=True)
+    if plot:
+        from nonlinear.plots import plot_traces
+
+        plot_traces(sim, Path(plot), report)
+    if as_json:
+        from linhydro.analysis import to_json_ready
+
+        click.echo(json.dumps(to_json_ready(report), indent=2, default=float))
+    else:
+        from nonlinear.plots import format_check
+
+        click.echo(format_check(report), nl=False)
+    if not report["pass"]:
+        sys.exit(1)
+
+
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
     try:

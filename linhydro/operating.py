@@ -51,9 +51,10 @@ def operating_point(lab: Lab) -> OperatingPoint:
     """Mean flows and steady pressures of ``lab`` (see module docstring)."""
     parent, order = tree(lab)
     node_flow = {n: 0.0 for n in order}
+    p_set = lab.pump.set_pressure
+    flow: dict[str, float] = {lf.name: lf.mean_supply_flow(p_set, lab.tank_pressure) for lf in lab.loadframes}
     for lf in lab.loadframes:
-        node_flow[lf.ports[0]] += lf.mean_supply_flow()
-    flow: dict[str, float] = {lf.name: lf.mean_supply_flow() for lf in lab.loadframes}
+        node_flow[lf.ports[0]] += flow[lf.name]
     # accumulate from the leaves towards the pump
     for n in reversed(order[1:]):
         b, up = parent[n]

@@ -3,7 +3,7 @@
 The kernel is written once.  ``rhs`` runs compiled (``numba.njit``) or, with
 ``compiled=False``, as plain Python/NumPy -- the same source either way, so the speed benchmark
 compares like with like.  The physics functions it calls are the components' own
-(:func:`linhydro.components.orifice.orifice_flow`, :func:`linhydro.components.loadframe.land_flow`,
+(:func:`linhydro.components.orifice.orifice_flow`, :func:`linhydro.components.loadframe.valve_flows`,
 :func:`linhydro.pipeline.darcy_drop`); numba compiles those same functions.
 
 State layout (see :class:`nonlinear.model.Plant`)::
@@ -16,7 +16,9 @@ Equations (the seed's numbers):
   gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge);
 * branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
 * orifice: Q = K dp/(dp^2 + p_cr^2)^(1/4)                         (Eq. 2.2.1, laminar near 0);
-* pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e unless clipped further (no wind-up),
+* pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e + (clip(I) - I)/(ki T_t) with I = ki z:
+  the integral term cannot wind up beyond the output range, and the RHS stays continuous
+  (a smooth form of integrator clamping; Astrom & Hagglund, *PID Controllers*, 1995, 3.5);
   leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
 * loadframe: 4-way valve lands, two chambers, rod mass, end stops, position PI with anti-wind-up,
   optional first-order spool                                      (Eqs. 2.2.10-2.2.15).
@@ -30,7 +32,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from linhydro.components.loadframe import land_flow
+from linhydro.components.loadframe import opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.pipeline import darcy_drop
 
@@ -38,7 +40,7 @@ __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
 
 #: columns of the loadframe parameter table
 LF_FIELDS = ("area", "mass", "stroke", "v_dead", "friction", "leak", "k_land", "p_cr", "kp", "ki",
-             "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4")
+             "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4", "null_opening", "t_track")
 N_LF_STATES = 6
 
 
@@ -69,7 +71,7 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
          pump_node, pump_p, lf_node, lf_p, fluid):
-    orifice_fn, land_fn, darcy_fn, command_fn = _orifice, _land, _darcy, _command  # noqa: F823
+    orifice_fn, valve_fn, darcy_fn, command_fn = _orifice, _valve, _darcy, _command
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -97,16 +99,13 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     pn = pump_node
     e = pump_p[0] - y[pn]
     u = pump_p[3] * e + pump_p[4] * y[iz]
-    qp = u
+    qp = min(max(u, 0.0), pump_p[1])
+    # anti-wind-up: the integral term I = ki z is pulled back into the output range [0, Q_max]
+    # with time constant T_t -- continuous in the state, so the solver keeps its steps
     dz = e
-    if u > pump_p[1]:
-        qp = pump_p[1]
-        if e > 0.0:
-            dz = 0.0
-    elif u < 0.0:
-        qp = 0.0
-        if e < 0.0:
-            dz = 0.0
+    if pump_p[4] > 0.0:
+        i_term = pump_p[4] * y[iz]
+        dz += (min(max(i_term, 0.0), pump_p[1]) - i_term) / (pump_p[4] * pump_p[5])
     dy[iz] = dz
     qin[pn] += qp - pump_p[2] * y[pn]
     aux[0] = qp
@@ -123,16 +122,12 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         area = p[0]
         r = command_fn(p[13], p[14], p[15], p[16], p[17], t)
         err = r - x
-        uc = p[8] * err + p[9] * zi
+        u_raw = p[8] * err + p[9] * zi
+        uc = min(max(u_raw, -1.0), 1.0)
         dzi = err
-        if uc > 1.0:
-            uc = 1.0
-            if err > 0.0:
-                dzi = 0.0
-        elif uc < -1.0:
-            uc = -1.0
-            if err < 0.0:
-                dzi = 0.0
+        if p[9] > 0.0:
+            i_term = p[9] * zi
+            dzi += (min(max(i_term, -1.0), 1.0) - i_term) / (p[9] * p[19])
         if p[10] > 0.0:
             us = y[s + 5]
             dy[s + 5] = p[10] * (uc - us)
@@ -140,16 +135,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             us = uc
             dy[s + 5] = -y[s + 5]   # unused state when the spool is static: keep it at 0
         ps = y[lf_node[j]]
-        if us >= 0.0:
-            q_s = land_fn(us, ps - pa, p[6], p[7])
-            q_r = land_fn(us, pb - p_tank, p[6], p[7])
-            qa = q_s
-            qb = -q_r
-        else:
-            q_s = land_fn(-us, ps - pb, p[6], p[7])
-            q_r = land_fn(-us, pa - p_tank, p[6], p[7])
-            qa = -q_r
-            qb = q_s
+        qa, qb, q_s, q_r = valve_fn(us, ps, p_tank, pa, pb, p[6], p[7], p[18])
         half = p[2] * 0.5
         v_min = 0.05 * area * half + p[3]
         va = p[3] + area * (half + x)
@@ -190,14 +176,18 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 
 # The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
 # their numba-compiled twins for the compiled one (the same source either way).
-_orifice, _land, _darcy, _command = orifice_flow, land_flow, darcy_drop, command_value
+_orifice, _valve, _darcy, _command = orifice_flow, valve_flows, darcy_drop, command_value
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 try:
     import numba
 
     _JIT = numba.njit(cache=True)
-    _orifice, _land, _darcy, _command = (_JIT(orifice_flow), _JIT(land_flow), _JIT(darcy_drop),
-                                         _JIT(command_value))
+    _orifice = _JIT(orifice_flow)
+    _darcy, _command = _JIT(darcy_drop), _JIT(command_value)
+    # valve_flows calls opening() and orifice_flow() by global name: compile it against their
+    # compiled twins, from the same source
+    _valve = _JIT(types.FunctionType(valve_flows.__code__, {**valve_flows.__globals__, "opening": _JIT(opening),
+                                                            "orifice_flow": _orifice}, "valve_flows"))
     _COMPILED = _JIT(_rhs)
 except ImportError:  # pragma: no cover - numba is a dependency
     _COMPILED = None

@@ -13,7 +13,7 @@ Where the nonlinear model needs what the linear one does not, it says so here:
 * a chamber never shrinks below 5 % of its half-stroke volume; the end stops are a stiff
   spring-damper (``K_STOP``, ``C_STOP``);
 * the return side is the tank pressure (return-line accumulators are not simulated yet);
-* the valve lands' laminar transition is at ``VALVE_P_CR``.
+* the valve lands' laminar transition is at ``linhydro.components.loadframe.VALVE_P_CR``.
 """
 
 from __future__ import annotations
@@ -28,15 +28,15 @@ from scipy.sparse import lil_matrix
 
 from linhydro import pipeline
 from linhydro.commands import Hold, Ramp, Sine, Step
+from linhydro.components.loadframe import VALVE_P_CR
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from nonlinear.kernel import LF_FIELDS, N_LF_STATES, make_kernel
 
-__all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state"]
+__all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state", "steady_state"]
 
 K_STOP = 1e8                # N/m
 C_STOP = 1e5                # N s/m
-VALVE_P_CR = 1e4            # Pa
 
 
 @dataclass
@@ -78,6 +78,11 @@ def _command_row(cmd: object, path: str) -> list[float]:
     if isinstance(cmd, Ramp):
         return [3.0, cmd.rate, cmd.start, cmd.duration, 0]
     raise LabError(path, "CSV profile commands are not simulated by the nonlinear checker yet.")
+
+
+def _tracking_time(kp: float, ki: float) -> float:
+    """Anti-wind-up time constant: 10 ms, fast against every loop here."""
+    return 0.01
 
 
 def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float | None = None) -> Plant:
@@ -132,13 +137,15 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
                  np.array([o.k(fl.density) for o in ors]),
                  np.array([o.p_cr(fl.density, fl.kinematic_viscosity) for o in ors]))
     pump = lab.pump
-    pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki])
+    pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
+                       _tracking_time(pump.kp, pump.ki)])
     rows = []
     for lf in lab.loadframes:
         rows.append([lf.piston_area, lf.rod_mass, lf.stroke, lf.dead_volume, lf.viscous_friction,
                      lf.leakage_coefficient, lf.k_land, VALVE_P_CR, lf.kp, lf.ki,
                      2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
-                    + _command_row(lf.command, f"loadframe.{lf.name}.command"))
+                    + _command_row(lf.command, f"loadframe.{lf.name}.command")
+                    + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki)])
     lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
     arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
               np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
@@ -271,7 +278,8 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
         scale[s] = [lf.stroke, lf.stroke * 10, lab.pump.set_pressure, lab.pump.set_pressure,
                     lf.stroke / max(lf.ki, 1e-12) if lf.ki else 1.0, 1.0]
     atol = rtol * atol_scale * scale
-    t_eval = np.arange(0.0, t_end, 1.0 / sample_rate)
+    t_eval = np.append(np.arange(0.0, t_end, 1.0 / sample_rate), t_end)
+    t_eval = t_eval[np.concatenate([np.diff(t_eval) > 1e-12, [True]])]
     kw = {"jac_sparsity": jacobian_sparsity(plant)} if method in ("BDF", "Radau") else {}
     try:
         sol = solve_ivp(f, (0.0, t_end), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
@@ -296,6 +304,27 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
                        f"{sol.message}")
     return SimResult(sol.t, signals, sol.nfev, sol.njev, len(sol.t), wall, is_compiled,
                      bool(sol.success), str(sol.message), warnings, sol.y, plant)
+
+
+def steady_state(plant: Plant, t: float = 0.0) -> np.ndarray:
+    """The equilibrium at time t with the commands held at their values there (scipy root)."""
+    from scipy.optimize import root
+
+    rhs, _ = make_kernel(True)
+    aux = np.zeros(1 + 3 * len(plant.lf_names) + len(plant.orifice_names))
+    y0 = initial_state(plant)
+    scale = np.where(np.abs(y0) > 0, np.abs(y0), 1.0)
+
+    def f(z: np.ndarray) -> np.ndarray:
+        dy = np.empty_like(z)
+        rhs(t, z * scale, dy, aux, *plant.arrays)
+        return dy * scale.max() / scale   # balance the units of the residuals
+
+    sol = root(f, y0 / scale, method="hybr", tol=1e-12)
+    # every state's rate below 1e-6 of its size per second
+    if np.max(np.abs(f(sol.x)) / scale.max()) > 1e-6:
+        raise LabError("steady state", f"no equilibrium found ({sol.message}).")
+    return sol.x * scale
 
 
 def jacobian(plant: Plant, y: np.ndarray, t: float = 0.0, eps: float = 1e-7) -> np.ndarray:

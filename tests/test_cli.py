@@ -71,3 +71,31 @@ def test_bad_lab_file_names_the_field(tmp_path):
     p.write_text(text)
     r = run("analyze", str(p))
     assert r.returncode == 2 and "hpu.set_pressure" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_check_reports_measures_and_saves_traces(tmp_path):
+    traces = tmp_path / "base.csv"
+    r = run("check", "seed_rc_filter", "--json", "--t-end", "7", "--traces", str(traces), "--target", "50")
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    m = rep["measures"]
+    assert rep["pass"] is True and m["ripple_frequency"] == 20.0
+    assert m["ripple_amplitude"] > 0 and m["min_pressure"] < rep_set_pressure() < m["peak_pressure"]
+    header = traces.read_text().splitlines()[0]
+    assert header.startswith("time [s]") and "lf2.pressure [Pa]" in header
+    r = run("check", "seed_rc_filter", "--t-end", "7", "--traces", str(traces))
+    assert r.returncode == 2 and "exists" in r.stderr
+
+
+def rep_set_pressure():
+    return 3000 * 6894.757293168361
+
+
+def test_check_refuses_a_lab_without_the_baseline_roles(tmp_path):
+    from linhydro.lab import example_path
+
+    text = example_path("seed_baseline").read_text().replace('kind = "step"', 'kind = "hold"', 1)
+    p = tmp_path / "lab.toml"
+    p.write_text(text.replace(', amplitude = "76.2 mm", time = "5 s"', ""))
+    r = run("check", str(p))
+    assert r.returncode == 2 and "step command" in r.stderr and "Traceback" not in r.stderr

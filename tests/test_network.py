@@ -33,12 +33,26 @@ def test_state_space_equals_nodal_response(baseline):
 def test_lumped_network_is_stable(baseline):
     ss = Network(baseline, model="lumped", segments=SEGMENTS).state_space()
     ev = np.linalg.eigvals(ss.A)
-    scale = np.abs(ev).max()
-    assert np.all(ev.real < 1e-9 * scale)
-    # LF1 holds still: its critically lapped valve seals both chambers, so their common-mode
-    # pressure (p_A + p_B) is conserved -- exactly one pole at the origin, and no other.
-    zero = np.abs(ev) < 1e-9 * scale
-    assert zero.sum() == 1
+    assert np.all(ev.real < 0)
+
+
+def test_null_leakage_decides_the_sealed_chamber_pole(baseline):
+    # LF1 holds still.  A perfectly critically lapped valve seals both chambers, conserving their
+    # common-mode pressure: a pole at the origin.  The null opening delta leaks each chamber to
+    # supply and tank through two lands of conductance k (delta/2) / (2 sqrt(dp)): the pole moves
+    # to -(4 G) / C_chamber with G that conductance and C = V_half / beta.
+    from dataclasses import replace
+
+    lf1 = baseline.loadframe("lf1")
+    dp = baseline.pump.set_pressure / 2
+    g = lf1.k_land * (lf1.valve_null_opening / 2) / (2 * np.sqrt(dp))
+    c = lf1.piston_area * lf1.stroke / 2 / baseline.fluid.bulk_modulus
+    expected = -2 * g / c             # two lands per chamber
+    ev = np.linalg.eigvals(Network(baseline, model="lumped", segments=SEGMENTS).state_space().A)
+    assert np.min(np.abs(ev - expected)) < 0.02 * abs(expected)
+    sealed = baseline.replace(loadframes=(replace(lf1, valve_null_opening=1e-9), baseline.loadframes[1]))
+    ev0 = np.linalg.eigvals(Network(sealed, model="lumped", segments=SEGMENTS).state_space().A)
+    assert np.min(np.abs(ev0)) < 1e-4 * abs(expected)
 
 
 def test_rc_filter_in_the_network_follows_the_ladder(rc_lab):

@@ -44,11 +44,16 @@ import numpy as np
 
 from linhydro.commands import Command, command_from_table
 from linhydro.components.base import LinearContext
+from linhydro.components.orifice import orifice_conductance, orifice_flow
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
-__all__ = ["Loadframe", "valve_max_area", "valve_coefficients"]
+__all__ = ["Loadframe", "valve_max_area", "valve_coefficients", "valve_flows", "valve_jacobian",
+           "opening", "VALVE_P_CR"]
+
+#: Laminar-transition drop of the valve lands [Pa] (0.1 bar).
+VALVE_P_CR = 1e4
 
 
 def valve_max_area(rated_flow: float, rated_drop: float, cd: float, density: float) -> float:
@@ -76,30 +81,54 @@ def valve_coefficients(rated_flow: float, rated_drop: float, supply_drop: float,
     return kq, kc, kc
 
 
-def land_flow(u_abs: float, dp: float, k_land: float, p_cr: float) -> float:
-    """Flow through one valve land open to ``u_abs`` in [0, 1] under a drop ``dp`` [Pa].
+def opening(u: float, delta: float) -> float:
+    """Smooth opening of the lands that open for u > 0: (u + sqrt(u^2 + delta^2)) / 2.
 
-    ``Q = k u dp / (dp^2 + p_cr^2)^(1/4)``: ``k u sqrt|dp|`` for ``|dp| >> p_cr`` (Eq. 2.2.1 with the
-    area of Eq. 2.2.10), laminar near zero drop (as :func:`linhydro.components.orifice.orifice_flow`).
-    ``k_land = Q_r / sqrt(dP_r/2)``.
+    Tends to max(u, 0) away from null; at null every land is open ``delta/2`` -- the null
+    leakage of a real, nominally critically lapped valve, which also keeps the flow law smooth.
+    The lands that open for u < 0 have ``opening(-u, delta)``.
     """
-    return k_land * u_abs * dp / (dp * dp + p_cr * p_cr) ** 0.25
+    return 0.5 * (u + math.sqrt(u * u + delta * delta))
 
 
-def land_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float,
-               p_cr: float) -> tuple[float, float]:
-    """Net flows into chambers A and B of the critically lapped 4-way valve (Eqs. 2.2.10-2.2.11).
+def opening_slope(u: float, delta: float) -> float:
+    """d opening(u)/du = (1 + u / sqrt(u^2 + delta^2)) / 2."""
+    return 0.5 * (1.0 + u / math.sqrt(u * u + delta * delta))
 
-    For u > 0 the lands P->A and B->T are open, for u < 0 P->B and A->T.  Returns
-    ``(q_a, q_b, q_supply, q_return)`` where q_supply is drawn from the supply node.
+
+def valve_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
+                delta: float) -> tuple[float, float, float, float]:
+    """The 4-way valve's four lands (seed Eqs. 2.2.10-2.2.11), each an orifice of area ∝ opening.
+
+    ``Q_land = k_land * opening * phi(dp)`` with ``phi = orifice_flow(dp, 1, p_cr)``
+    (``sqrt(dp)`` away from zero drop).  Returns ``(q_a, q_b, q_supply, q_return)``: the net flows
+    into chambers A and B, the flow drawn from supply and the flow returned to tank.
     """
-    if u >= 0.0:
-        q_pa = land_flow(u, ps - pa, k_land, p_cr)
-        q_bt = land_flow(u, pb - pt, k_land, p_cr)
-        return q_pa, -q_bt, q_pa, q_bt
-    q_pb = land_flow(-u, ps - pb, k_land, p_cr)
-    q_at = land_flow(-u, pa - pt, k_land, p_cr)
-    return -q_at, q_pb, q_pb, q_at
+    gp = opening(u, delta)
+    gm = opening(-u, delta)
+    q_pa = k_land * gp * orifice_flow(ps - pa, 1.0, p_cr)
+    q_at = k_land * gm * orifice_flow(pa - pt, 1.0, p_cr)
+    q_pb = k_land * gm * orifice_flow(ps - pb, 1.0, p_cr)
+    q_bt = k_land * gp * orifice_flow(pb - pt, 1.0, p_cr)
+    return q_pa - q_at, q_pb - q_bt, q_pa + q_pb, q_at + q_bt
+
+
+def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
+                   delta: float) -> np.ndarray:
+    """Derivatives of (q_a, q_b, q_supply) of :func:`valve_flows` w.r.t. (u, ps, pa, pb), 3x4."""
+    gp, gm = opening(u, delta), opening(-u, delta)
+    sp, sm = opening_slope(u, delta), -opening_slope(-u, delta)
+    f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
+    g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
+    k = k_land
+    d_pa = [k * sp * f(ps - pa), k * gp * g(ps - pa), -k * gp * g(ps - pa), 0.0]
+    d_at = [k * sm * f(pa - pt), 0.0, k * gm * g(pa - pt), 0.0]
+    d_pb = [k * sm * f(ps - pb), k * gm * g(ps - pb), 0.0, -k * gm * g(ps - pb)]
+    d_bt = [k * sp * f(pb - pt), 0.0, 0.0, k * gp * g(pb - pt)]
+    qa = np.subtract(d_pa, d_at)
+    qb = np.subtract(d_pb, d_bt)
+    qs = np.add(d_pa, d_pb)
+    return np.array([qa, qb, qs])
 
 
 @dataclass(frozen=True)
@@ -117,6 +146,7 @@ class Loadframe:
     valve_rated_flow: float
     valve_rated_pressure_drop: float
     valve_cd: float
+    valve_null_opening: float
     valve_bandwidth: float
     kp: float
     ki: float
@@ -140,6 +170,9 @@ class Loadframe:
               "Total valve drop at rated flow dP_r (both lands)"),
         Param("valve_cd", "", "dimensionless", "Discharge coefficient of the valve lands",
               default=0.6, maximum=1.0),
+        Param("valve_null_opening", "", "dimensionless",
+              "Opening of every land at null, as a fraction of full opening (null leakage)",
+              default=0.005, maximum=0.2),
         Param("valve_bandwidth", "Hz", "frequency",
               "First-order spool bandwidth (0: static valve, as in the seed)", default="0 Hz",
               inclusive=True),
@@ -190,9 +223,16 @@ class Loadframe:
         """Operating velocity for the valve linearisation [m/s]."""
         return self.operating_velocity if self.operating_velocity is not None else self.command.mean_abs_velocity()
 
-    def mean_supply_flow(self) -> float:
-        """Mean flow drawn from the supply, A |v0| [m^3/s] (operating point of upstream parts)."""
-        return self.piston_area * abs(self.v0())
+    def mean_supply_flow(self, ps: float | None = None, pt: float = 0.0) -> float:
+        """Mean flow drawn from the supply [m^3/s] (the operating point of the parts upstream).
+
+        ``A |v0|`` plus the valve's null leakage, evaluated at supply pressure ``ps`` (if given).
+        """
+        if ps is None:
+            return self.piston_area * abs(self.v0())
+        op = self.operating_state(ps, pt)
+        return float(valve_flows(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
+                                 self.valve_null_opening)[2])
 
     def coefficients(self, ctx: LinearContext) -> tuple[float, float, float]:
         """(Kq, Kc, Kps) at the supply node's operating pressure."""
@@ -207,23 +247,50 @@ class Loadframe:
         """Land coefficient Q_r / sqrt(dP_r/2) [m^3/s/Pa^0.5]."""
         return self.valve_rated_flow / math.sqrt(self.valve_rated_pressure_drop / 2.0)
 
-    def operating_state(self, ps: float, pt: float) -> dict[str, float]:
-        """Steady state of the moving actuator at v0: chamber pressures, spool, land coefficients.
+    def operating_state(self, ps: float, pt: float) -> dict[str, object]:
+        """Steady state at the operating velocity v0: spool u0, chamber pressures, valve derivatives.
 
-        Friction needs ``P_L0 = b v0 / A``; equal land drops give ``P_A0 = (ps + pt + P_L0)/2``.
+        Solves ``q_a(u0, p_A) = A v0``, ``q_b(u0, p_B) = -A v0`` with ``p_A - p_B = b v0 / A``
+        (friction) on :func:`valve_flows`, at mid-stroke.
         """
+        from scipy.optimize import brentq
+
         v0 = abs(self.v0())
         a = self.piston_area
         pl0 = self.viscous_friction * v0 / a
-        pa0 = 0.5 * (ps + pt + pl0)
-        pb0 = 0.5 * (ps + pt - pl0)
-        dp0 = ps - pa0
-        if dp0 <= 0:
+        if pl0 >= ps - pt:
             raise LabError(f"loadframe.{self.name}", "the supply pressure cannot move the piston "
                            "at its operating velocity (friction exceeds the supply).")
-        kq = self.k_land * math.sqrt(dp0)
+        k, pcr, dl = self.k_land, VALVE_P_CR, self.valve_null_opening
         q0 = a * v0
-        return {"pa": pa0, "pb": pb0, "u": q0 / kq, "kq": kq, "kl": q0 / (2.0 * dp0), "q0": q0}
+        span = 10.0 * (ps - pt)
+
+        def chamber_pa(u: float) -> float | None:
+            # q_b falls monotonically as p_B rises (more out through B->T, less in from P->B);
+            # None when the lands, this little open, cannot pass the piston's flow at all
+            g = lambda pb: valve_flows(u, ps, pt, pb + pl0, pb, k, pcr, dl)[1] + q0  # noqa: E731
+            if g(ps + span) > 0:
+                return None
+            return brentq(g, pt - span, ps + span, xtol=1e-12 * ps) + pl0
+
+        def resid(u: float) -> float:
+            pa = chamber_pa(u)
+            if pa is None:
+                return -q0
+            return valve_flows(u, ps, pt, pa, pa - pl0, k, pcr, dl)[0] - q0
+
+        if v0 == 0:
+            u0 = 0.0
+        elif resid(1.0) < 0:
+            raise LabError(f"loadframe.{self.name}.command", f"its operating velocity {v0:g} m/s needs more "
+                           "than full valve opening; the valve cannot follow it.")
+        else:
+            u0 = brentq(resid, 0.0, 1.0, xtol=1e-14)
+        pa0 = chamber_pa(u0)
+        if pa0 is None:  # pragma: no cover - brentq converges inside the feasible range
+            raise LabError(f"loadframe.{self.name}", "no steady valve state was found.")
+        jac = valve_jacobian(u0, ps, pt, pa0, pa0 - pl0, k, pcr, dl)
+        return {"u": u0, "pa": pa0, "pb": pa0 - pl0, "jac": jac, "q0": a * v0}
 
     def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Linearised valve + actuator, states [x, v, pA, pB(, spool)].
@@ -232,7 +299,7 @@ class Loadframe:
         """
         ps = ctx.pressure[self.ports[0]]
         op = self.operating_state(ps, ctx.tank_pressure)
-        kq, kl = op["kq"], op["kl"]
+        j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
         a, m, b = self.piston_area, self.rod_mass, self.viscous_friction
         beta = ctx.fluid.bulk_modulus
         v_half = self.dead_volume + a * self.stroke / 2.0
@@ -245,24 +312,24 @@ class Loadframe:
         A[1, 1] = -b / m
         A[1, 2] = a / m
         A[1, 3] = -a / m
-        # c dpA = kq u + kl (ps - pA) - a v - cl (pA - pB)
+        # c dpA = q_a - a v - cl (pA - pB);  c dpB = q_b + a v + cl (pA - pB)
         A[2, 1] = -a / c
-        A[2, 2] = -(kl + cl) / c
-        A[2, 3] = cl / c
-        # c dpB = a v - (kq u + kl pB) + cl (pA - pB)
+        A[2, 2] = (j[0, 2] - cl) / c
+        A[2, 3] = (j[0, 3] + cl) / c
         A[3, 1] = a / c
-        A[3, 2] = cl / c
-        A[3, 3] = -(kl + cl) / c
+        A[3, 2] = (j[1, 2] + cl) / c
+        A[3, 3] = (j[1, 3] - cl) / c
         bu = np.zeros(n)
         bps = np.zeros(n)
-        bps[2] = kl / c
+        bps[2] = j[0, 1] / c
+        bps[3] = j[1, 1] / c
         if static:
-            bu[2] = kq / c
-            bu[3] = -kq / c
+            bu[2] = j[0, 0] / c
+            bu[3] = j[1, 0] / c
         else:
             wv = 2 * math.pi * self.valve_bandwidth
-            A[2, 4] = kq / c
-            A[3, 4] = -kq / c
+            A[2, 4] = j[0, 0] / c
+            A[3, 4] = j[1, 0] / c
             A[4, 4] = -wv
             bu[4] = wv
         return A, bu, bps
@@ -282,13 +349,10 @@ class Loadframe:
         return pid_state_space(self.kp, self.ki, self.kd, self.derivative_time_constant)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
-        """Closed position loop; inputs [p_s, command], outputs [q_s, flow, position, error, spool].
-
-        The supply flow is the P->A land's: ``q_s = kq u + kl (p_s - p_A)``.
-        """
+        """Closed position loop; inputs [p_s, command], outputs [q_s, flow, position, error, spool]."""
         Ap, bu, bps = self._plant(ctx)
-        op = self.operating_state(ctx.pressure[self.ports[0]], ctx.tank_pressure)
-        kq, kl = op["kq"], op["kl"]
+        jac = self.operating_state(ctx.pressure[self.ports[0]], ctx.tank_pressure)["jac"]
+        ks_u, ks_ps, ks_pa, ks_pb = jac[2]
         ac, bc, cc, dc = self.pid()
         npl, nc = Ap.shape[0], ac.shape[0]
         n = npl + nc
@@ -314,10 +378,12 @@ class Loadframe:
             spool_c[4] = 1.0
         C = np.zeros((5, n))
         D = np.zeros((5, 2))
-        C[0] = kq * spool_c
-        C[0, 2] += -kl
-        D[0] = kq * spool_d
-        D[0, 0] += kl
+        # q_s = dqs/du u + dqs/dps ps + dqs/dpa pA + dqs/dpb pB
+        C[0] = ks_u * spool_c
+        C[0, 2] += ks_pa
+        C[0, 3] += ks_pb
+        D[0] = ks_u * spool_d
+        D[0, 0] += ks_ps
         C[1], D[1] = C[0], D[0]
         C[2, 0] = 1.0                     # position
         C[3, 0] = -1.0                    # error = r - x

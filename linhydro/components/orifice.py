@@ -30,6 +30,7 @@ __all__ = [
     "flow_coefficient",
     "critical_pressure",
     "orifice_flow",
+    "orifice_conductance",
     "orifice_pressure_drop",
     "orifice_resistance",
     "orifice_resistance_turbulent",
@@ -52,6 +53,11 @@ def orifice_flow(dp: np.ndarray | float, k: float, p_cr: float) -> np.ndarray | 
     return k * dp / (dp * dp + p_cr * p_cr) ** 0.25
 
 
+def orifice_conductance(dp: float, k: float, p_cr: float) -> float:
+    """dQ/d(dp) of :func:`orifice_flow`: K (dp^2/2 + p_cr^2) / (dp^2 + p_cr^2)^(5/4)."""
+    return k * (0.5 * dp * dp + p_cr * p_cr) / (dp * dp + p_cr * p_cr) ** 1.25
+
+
 def orifice_pressure_drop(q: float, k: float, p_cr: float) -> float:
     """Inverse of :func:`orifice_flow`: the drop dp that passes flow q (closed form).
 
@@ -68,9 +74,7 @@ def orifice_resistance(q0: float, k: float, p_cr: float) -> float:
     dQ/d(dp) = K (dp^2/2 + p_cr^2) / (dp^2 + p_cr^2)^(5/4), evaluated at dp0 = dp(q0).
     At q0 = 0 this is sqrt(p_cr)/K (finite); for q0 >> Q_cr it tends to 2 q0 / K^2 (Eq. 3.2.3).
     """
-    dp = orifice_pressure_drop(q0, k, p_cr)
-    g = k * (0.5 * dp * dp + p_cr * p_cr) / (dp * dp + p_cr * p_cr) ** 1.25
-    return 1.0 / g
+    return 1.0 / orifice_conductance(orifice_pressure_drop(q0, k, p_cr), k, p_cr)
 
 
 def orifice_resistance_turbulent(q0: float, k: float) -> float:

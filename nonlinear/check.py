@@ -1,0 +1,82 @@
+"""``linhydro check``: simulate a lab's scenario and report the crosstalk measures with pass/fail.
+
+The baseline scenario is the lab's own commands: one loadframe steps (the disturber), one tracks
+a sine (the disturbed), as in the seed's section 2.2.2.6.  Measures (:mod:`nonlinear.measures`):
+ripple amplitude at the disturbed loadframe (lock-in at twice the sine frequency, before the
+step), pressure minimum/peak at the HPU and at the disturber after the step, settling time back
+into a band of 2 % of the set pressure, the disturbed loadframe's tracking error in % of its
+command amplitude (seed Fig. 2.28), peak flows and the steady drop across each orifice.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from linhydro.commands import Sine, Step
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from nonlinear.measures import Traces, crosstalk_measures
+from nonlinear.model import SimResult, simulate
+
+__all__ = ["baseline_roles", "run_check", "write_traces"]
+
+PRESSURE_BAND = 0.02   # fraction of the set pressure for the pressure settling time
+
+
+def baseline_roles(lab: Lab) -> tuple[str, str, float, float]:
+    """(disturber, disturbed, step time, sine frequency) of the lab's baseline scenario."""
+    steps = [lf for lf in lab.loadframes if isinstance(lf.command, Step)]
+    sines = [lf for lf in lab.loadframes if isinstance(lf.command, Sine)]
+    if not steps or not sines:
+        raise LabError("loadframe.command", "the baseline scenario needs one loadframe with a step command "
+                       "(the disturber) and one with a sine (the disturbed); this lab has "
+                       f"{len(steps)} step(s) and {len(sines)} sine(s).")
+    d, s = steps[0], sines[0]
+    if d.command.time < 5.0 / s.command.frequency + 0.5:
+        raise LabError(f"loadframe.{d.name}.command.time", f"the step at {d.command.time:g} s comes before the "
+                       "sine has settled (need at least 0.5 s plus 5 sine periods) to measure the undisturbed ripple.")
+    return d.name, s.name, d.command.time, s.command.frequency
+
+
+def run_check(lab: Lab, t_end: float | None = None, rtol: float = 1e-5, target_error: float = 1.0,
+              compiled: bool = True, sample_rate: float = 2000.0) -> tuple[dict[str, Any], SimResult]:
+    """Simulate the baseline scenario of ``lab`` and return (report dict, simulation)."""
+    dist, sine_lf, t_step, f_sine = baseline_roles(lab)
+    t_end = t_end if t_end is not None else t_step + 5.0
+    if t_end <= t_step + 1.0:
+        raise LabError("--t-end", f"{t_end:g} s leaves less than 1 s after the step at {t_step:g} s.")
+    sim = simulate(lab, t_end, rtol=rtol, compiled=compiled, sample_rate=sample_rate)
+    tr = Traces(sim.t, sim.signals)
+    p_set = lab.pump.set_pressure
+    m = crosstalk_measures(tr, disturbed=sine_lf, disturber=dist, hpu=lab.pump.name, step_time=t_step,
+                           sine_frequency=f_sine, operating_pressure=p_set,
+                           pressure_band=PRESSURE_BAND * p_set, t_end=t_end)
+    err = max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
+    report = {
+        "lab": lab.name, "scenario": "baseline", "disturber": dist, "disturbed": sine_lf,
+        "step_time": t_step, "sine_frequency": f_sine, "t_end": t_end, "rtol": rtol,
+        "target": {"max_abs_error_percent": target_error}, "pass": bool(err < target_error),
+        "measures": m,
+        "solver": {"method": "LSODA", "nfev": sim.nfev, "njev": sim.njev, "wall_time_s": sim.wall_time,
+                   "compiled": sim.compiled, "segments": sim.plant.segments},
+        "warnings": sim.warnings,
+    }
+    return report, sim
+
+
+def write_traces(sim: SimResult, path: Path, overwrite: bool = False) -> None:
+    """Save the time traces as CSV with units in the header (``time [s]``, ``hpu.pressure [Pa]`` ...)."""
+    if path.exists() and not overwrite:
+        raise LabError("--traces", f"{str(path)!r} exists; pass --overwrite to replace it.")
+    units = {"pressure": "Pa", "pressure_a": "Pa", "pressure_b": "Pa", "dp": "Pa", "flow": "m^3/s",
+             "position": "m", "command": "m", "error": "m", "velocity": "m/s", "spool": "1"}
+    names = sorted(sim.signals)
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time [s]"] + [f"{n} [{units.get(n.rpartition('.')[2], '1')}]" for n in names])
+        data = np.column_stack([sim.t] + [sim.signals[n] for n in names])
+        w.writerows(data.tolist())

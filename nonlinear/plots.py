@@ -1,0 +1,77 @@
+"""Text and figures of a nonlinear check."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from linhydro.units import dual  # noqa: E402
+from nonlinear.model import SimResult  # noqa: E402
+
+__all__ = ["format_check", "plot_traces"]
+
+
+def format_check(rep: dict[str, Any]) -> str:
+    """The check report as readable lines, SI with US units beside."""
+    m = rep["measures"]
+    L = [f"linhydro check: {rep['lab']} ({rep['scenario']}: {rep['disturber']} steps at {rep['step_time']:g} s, "
+         f"{rep['disturbed']} tracks {rep['sine_frequency']:g} Hz)"]
+    for w in rep["warnings"]:
+        L.append(f"  ! {w}")
+    rip = dual(m["ripple_amplitude"], "pressure")
+    L.append(f"  ripple at {rep['disturbed']} ({m['ripple_frequency']:g} Hz): {rip}")
+    for node, ex in m["excursion"].items():
+        st = "does not settle" if ex["settling_time"] is None else f"settles in {ex['settling_time']:.3g} s"
+        lo, hi = dual(ex["min"], "pressure"), dual(ex["max"], "pressure")
+        L.append(f"  {node:<6} after the step: min {lo}, peak {hi}, {st}")
+    L.append(f"  {rep['disturbed']} tracking error: {m['tracking_error_min_percent']:+.2f} % / "
+             f"{m['tracking_error_max_percent']:+.2f} % of the command amplitude "
+             f"(it tracks {100 * m['tracking']['tracking_ratio']:.0f} % of the command undisturbed)")
+    L.append(f"  peak pump flow {dual(m['peak_pump_flow'], 'flow', 3)}; peak loadframe flows: "
+             + ", ".join(f"{k} {dual(v, 'flow', 3)}" for k, v in m["peak_flow"].items()))
+    for k, v in m["orifice_pressure_drop"].items():
+        L.append(f"  steady drop across {k}: {dual(v, 'pressure', 3)}")
+    sr = m.get("step_response") or {}
+    if sr:
+        rt = sr.get("rise_time")
+        stt = sr.get("settling_time")
+        L.append(f"  {rep['disturber']} step: rise {rt if rt is None else f'{rt:.3g} s'}, "
+                 f"settling {stt if stt is None else f'{stt:.3g} s'}")
+    s = rep["solver"]
+    L.append(f"  solver: {s['method']} rtol {rep['rtol']:g}, {s['nfev']} RHS evaluations, "
+             f"{s['wall_time_s']:.2f} s wall for {rep['t_end']:g} s simulated")
+    verdict = "PASS" if rep["pass"] else "FAIL"
+    L.append(f"  {verdict}: target |error| < {rep['target']['max_abs_error_percent']:g} %")
+    return "\n".join(L) + "\n"
+
+
+def plot_traces(sim: SimResult, out: Path, rep: dict[str, Any]) -> None:
+    """Pressures at the HPU and each loadframe, flows, and the disturbed loadframe's error."""
+    s = sim.signals
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
+    for name in [rep["disturber"], rep["disturbed"], "hpu"]:
+        key = f"{name}.pressure"
+        if key in s:
+            axes[0].plot(sim.t, s[key] / 1e6, label=key, lw=0.8)
+    axes[0].set_ylabel("pressure [MPa]")
+    for key in [f"{rep['disturber']}.flow", f"{rep['disturbed']}.flow", "hpu.flow"]:
+        if key in s:
+            axes[1].plot(sim.t, s[key] * 1e3, label=key, lw=0.8)
+    axes[1].set_ylabel("flow [L/s]")
+    d = rep["disturbed"]
+    axes[2].plot(sim.t, s[f"{d}.command"] * 1e3, label=f"{d}.command", lw=0.8)
+    axes[2].plot(sim.t, s[f"{d}.position"] * 1e3, label=f"{d}.position", lw=0.8)
+    axes[2].set_ylabel("position [mm]")
+    axes[2].set_xlabel("time [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0].set_title(f"{rep['lab']}: nonlinear check")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
