@@ -111,3 +111,45 @@ def test_ripple_sits_at_twice_the_sine_frequency():
 def test_bad_runs_get_a_clear_error(kw, words):
     with pytest.raises(LabError, match=words):
         simulate(load_lab("seed_baseline"), **kw)
+
+
+def test_kernel_commands_are_the_commands():
+    # the kernel's scalar command generator is the Command classes' position(t), written loop-style
+    from linhydro.commands import Sine, Step
+    from nonlinear.kernel import command_value
+    from nonlinear.model import _command_row
+
+    t = np.linspace(0, 3, 301)
+    for cmd in (Step(0.0762, 1.0), Sine(0.003, 10.0, 0.001, 0.2), Ramp(0.05, 0.5, 1.2), Hold()):
+        row = _command_row(cmd, "x")
+        assert np.allclose([command_value(*row, tk) for tk in t], cmd.position(t), atol=1e-15)
+
+
+def test_scalar_darcy_is_the_array_darcy():
+    from linhydro.pipeline import darcy_drop, darcy_pressure_drop
+
+    q = np.concatenate([-np.logspace(-7, -1.5, 40), [0.0], np.logspace(-7, -1.5, 40)])
+    for eps in (0.0, 6e-5, 1e-3):
+        arr = darcy_pressure_drop(q, 6.5, 0.0254, 880.0, 46e-6, eps)
+        sca = np.array([darcy_drop(qk, 6.5, 0.0254, 880.0, 46e-6, eps) for qk in q])
+        assert np.allclose(sca, arr, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("u", [-0.4, -0.01, 0.0, 0.002, 0.3, 0.95])
+def test_valve_jacobian_is_the_derivative_of_valve_flows(u):
+    from linhydro.components.loadframe import VALVE_P_CR, valve_flows, valve_jacobian
+
+    args = (2.0e7, 1e5, 1.1e7, 0.9e7)   # ps, pt, pa, pb
+    k, d = 5.1e-7, 0.005
+    J = valve_jacobian(u, *args, k, VALVE_P_CR, d)
+    z0 = np.array([u, args[0], args[2], args[3]])
+    steps = np.array([1e-7, 1.0, 1.0, 1.0])
+
+    def f(z):
+        return np.array(valve_flows(z[0], z[1], args[1], z[2], z[3], k, VALVE_P_CR, d)[:3])
+
+    for c in range(4):
+        e = np.zeros(4)
+        e[c] = steps[c]
+        num = (f(z0 + e) - f(z0 - e)) / (2 * steps[c])
+        assert np.allclose(J[:, c], num, rtol=1e-5, atol=1e-12 * abs(J).max()), c
