@@ -173,7 +173,7 @@ def format_text(res: dict[str, Any]) -> str:
         else:
             L.append(f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s, mean flow "
                      f"{dual(c['mean_supply_flow'], 'flow', 3)}; Kq {c['kq']:.3g} m^3/s, "
-                     f"Kc = Kps {c['kc']:.3g} m^3/(s Pa); hydraulic resonance "
+                     f"Kc {c['kc']:.3g}, Kps {c['kps']:.3g} m^3/(s Pa); hydraulic resonance "
                      f"{c['hydraulic_frequency_hz']:.4g} Hz")
     if res["filters"]:
         L.append("")

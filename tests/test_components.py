@@ -73,3 +73,16 @@ def test_valve_area_and_coefficients():
     assert (ql(u0 + 1e-6, ps) - ql(u0 - 1e-6, ps)) / 2e-6 == pytest.approx(kq, rel=1e-9)
     assert (ql(u0, ps + 10) - ql(u0, ps - 10)) / 20 == pytest.approx(kps, rel=1e-6)
     assert kc == kps
+
+
+def test_textbook_valve_coefficients_agree_with_the_four_land_model():
+    # Away from null (u = 0.3, null opening 0.005 -> its effect ~ (delta/2u)^2 ~ 1e-4) the
+    # four-land valve's flow gain into chamber A at P_A = P_s/2 is the textbook Kq of the
+    # load-pressure summary, Q_r sqrt((P_s - P_t - P_L)/dP_r).
+    from linhydro.components.loadframe import VALVE_P_CR, valve_jacobian
+
+    qr, dpr, ps = 15 * 3.785411784e-3 / 60, 1000 * 6894.757, 3000 * 6894.757
+    k_land = qr / math.sqrt(dpr / 2)
+    j = valve_jacobian(0.3, ps, 0.0, ps / 2, ps / 2, k_land, VALVE_P_CR, 0.005)
+    kq, _, _ = valve_coefficients(qr, dpr, ps, 0.0)
+    assert j[0, 0] == pytest.approx(kq, rel=1e-3)

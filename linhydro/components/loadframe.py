@@ -235,12 +235,17 @@ class Loadframe:
                                  self.valve_null_opening)[2])
 
     def coefficients(self, ctx: LinearContext) -> tuple[float, float, float]:
-        """(Kq, Kc, Kps) at the supply node's operating pressure."""
+        """(Kq, Kc, Kps) of the model's own valve at the operating point, for reports.
+
+        ``Kq = dq_A/du`` (flow gain into chamber A), ``Kc = -dq_A/dp_A`` (flow-pressure
+        coefficient), ``Kps = dq_supply/dp_s`` (supply-pressure sensitivity), from
+        :func:`valve_jacobian` -- the derivatives the linear model uses.
+        """
         ps = ctx.pressure.get(self.ports[0])
         if ps is None:
             raise LabError(f"loadframe.{self.name}.node", "has no operating pressure.")
-        return valve_coefficients(self.valve_rated_flow, self.valve_rated_pressure_drop,
-                                  ps - ctx.tank_pressure, self.mean_supply_flow())
+        j = self.operating_state(ps, ctx.tank_pressure)["jac"]
+        return float(j[0, 0]), float(-j[0, 2]), float(j[2, 1])
 
     @property
     def k_land(self) -> float:
