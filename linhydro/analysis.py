@@ -19,6 +19,7 @@ from linhydro.components.accumulator import capacitance_seed
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
+from linhydro.ripple import ripple_prediction
 from linhydro.units import dual
 
 __all__ = ["analyze", "format_text"]
@@ -77,13 +78,7 @@ def _crosstalk(net: Network, f_r: float) -> dict[str, Any]:
             gains.append({"from": i, "to": j, "command_to_error": abs(h_err),
                           "command_to_error_db": 20 * math.log10(abs(h_err)) if abs(h_err) > 0 else None,
                           "demand_to_pressure": abs(h_p)})
-    ripple = []
-    for lf in net.lab.loadframes:
-        harm = lf.command.flow_harmonics(lf.piston_area, 3)
-        for fh, qh in harm:
-            z = net.response([fh], [f"{lf.name}.demand"], [f"{n}.pressure" for n in nodes])[:, 0, 0]
-            ripple.append({"source": lf.name, "frequency_hz": fh, "flow_amplitude": qh,
-                           "pressure_amplitude": {n: float(abs(zz) * qh) for n, zz in zip(nodes, z, strict=True)}})
+    ripple = ripple_prediction(net)
     return {"frequency_hz": f_r, "gains": gains, "ripple": ripple}
 
 
@@ -204,8 +199,8 @@ def format_text(res: dict[str, Any]) -> str:
                      f"{dual(g['demand_to_pressure'], 'resistance', 3)}")
         for r in ct["ripple"]:
             amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
-            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz "
-                     f"(flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
+            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz (it tracks "
+                     f"{100 * r['tracking_ratio']:.0f} % of its command; flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
     L.append("")
     L.append("Resonances")
     for m in res["resonances"]["modes"][:12]:

@@ -153,3 +153,32 @@ def test_valve_jacobian_is_the_derivative_of_valve_flows(u):
         e[c] = steps[c]
         num = (f(z0 + e) - f(z0 - e)) / (2 * steps[c])
         assert np.allclose(J[:, c], num, rtol=1e-5, atol=1e-12 * abs(J).max()), c
+
+
+def _ripple_pair(case, amplitude):
+    from linhydro.commands import Sine
+    from linhydro.ripple import ripple_prediction
+    from nonlinear.measures import Traces, ripple_amplitude
+
+    lab = load_lab(case)
+    lfs = (replace(lab.loadframes[0], command=Hold()), replace(lab.loadframes[1], command=Sine(amplitude, 10.0)))
+    lab = lab.replace(loadframes=lfs, orifices=tuple(replace(o, operating_flow=None) for o in lab.orifices))
+    lin = next(r for r in ripple_prediction(Network(lab)) if r["frequency_hz"] == 20.0)["pressure_amplitude"]["lf2"]
+    sim = simulate(lab, 2.0)
+    return lin, ripple_amplitude(Traces(sim.t, sim.signals), "lf2.pressure", 1.0, 2.0, 20.0)
+
+
+def test_linear_and_nonlinear_ripple_attenuations_agree_for_small_motion():
+    # A 0.3 mm, 10 Hz sine on LF2.  Bound 4.5 dB on each filter's attenuation of the 20 Hz ripple
+    # (relative to the baseline) and on the ripple itself: the linear model takes the valve at the
+    # sine's mean |v| and an ideal A|v| flow source, while the real valve sweeps from null to peak
+    # flow every half cycle (measured here: within 1.1-3.7 dB; close-coupled cases lie ~2 dB low).
+    import math
+
+    b_lin, b_nl = _ripple_pair("seed_baseline", 3e-4)
+    assert abs(20 * math.log10(b_nl / b_lin)) < 4.5
+    for case in ("seed_close_coupled_2p0gal", "seed_rc_filter", "seed_second_order_3a"):
+        lin, nl = _ripple_pair(case, 3e-4)
+        att_lin, att_nl = 20 * math.log10(lin / b_lin), 20 * math.log10(nl / b_nl)
+        assert att_nl < -10 and att_lin < -10, case          # the filters do filter
+        assert abs(att_nl - att_lin) < 4.5, (case, att_lin, att_nl)
