@@ -67,7 +67,6 @@ def _components(net: Network) -> list[dict[str, Any]]:
 
 def _crosstalk(net: Network, f_r: float) -> dict[str, Any]:
     lfs = [lf.name for lf in net.lab.loadframes]
-    nodes = net.nodes
     gains = []
     for i in lfs:
         for j in lfs:
@@ -200,7 +199,8 @@ def format_text(res: dict[str, Any]) -> str:
         for r in ct["ripple"]:
             amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
             L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz (it tracks "
-                     f"{100 * r['tracking_ratio']:.0f} % of its command; flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
+                     f"{100 * r['tracking_ratio']:.0f} % of its command; "
+                     f"flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
     L.append("")
     L.append("Resonances")
     for m in res["resonances"]["modes"][:12]:
