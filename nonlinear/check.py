@@ -19,7 +19,8 @@ import numpy as np
 from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
 from linhydro.lab import Lab
-from nonlinear.measures import Traces, crosstalk_measures
+from linhydro.filters import find_filters
+from nonlinear.measures import Traces, crosstalk_measures, excursion
 from nonlinear.model import SimResult, simulate
 
 __all__ = ["baseline_roles", "run_check", "write_traces"]
@@ -55,6 +56,13 @@ def run_check(lab: Lab, t_end: float | None = None, rtol: float = 1e-5, target_e
     m = crosstalk_measures(tr, disturbed=sine_lf, disturber=dist, hpu=lab.pump.name, step_time=t_step,
                            sine_frequency=f_sine, operating_pressure=p_set,
                            pressure_band=PRESSURE_BAND * p_set, t_end=t_end)
+    # pressure on the line side of each loadframe's filter (where the seed's P_LF sits)
+    line_side = {}
+    for flt in find_filters(lab):
+        if flt.tap != lab.loadframe(flt.loadframe).ports[0]:
+            line_side[flt.loadframe] = {"node": flt.tap, **excursion(
+                tr, f"{flt.tap}.pressure", t_step, t_end, p_set, PRESSURE_BAND * p_set, hold=1.0 / f_sine)}
+    m["line_side_excursion"] = line_side
     err = max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
     report = {
         "lab": lab.name, "scenario": "baseline", "disturber": dist, "disturbed": sine_lf,

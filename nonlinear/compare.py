@@ -2,8 +2,10 @@
 
     python -m nonlinear.compare [--rtol 1e-5]
 
-Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 2.3), ours, and
-the ratio.  The ordering of the methods is a result to read off this table, not an assumption.
+Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 2.3) and ours.
+Pressures of a loadframe behind a filter are read on the filter's line side, where the seed's
+P_LF sits (behind the orifice the drop of LF1's step flow would read far lower); the ripple is
+read at the disturbed loadframe's own node.  The ordering of the methods is a result to read off this table, not an assumption.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from linhydro.lab import load_lab
 from nonlinear.check import run_check
 from nonlinear.seed_reference import SEED_RESULTS
 
-__all__ = ["compare", "format_table"]
+__all__ = ["compare", "format_table", "linear_vs_nonlinear"]
 
 _PSI = 6894.757293168361
 
@@ -26,13 +28,45 @@ def compare(rtol: float = 1e-5) -> list[dict[str, Any]]:
     for case, seed in SEED_RESULTS.items():
         rep, _ = run_check(load_lab(case), rtol=rtol)
         m = rep["measures"]
-        ours = {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": m["peak_pressure"],
-                "min_pressure": m["min_pressure"], "error_min": m["tracking_error_min_percent"],
+        # the seed's P_LF1 / P_LF2 sit on the hardline: behind a filter, read its line-side node
+        ex = dict(m["excursion"])
+        for lf, side in m["line_side_excursion"].items():
+            ex[lf] = side
+        ours = {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": ex[rep["disturber"]]["max"],
+                "min_pressure": min(e["min"] for e in ex.values()), "error_min": m["tracking_error_min_percent"],
                 "error_max": m["tracking_error_max_percent"], "settling_time": m["settling_time"],
                 "peak_pump_flow": m["peak_pump_flow"]}
         for key, val in ours.items():
             rows.append({"case": case, "measure": key, "seed": seed.get(key), "ours": val})
     return rows
+
+
+def linear_vs_nonlinear(rows: list[dict[str, Any]]) -> str:
+    """Each design's ripple attenuation at the disturbed loadframe: linear prediction vs nonlinear.
+
+    Attenuation = 20 log10(ripple of the design / ripple of the baseline), the linear ripple from
+    :func:`linhydro.ripple.ripple_prediction` at twice the sine frequency.
+    """
+    import math
+
+    from linhydro.network import Network
+    from linhydro.ripple import ripple_prediction
+
+    nl = {r["case"]: r["ours"] for r in rows if r["measure"] == "ripple_lf2"}
+    lin = {}
+    for case in nl:
+        lab = load_lab(case)
+        sine = next(lf for lf in lab.loadframes if hasattr(lf.command, "frequency"))
+        pred = [r for r in ripple_prediction(Network(lab)) if r["source"] == sine.name]
+        lin[case] = pred[0]["pressure_amplitude"][sine.ports[0]]
+    base = "seed_baseline"
+    out = [f"{'case':<28}{'linear [psi]':>13}{'nonlinear':>11}{'att. lin [dB]':>15}{'att. nl [dB]':>14}{'diff [dB]':>11}"]
+    for case in nl:
+        a_l = 20 * math.log10(lin[case] / lin[base])
+        a_n = 20 * math.log10(nl[case] / nl[base])
+        out.append(f"{case:<28}{lin[case] / _PSI:>13.3g}{nl[case] / _PSI:>11.3g}{a_l:>15.1f}{a_n:>14.1f}"
+                   f"{a_n - a_l:>11.1f}")
+    return "\n".join(out) + "\n"
 
 
 def format_table(rows: list[dict[str, Any]]) -> str:
@@ -52,7 +86,11 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description="Our nonlinear results beside the seed's Tables 3.1-3.2.")
     ap.add_argument("--rtol", type=float, default=1e-5)
-    print(format_table(compare(ap.parse_args().rtol)), end="")
+    rows = compare(ap.parse_args().rtol)
+    print(format_table(rows), end="")
+    print()
+    print("Ripple at the disturbed loadframe, 20 Hz: linear prediction against the nonlinear run")
+    print(linear_vs_nonlinear(rows), end="")
 
 
 if __name__ == "__main__":

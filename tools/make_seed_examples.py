@@ -73,8 +73,8 @@ viscous_friction = "2000 N*s/m"          # choice: seed silent; needed for a sta
 valve_rated_flow = "15 gpm"
 valve_rated_pressure_drop = "1000 psi"
 valve_cd = 0.6
-kp = "63 1/m"                            # choice: seed Table 2.4 gains have no units
-ki = "0.063 1/(m*s)"
+kp = "88 1/m"                            # calibrated: seed Table 2.4 gains have no units
+ki = "0.088 1/(m*s)"
 command = {{ kind = "step", amplitude = "76.2 mm", time = "5 s" }}
 
 [[loadframe]]
@@ -87,8 +87,8 @@ viscous_friction = "2000 N*s/m"
 valve_rated_flow = "15 gpm"
 valve_rated_pressure_drop = "1000 psi"
 valve_cd = 0.6
-kp = "63 1/m"
-ki = "0.063 1/(m*s)"
+kp = "88 1/m"
+ki = "0.088 1/(m*s)"
 command = {{ kind = "sine", amplitude = "3 mm", frequency = "10 Hz" }}
 
 [[accumulator]]                          # return-line accumulators, 0.25 gal at 50 psi (3.2.1)
@@ -151,10 +151,10 @@ chosen = "30 gpm = 1.893e-3 m^3/s"
 reason = "The MTS 515.30 is a 30 gpm unit; 1.84e-3 m^3/s is 29.2 gpm."
 
 [[choice]]
-parameter = "loadframe.kp, ki"
+parameter = "loadframe.kp, ki (calibrated)"
 seed = "P = 1e-2, I = 1e-5 (Table 2.4), units not given"
-chosen = "kp = 63 /m (spool fraction per metre), ki = 0.063 /(m s)"
-reason = "Without units the gains cannot be used; kp is set for a velocity-loop gain Kv = kp Kq / A = 20 1/s, which gives the 0.11 s rise of section 2.2.2.4.4 (2.2/Kv) and, at the valve's 0.32 m/s velocity limit, the 0.28 s settling of the 76.2 mm step; ki keeps the seed's I/P ratio."
+chosen = "kp = 88 /m (spool fraction per metre of error), ki = 0.088 /(m s)"
+reason = "Without units the gains cannot be used, so kp is the one parameter calibrated: `python tools/calibrate_seed_gains.py` runs the single-loadframe rig of Table 2.3 (example seed_tuning_rig) and minimises the squared relative errors of the 2 cm step's rise (seed 0.11 s) and 2 % settling (seed 0.13 s) times; kp = 88 /m gives 0.085 s and 0.148 s. Both cannot be met at once with the rated 15 gpm valve: the seed's settling/rise ratio of 1.2 needs a velocity limit near 0.15 m/s and a stiff loop, ours saturates at 0.32 m/s. ki keeps the seed's I/P ratio."
 
 [[choice]]
 parameter = "loadframe.viscous_friction"
@@ -214,8 +214,52 @@ def write(name, title, description, body, filters=False):
     (OUT / f"{name}.toml").write_text(text)
 
 
+RIG = """# Seed loadframe tuning rig (thesis section 2.2.2.4.3-4, Table 2.3, Fig. 2.19)
+# One Landmark loadframe on the 515.30 HPU through 5 m of 1 in hardline; a 2 cm step.
+# The seed measured a rise time (10-90 %) of 0.11 s and a 2 % settling time of 0.13 s.
+
+[lab]
+reference = "seed"
+name = "Seed tuning rig (Table 2.3)"
+description = "One loadframe, 5 m of hardline, 2 cm step at 1 s (section 2.2.2.4.4)."
+
+[fluid]
+density = "880 kg/m^3"
+bulk_modulus = "1.207 GPa"
+kinematic_viscosity = "46 cSt"
+
+[hpu]
+node = "hpu"
+set_pressure = "3000 psi"
+max_flow = "30 gpm"
+leakage = "0.5 gpm"
+kp = "4.8e-10 m^3/(s*Pa)"
+ki = "1e-8 m^3/(s^2*Pa)"
+
+[analysis]
+max_frequency = "100 Hz"
+
+[[line]]
+name = "hardline"
+from = "hpu"
+to = "lf1"
+length = "5 m"
+inner_diameter = "1 in"
+
+[[accumulator]]
+name = "acc_lf1"
+node = "lf1"
+volume = "0.25 gal"
+precharge = "1000 psi"
+"""
+
+
 def main() -> None:
     OUT.mkdir(parents=True, exist_ok=True)
+    lf1 = LOADFRAMES.split("[[loadframe]]")[1]
+    lf1 = lf1.replace('command = {{ kind = "step", amplitude = "76.2 mm", time = "5 s" }}',
+                      'command = {{ kind = "step", amplitude = "20 mm", time = "1 s" }}')
+    (OUT / "seed_tuning_rig.toml").write_text(RIG + "\n[[loadframe]]" + lf1.format() + CHOICES)
     write("seed_baseline", "Seed baseline (thesis section 2.2.2.6)",
           "Two loadframes on one 30 gpm HPU; LF1 steps 76.2 mm at 5 s, LF2 tracks a 10 Hz 3 mm sine.",
           acc("acc_lf1", "lf1", "0.25 gal") + acc("acc_lf2", "lf2", "0.25 gal"))
