@@ -18,8 +18,8 @@ import numpy as np
 
 from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
-from linhydro.lab import Lab
 from linhydro.filters import find_filters
+from linhydro.lab import Lab
 from nonlinear.measures import Traces, crosstalk_measures, excursion
 from nonlinear.model import SimResult, simulate
 
