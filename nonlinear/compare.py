@@ -5,7 +5,8 @@
 Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 2.3) and ours.
 Pressures of a loadframe behind a filter are read on the filter's line side, where the seed's
 P_LF sits (behind the orifice the drop of LF1's step flow would read far lower); the ripple is
-read at the disturbed loadframe's own node.  The ordering of the methods is a result to read off this table, not an assumption.
+read at the disturbed loadframe's own node.  The ordering of the methods is a result to read off
+this table, not an assumption.
 """
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ def linear_vs_nonlinear(rows: list[dict[str, Any]]) -> str:
         pred = [r for r in ripple_prediction(Network(lab)) if r["source"] == sine.name]
         lin[case] = pred[0]["pressure_amplitude"][sine.ports[0]]
     base = "seed_baseline"
-    out = [f"{'case':<28}{'linear [psi]':>13}{'nonlinear':>11}{'att. lin [dB]':>15}{'att. nl [dB]':>14}{'diff [dB]':>11}"]
+    out = [f"{'case':<28}{'linear [psi]':>13}{'nonlinear':>11}{'att. lin [dB]':>15}{'att. nl [dB]':>14}"
+           f"{'diff [dB]':>11}"]
     for case in nl:
         a_l = 20 * math.log10(lin[case] / lin[base])
         a_n = 20 * math.log10(nl[case] / nl[base])
