@@ -100,8 +100,9 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
 
 @cli.command()
 @click.argument("lab")
-@click.option("--scenario", type=click.Choice(["baseline"]), default="baseline", show_default=True,
-              help="The lab's own commands: one loadframe steps, one tracks a sine.")
+@click.option("--scenario", type=click.Choice(["baseline", "step"]), default="baseline", show_default=True,
+              help="baseline: one loadframe steps, one tracks a sine (seed 2.2.2.6); "
+                   "step: rise and settling of the stepping loadframe (seed 2.2.2.4.4).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
 @click.option("--t-end", type=float, default=None, help="Simulated time [s] (default: step + 5 s).")
 @click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
@@ -119,6 +120,23 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
         if val and Path(val).exists() and not overwrite:
             _fail(f"{opt} {val!r} exists; pass --overwrite to replace it.")
     the_lab = _lab(lab)
+    if scenario == "step":
+        from nonlinear.check import run_step
+
+        report, sim = run_step(the_lab, t_end=t_end, rtol=rtol)
+        if traces:
+            write_traces(sim, Path(traces), overwrite=True)
+        if as_json:
+            click.echo(json.dumps(report, indent=2))
+        else:
+            fmt = lambda x: "never" if x is None else f"{x:.3g} s"  # noqa: E731
+            click.echo(f"linhydro check: {report['lab']} (step of {report['loadframe']}, "
+                       f"{report['amplitude'] * 1e3:g} mm at {report['step_time']:g} s)")
+            for w in report["warnings"]:
+                click.echo(f"  ! {w}")
+            click.echo(f"  rise (10-90 %) {fmt(report['rise_time'])} (seed 0.11 s), 2 % settling "
+                       f"{fmt(report['settling_time'])} (seed 0.13 s)")
+        return
     report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, target_error=target)
     if traces:
         write_traces(sim, Path(traces), overwrite=True)

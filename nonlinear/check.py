@@ -11,6 +11,7 @@ command amplitude (seed Fig. 2.28), peak flows and the steady drop across each o
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any
 
@@ -20,10 +21,13 @@ from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
 from linhydro.lab import Lab
-from nonlinear.measures import Traces, crosstalk_measures, excursion
+from nonlinear.measures import Traces, crosstalk_measures, excursion, rise_time, settling_time
 from nonlinear.model import SimResult, simulate
 
-__all__ = ["baseline_roles", "run_check", "write_traces"]
+__all__ = ["baseline_roles", "run_check", "run_step", "write_traces", "valve_warnings"]
+
+#: the seed's single-loadframe step (section 2.2.2.4.4): rise 10-90 % and 2 % settling [s]
+SEED_STEP = {"rise_time": 0.11, "settling_time": 0.13}
 
 PRESSURE_BAND = 0.02   # fraction of the set pressure for the pressure settling time
 
@@ -71,9 +75,43 @@ def run_check(lab: Lab, t_end: float | None = None, rtol: float = 1e-5, target_e
         "measures": m,
         "solver": {"method": "LSODA", "nfev": sim.nfev, "njev": sim.njev, "wall_time_s": sim.wall_time,
                    "compiled": sim.compiled, "segments": sim.plant.segments},
-        "warnings": sim.warnings,
+        "warnings": valve_warnings(lab) + sim.warnings,
     }
     return report, sim
+
+
+def valve_warnings(lab: Lab) -> list[str]:
+    """Commands the servovalve cannot follow: a sine needing more than the valve's full flow."""
+    out = []
+    for lf in lab.loadframes:
+        if isinstance(lf.command, Sine):
+            need = lf.piston_area * lf.command.peak_velocity()
+            have = lf.valve_rated_flow * math.sqrt((lab.pump.set_pressure - lab.tank_pressure)
+                                                   / lf.valve_rated_pressure_drop)
+            if need > have:
+                out.append(f"{lf.name}: the {lf.command.frequency:g} Hz, {lf.command.amplitude * 1e3:g} mm sine "
+                           f"needs {need * 15850.32:.3g} gpm peak, more than the valve passes fully open at "
+                           f"the set pressure ({have * 15850.32:.3g} gpm); it cannot follow the command.")
+    return out
+
+
+def run_step(lab: Lab, t_end: float | None = None, rtol: float = 1e-5) -> tuple[dict[str, Any], SimResult]:
+    """The single-loadframe step scenario: rise and settling of the stepping loadframe."""
+    steps = [lf for lf in lab.loadframes if isinstance(lf.command, Step)]
+    if not steps:
+        raise LabError("loadframe.command", "the step scenario needs a loadframe with a step command.")
+    lf = steps[0]
+    t0, x1 = lf.command.time, lf.command.amplitude
+    t_end = t_end if t_end is not None else t0 + 1.0
+    sim = simulate(lab, t_end, rtol=rtol)
+    tr = Traces(sim.t, sim.signals)
+    sig = f"{lf.name}.position"
+    rep = {"lab": lab.name, "scenario": "step", "loadframe": lf.name, "step_time": t0, "amplitude": x1,
+           "rise_time": rise_time(tr, sig, t0, x1), "settling_time": settling_time(tr, sig, t0, x1),
+           "seed": SEED_STEP, "peak_flow": float(abs(sim.signals[f"{lf.name}.flow"]).max()),
+           "solver": {"method": "LSODA", "nfev": sim.nfev, "wall_time_s": sim.wall_time},
+           "warnings": sim.warnings, "pass": True}
+    return rep, sim
 
 
 def write_traces(sim: SimResult, path: Path, overwrite: bool = False) -> None:

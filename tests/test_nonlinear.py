@@ -182,3 +182,31 @@ def test_linear_and_nonlinear_ripple_attenuations_agree_for_small_motion():
         att_lin, att_nl = 20 * math.log10(lin / b_lin), 20 * math.log10(nl / b_nl)
         assert att_nl < -10 and att_lin < -10, case          # the filters do filter
         assert abs(att_nl - att_lin) < 4.5, (case, att_lin, att_nl)
+
+
+def test_single_loadframe_step_against_the_seed_and_the_valve_limit():
+    # The seed's rig (Table 2.3): 2 cm step, rise 0.11 s, settling 0.13 s.  Physics bound: the
+    # piston cannot outrun the fully open valve, v_max = Q_r sqrt(dp/dP_r) / A (dp ~ P_s with a
+    # free piston), so rise >= 0.8 X / v_max.  The calibrated gain (tools/calibrate_seed_gains.py)
+    # leaves both times within 25 % of the seed's (0.086 s and 0.149 s measured).
+    from nonlinear.check import run_step
+
+    lab = load_lab("seed_tuning_rig")
+    rep, _ = run_step(lab)
+    lf = lab.loadframes[0]
+    v_max = lf.valve_rated_flow * np.sqrt(lab.pump.set_pressure / lf.valve_rated_pressure_drop) / lf.piston_area
+    assert rep["rise_time"] >= 0.8 * 0.02 / v_max
+    assert rep["rise_time"] == pytest.approx(0.11, rel=0.25)
+    assert rep["settling_time"] == pytest.approx(0.13, rel=0.25)
+    assert rep["settling_time"] > rep["rise_time"]
+
+
+def test_a_sine_the_valve_cannot_follow_is_reported():
+    from linhydro.commands import Sine
+    from nonlinear.check import valve_warnings
+
+    lab = load_lab("seed_baseline")
+    fast = replace(lab.loadframes[1], command=Sine(0.02, 10.0))    # 20 mm at 10 Hz: 1.26 m/s
+    warn = valve_warnings(lab.replace(loadframes=(lab.loadframes[0], fast)))
+    assert len(warn) == 1 and "cannot follow" in warn[0] and "lf2" in warn[0]
+    assert valve_warnings(lab) == []
