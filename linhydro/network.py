@@ -80,12 +80,15 @@ class Network:
         Accumulators as C = V/beta (seed Eq. 3.2.4) instead of the gas law.
     segments : dict, optional
         Segments per line for the lumped model (default: :func:`choose_segments`).
+    supply_flow : {"directional", "exact"}
+        Loadframe supply-flow linearisation (see :class:`linhydro.components.LinearContext`).
     """
 
     lab: Lab
     model: str = "distributed"
     seed_capacitance: bool = False
     segments: dict[str, int] | None = None
+    supply_flow: str = "directional"
 
     def __post_init__(self) -> None:
         if self.model not in ("distributed", "lumped"):
@@ -93,7 +96,7 @@ class Network:
         if self.segments is None:
             self.segments = choose_segments(self.lab)
         self.op: OperatingPoint = operating_point(self.lab)
-        self.ctx = context(self.lab, self.op, self.seed_capacitance, self.segments)
+        self.ctx = context(self.lab, self.op, self.seed_capacitance, self.segments, self.supply_flow)
         self.nodes: list[str] = self.lab.nodes()
         self._index = {n: i for i, n in enumerate(self.nodes)}
         self.parts: list[tuple[object, LinearPort]] = [(c, c.linear(self.ctx)) for c in self.lab.components()]

@@ -80,8 +80,8 @@ def operating_point(lab: Lab) -> OperatingPoint:
 
 
 def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
-            line_segments: dict[str, int] | None = None) -> LinearContext:
+            line_segments: dict[str, int] | None = None, supply_flow: str = "directional") -> LinearContext:
     """The :class:`LinearContext` for ``lab`` at ``op``."""
     return LinearContext(fluid=lab.fluid, pressure=op.pressure, flow=op.flow,
                          tank_pressure=lab.tank_pressure, seed_capacitance=seed_capacitance,
-                         line_segments=line_segments or {})
+                         line_segments=line_segments or {}, supply_flow=supply_flow)

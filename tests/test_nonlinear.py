@@ -32,7 +32,7 @@ def test_linearised_kernel_equals_linear_network(name):
     plant = build_plant(lab)
     y = steady_state(plant)
     J = jacobian(plant, y, eps=1e-9)   # 0.02 Pa steps: well inside the orifices' 20 Pa laminar zone
-    net = Network(lab, model="lumped", segments=plant.segments)
+    net = Network(lab, model="lumped", segments=plant.segments, supply_flow="exact")
     A = net.state_space().A
     ev_nl = np.linalg.eigvals(J)
     ev_l = np.linalg.eigvals(A)
@@ -145,8 +145,12 @@ def test_valve_jacobian_is_the_derivative_of_valve_flows(u):
     z0 = np.array([u, args[0], args[2], args[3]])
     steps = np.array([1e-7, 1.0, 1.0, 1.0])
 
+    from linhydro.components.loadframe import opening
+    from linhydro.components.orifice import orifice_flow
+
     def f(z):
-        return np.array(valve_flows(z[0], z[1], args[1], z[2], z[3], k, VALVE_P_CR, d)[:3])
+        q_pa = k * opening(z[0], d) * orifice_flow(z[1] - z[2], 1.0, VALVE_P_CR)
+        return np.array(list(valve_flows(z[0], z[1], args[1], z[2], z[3], k, VALVE_P_CR, d)[:3]) + [q_pa])
 
     for c in range(4):
         e = np.zeros(4)

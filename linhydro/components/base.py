@@ -31,6 +31,11 @@ class LinearContext:
         gas-charged C = V_gas/(n P).
     line_segments : mapping of str to int
         Segment count of each line's lumped model.
+    supply_flow : {"directional", "exact"}
+        How a loadframe's supply flow is linearised: "directional" (the P->A land, the flow a
+        loadframe moving in +x draws; default, for crosstalk) or "exact" (the strict derivative of
+        all lands at the operating point, which vanishes at null -- used to tie the linear model to
+        the nonlinear one).
     """
 
     fluid: Fluid
@@ -39,6 +44,7 @@ class LinearContext:
     tank_pressure: float = 0.0
     seed_capacitance: bool = False
     line_segments: Mapping[str, int] = field(default_factory=dict)
+    supply_flow: str = "directional"
 
 
 def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:

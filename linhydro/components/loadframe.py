@@ -115,7 +115,10 @@ def valve_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: fl
 
 def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
                    delta: float) -> np.ndarray:
-    """Derivatives of (q_a, q_b, q_supply) of :func:`valve_flows` w.r.t. (u, ps, pa, pb), 3x4."""
+    """Derivatives of (q_a, q_b, q_supply, q_PA) of :func:`valve_flows` w.r.t. (u, ps, pa, pb), 4x4.
+
+    The last row is the P->A land alone: the supply flow of a valve moving in the u > 0 direction.
+    """
     gp, gm = opening(u, delta), opening(-u, delta)
     sp, sm = opening_slope(u, delta), -opening_slope(-u, delta)
     f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
@@ -128,7 +131,7 @@ def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land:
     qa = np.subtract(d_pa, d_at)
     qb = np.subtract(d_pb, d_bt)
     qs = np.add(d_pa, d_pb)
-    return np.array([qa, qb, qs])
+    return np.array([qa, qb, qs, np.asarray(d_pa, dtype=float)])
 
 
 @dataclass(frozen=True)
@@ -357,7 +360,11 @@ class Loadframe:
         """Closed position loop; inputs [p_s, command], outputs [q_s, flow, position, error, spool]."""
         Ap, bu, bps = self._plant(ctx)
         jac = self.operating_state(ctx.pressure[self.ports[0]], ctx.tank_pressure)["jac"]
-        ks_u, ks_ps, ks_pa, ks_pb = jac[2]
+        # supply flow: "directional" -- the land that feeds the chamber being filled (P->A for
+        # motion in +x), the flow a moving loadframe draws, so a command at rest still draws its
+        # flow from the line; "exact" -- both supply lands, the strict derivative at the operating
+        # point (at null it is zero: supply flow is even in u).
+        ks_u, ks_ps, ks_pa, ks_pb = jac[3] if ctx.supply_flow == "directional" else jac[2]
         ac, bc, cc, dc = self.pid()
         npl, nc = Ap.shape[0], ac.shape[0]
         n = npl + nc
