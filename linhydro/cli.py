@@ -156,6 +156,71 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
         sys.exit(1)
 
 
+@cli.command()
+@click.argument("lab")
+@click.option("--target", "target_text", required=True,
+              help='e.g. "lf2 error < 1 %", "lf2 ripple < 10 psi", "lf2 attenuation >= 20 dB at 20 Hz".')
+@click.option("--methods", default="close-coupled,rc", show_default=True,
+              help="Comma-separated: close-coupled, rc, rc2 (two independently sized stages), rc3.")
+@click.option("--at", "at_lfs", default=None, help="Comma-separated loadframes to filter (default: all).")
+@click.option("--catalog", "catalog", default=None, type=click.Path(dir_okay=False),
+              help="Your parts catalogue (TOML); default: the built-in one from the seed's prices.")
+@click.option("--max-drop", default=None, help='Largest steady drop a new orifice may take, e.g. "300 psi".')
+@click.option("--confirm", "n_confirm", default=6, show_default=True, type=int,
+              help="Nonlinear confirmations at most.")
+@click.option("--scheduler", default=None, help="Dask scheduler address for the nonlinear runs.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
+              help="Write the chosen design as a lab file.")
+@click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
+def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog: str | None,
+           max_drop: str | None, n_confirm: int, scheduler: str | None, as_json: bool, out: str | None,
+           overwrite: bool) -> None:
+    """Size crosstalk filters: screen the catalogue linearly, confirm nonlinearly, pick the cheapest."""
+    from designer.catalogue import load_catalogue
+    from designer.report import result_json, result_text, write_design
+    from designer.search import search
+    from designer.targets import parse_target
+    from linhydro.analysis import to_json_ready
+    from linhydro.units import to_si
+
+    if out and Path(out).exists() and not overwrite:
+        _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
+    the_lab = _lab(lab)
+    target = parse_target(target_text, the_lab)
+    cat = load_catalogue(catalog)
+    drop = to_si(max_drop, "Pa", "--max-drop") if max_drop else None
+    executor = None
+    client = None
+    if scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            _fail("--scheduler needs Dask: pip install 'distributed'.")
+        try:
+            client = Client(scheduler, timeout=10)
+        except OSError as exc:
+            _fail(f"--scheduler {scheduler!r}: cannot reach the Dask scheduler ({exc}).")
+        executor = client.get_executor()
+    try:
+        res = search(the_lab, target, cat, [m.strip() for m in methods.split(",") if m.strip()],
+                     [x.strip() for x in at_lfs.split(",")] if at_lfs else None, n_confirm, drop, executor,
+                     progress=not as_json and sys.stderr.isatty())
+    finally:
+        if client is not None:
+            client.close()
+    if out and res.best is not None:
+        write_design(the_lab, res, Path(out), overwrite=True)
+    if as_json:
+        click.echo(json.dumps(to_json_ready(result_json(res)), indent=2))
+    else:
+        click.echo(result_text(res), nl=False)
+        if out and res.best is not None:
+            click.echo(f"wrote {out}")
+    if res.best is None:
+        sys.exit(1)
+
+
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
     try:

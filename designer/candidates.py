@@ -1,0 +1,113 @@
+"""Candidate filters written into a lab: the same lab-file data a user would write.
+
+A design is a list of stages per loadframe, from the hardline tap to the loadframe: each stage an
+optional orifice diameter and an accumulator volume.  ``[(None, V)]`` is close-coupled
+accumulation, ``[(d, V)]`` an RC filter, ``[(d1, V1), (d2, V2)]`` a 2nd-order RC filter with
+independently sized parts (the seed sized them equally and names unequal sizing as future work).
+The design replaces the accumulators already on the loadframe's node.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from linhydro.errors import LabError
+from linhydro.lab import Lab, lab_from_dict
+
+__all__ = ["Stage", "Design", "apply_design", "build", "enumerate_designs", "METHODS"]
+
+METHODS = ("close-coupled", "rc", "rc2", "rc3")
+
+
+@dataclass(frozen=True)
+class Stage:
+    """An orifice diameter [m] (None: no orifice) then an accumulator of ``volume`` [m^3]."""
+
+    diameter: float | None
+    volume: float
+
+
+@dataclass(frozen=True)
+class Design:
+    """Filters per loadframe."""
+
+    method: str
+    stages: dict[str, tuple[Stage, ...]]
+
+    def label(self) -> str:
+        """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``."""
+        parts = []
+        for lf, stages in self.stages.items():
+            s = " | ".join((f"{st.diameter * 1e3:.4g} mm + " if st.diameter else "")
+                           + f"{st.volume / 3.785411784e-3:.3g} gal" for st in stages)
+            parts.append(f"{lf}: {s}")
+        return f"{self.method} ({'; '.join(parts)})"
+
+
+def _fmt(x: float, unit: str) -> str:
+    return f"{x:.10g} {unit}"
+
+
+def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: float = 0.6) -> dict[str, Any]:
+    """The base lab's file data with ``design`` written in (a new lab-file document)."""
+    doc = copy.deepcopy(dict(base.raw))
+    lines = doc.setdefault("line", [])
+    accs = doc.setdefault("accumulator", [])
+    ors = doc.setdefault("orifice", [])
+    for lf_name, stages in design.stages.items():
+        lf = next((x for x in doc.get("loadframe", []) if x.get("name") == lf_name), None)
+        if lf is None:
+            raise LabError("design", f"the lab has no loadframe {lf_name!r}.")
+        node = lf["node"]
+        old = [a for a in accs if a.get("node") == node and a.get("side", "pressure") == "pressure"]
+        pre = precharge or (old[0]["precharge"] if old else "1000 psi")
+        n = old[0].get("polytropic_exponent", 1.4) if old else 1.4
+        accs[:] = [a for a in accs if a not in old]
+        feeding = [x for x in lines + ors if x.get("to") == node]
+        if any(st.diameter for st in stages):
+            if len(feeding) != 1:
+                raise LabError("design", f"{lf_name}'s node {node!r} must be fed by exactly one line to add a filter.")
+            tap = f"{node}_tap"
+            feeding[0]["to"] = tap
+            for x in lines + ors:          # lines leaving the loadframe's node leave the hardline tap
+                if x.get("from") == node:
+                    x["from"] = tap
+            prev = tap
+        for k, st in enumerate(stages):
+            here = node if k == len(stages) - 1 else f"{node}_f{k + 1}"
+            if st.diameter is not None:
+                ors.append({"name": f"orifice_{lf_name}_{k + 1}", "from": prev, "to": here,
+                            "diameter": _fmt(st.diameter, "m"), "cd": cd})
+            accs.append({"name": f"acc_{lf_name}_{k + 1}", "node": here, "volume": _fmt(st.volume, "m^3"),
+                         "precharge": pre, "polytropic_exponent": n})
+            prev = here
+    meta = doc.setdefault("lab", {})
+    meta["name"] = f"{base.name}: {design.label()}"
+    meta["description"] = f"Designed by linhydro from {base.source or base.name}: {design.label()}."
+    doc.setdefault("choice", [])
+    return doc
+
+
+def build(base: Lab, design: Design) -> Lab:
+    """The designed lab as a checked :class:`Lab`."""
+    return lab_from_dict(apply_design(base, design), source=f"{base.source}#design")
+
+
+def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
+                      diameters: Sequence[float]) -> Iterator[Design]:
+    """Every catalogue combination of the given methods, the same filter at each loadframe."""
+    for method in methods:
+        if method not in METHODS:
+            raise LabError("--methods", f"unknown method {method!r}; expected {', '.join(METHODS)}.")
+        if method == "close-coupled":
+            stage_sets: Iterator[tuple[Stage, ...]] = ((Stage(None, v),) for v in volumes)
+        else:
+            n = {"rc": 1, "rc2": 2, "rc3": 3}[method]
+            pairs = [Stage(d, v) for d in diameters for v in volumes]
+            stage_sets = itertools.product(pairs, repeat=n)
+        for stages in stage_sets:
+            yield Design(method, {lf: tuple(stages) for lf in loadframes})

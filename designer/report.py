@@ -1,0 +1,75 @@
+"""Writing and showing a design: the chosen lab file, the result table, the JSON."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from designer.candidates import apply_design
+from designer.search import SearchResult
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from linhydro.units import dual
+
+__all__ = ["write_design", "result_json", "result_text"]
+
+
+def write_design(base: Lab, result: SearchResult, path: Path, overwrite: bool = False) -> Path:
+    """Write the chosen design as a new lab file (never over an existing file unless asked)."""
+    if result.best is None or result.best.design is None:
+        raise LabError("--output", "no design met the target, so there is no design file to write.")
+    if path.exists() and not overwrite:
+        raise LabError("--output", f"{str(path)!r} exists; pass --overwrite to replace it.")
+    doc = apply_design(base, result.best.design)
+    doc.setdefault("choice", []).append({
+        "parameter": "design", "seed": result.target.text, "chosen": result.best.design.label(),
+        "reason": f"linhydro design: cheapest candidate (${result.best.cost:.0f}) confirmed by the nonlinear "
+                  f"checker to meet '{result.target.text}'."})
+    text = "# Written by `linhydro design`; edit freely.\n" + tomli_w.dumps(_clean(doc))
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _clean(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_clean(v) for v in x]
+    return x
+
+
+def result_json(result: SearchResult) -> dict[str, Any]:
+    """JSON-ready result: the target, the best design, the Pareto front, every confirmed run."""
+    return {"target": result.target.text, "interrupted": result.interrupted, "notes": result.notes,
+            "base": result.base.summary(),
+            "best": result.best.summary() if result.best else None,
+            "pareto_front": [e.summary() for e in result.pareto_front()],
+            "confirmed": [e.summary() for e in result.confirmed],
+            "screened": len(result.screened)}
+
+
+def result_text(result: SearchResult) -> str:
+    """A table a lab engineer reads: cost, error, ripple, orifice drops, settling, pass/fail."""
+    rows = [result.base] + sorted(result.confirmed, key=lambda e: e.cost)
+    L = [f"linhydro design: target '{result.target.text}'"]
+    L += [f"  {n}" for n in result.notes]
+    L.append(f"  {'design':<58}{'cost':>7}{'error %':>9}{'ripple':>12}{'max drop':>12}{'settle':>8}  ok")
+    for e in rows:
+        nl = e.nonlinear or {}
+        drop = max((v["peak_drop"] for v in e.linear.get("orifice_drops", {}).values()), default=0.0)
+        label = e.design.label() if e.design else "base lab (as it is)"
+        st = nl.get("settling_time")
+        L.append(f"  {label[:58]:<58}{e.cost:>7.0f}{nl.get('max_abs_error_percent', math.nan):>9.2f}"
+                 f"{nl.get('ripple_amplitude', math.nan) / 6894.757:>9.1f} psi{drop / 6894.757:>8.0f} psi"
+                 f"{(st if st is not None else math.nan):>8.2f}  {'yes' if e.meets else 'no'}")
+    if result.best:
+        b = result.best
+        L.append(f"  cheapest design meeting the target: {b.design.label()}, ${b.cost:.0f}")
+        for name, d in b.linear.get("orifice_drops", {}).items():
+            L.append(f"    {name}: steady drop {dual(d['mean_drop'], 'pressure', 3)} at the mean flow "
+                     f"{dual(d['mean_flow'], 'flow', 3)}, {dual(d['peak_drop'], 'pressure', 3)} at the peak "
+                     f"{dual(d['peak_flow'], 'flow', 3)} (pressure the loadframe loses)")
+    return "\n".join(L) + "\n"

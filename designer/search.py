@@ -1,0 +1,237 @@
+"""Filter search: screen every catalogue combination with the linear models, confirm the best
+with the nonlinear checker, return the cheapest design that meets the target and the
+cost-versus-performance Pareto front.
+
+Screening (fast, linear, :mod:`linhydro`): for each candidate its cost (catalogue), the predicted
+ripple at the disturbed loadframe (:func:`linhydro.ripple.ripple_prediction`), the attenuation of
+that ripple against the base lab, a crosstalk proxy -- the peak over 0.1-30 Hz of the transfer
+from the disturber's command to the disturbed loadframe's supply pressure -- and the steady drop
+across each new orifice at the loadframe's mean and peak flow.  Candidates on the (cost, proxy)
+Pareto front are then run through the nonlinear checker (:mod:`nonlinear.check`) in order of
+cost, on all local cores or a Dask cluster, until the cheapest passing design is confirmed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from designer.candidates import Design, build, enumerate_designs
+from designer.catalogue import Catalogue, design_cost
+from designer.targets import Target
+from linhydro.commands import Sine
+from linhydro.components.orifice import orifice_pressure_drop
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from linhydro.network import Network, choose_segments
+from linhydro.ripple import ripple_prediction
+
+__all__ = ["Evaluation", "SearchResult", "screen", "confirm", "search", "pareto"]
+
+PROXY_FREQS = np.logspace(-1, math.log10(30.0), 40)
+
+
+@dataclass
+class Evaluation:
+    """One candidate: its lab, cost, linear screening figures and (when run) nonlinear measures."""
+
+    design: Design | None
+    lab: Lab
+    cost: float
+    linear: dict[str, Any]
+    nonlinear: dict[str, Any] | None = None
+    meets: bool | None = None
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary."""
+        return {"design": self.design.label() if self.design else "base lab", "cost": self.cost,
+                "linear": self.linear, "nonlinear": self.nonlinear, "meets_target": self.meets}
+
+
+@dataclass
+class SearchResult:
+    """The outcome of :func:`search`."""
+
+    target: Target
+    base: Evaluation
+    screened: list[Evaluation]
+    confirmed: list[Evaluation]
+    best: Evaluation | None
+    interrupted: bool = False
+    notes: list[str] = field(default_factory=list)
+
+    def pareto_front(self) -> list[Evaluation]:
+        """Confirmed designs not beaten on both cost and the target's measure."""
+        key = _measure_key(self.target)
+        pts = [e for e in self.confirmed if e.nonlinear is not None]
+        return pareto(pts, lambda e: (e.cost, _sign(self.target) * e.nonlinear[key]))
+
+
+def _sign(t: Target) -> float:
+    return -1.0 if t.kind == "attenuation" else 1.0
+
+
+def _measure_key(t: Target) -> str:
+    return {"error": "max_abs_error_percent", "ripple": "ripple_amplitude", "attenuation": "attenuation_db"}[t.kind]
+
+
+def pareto(items: Sequence[Any], key: Callable[[Any], tuple[float, float]]) -> list[Any]:
+    """Items not dominated in both coordinates of ``key`` (both minimised), sorted by the first."""
+    pts = sorted(items, key=key)
+    out, best = [], math.inf
+    for it in pts:
+        y = key(it)[1]
+        if y < best:
+            out.append(it)
+            best = y
+    return out
+
+
+def _roles(lab: Lab, target: Target) -> tuple[str, str]:
+    dist = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
+    steps = [lf.name for lf in lab.loadframes if lf.name in dist and type(lf.command).__name__ == "Step"]
+    return (steps or dist or [target.loadframe])[0], target.loadframe
+
+
+def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue, base: Lab,
+           segments: dict[str, int], base_ripple: float | None = None) -> Evaluation:
+    """Linear figures of one candidate (see module docstring)."""
+    net = Network(lab, segments=segments)
+    dist, dstb = _roles(lab, target)
+    lf = lab.loadframe(dstb)
+    rip = [r for r in ripple_prediction(net, 1) if r["source"] == dstb]
+    ripple = rip[0]["pressure_amplitude"][lf.ports[0]] if rip else 0.0
+    proxy = 0.0
+    if dist != dstb:
+        h = net.response(PROXY_FREQS, [f"{dist}.command"], [f"{lf.ports[0]}.pressure"])[0, 0]
+        proxy = float(np.abs(h).max())
+    lin: dict[str, Any] = {"ripple_amplitude": ripple, "crosstalk_proxy": proxy}
+    if base_ripple:
+        lin["attenuation_db"] = -20 * math.log10(ripple / base_ripple) if ripple > 0 else math.inf
+    drops = {}
+    fl = lab.fluid
+    for o in lab.orifices:
+        if o.name not in {x.name for x in base.orifices}:
+            downstream = [x for x in lab.loadframes if x.ports[0] == o.ports[1]
+                          or o.ports[1].startswith(x.ports[0] + "_f") or o.ports[1] == x.ports[0]]
+            lfo = downstream[0] if downstream else lf
+            q_mean = lfo.mean_supply_flow()
+            q_peak = (lfo.piston_area * lfo.command.peak_velocity() if isinstance(lfo.command, Sine)
+                      else lfo.valve_rated_flow * math.sqrt(lab.pump.set_pressure / lfo.valve_rated_pressure_drop))
+            k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
+            drops[o.name] = {"mean_flow": q_mean, "mean_drop": orifice_pressure_drop(q_mean, k, pcr),
+                             "peak_flow": q_peak, "peak_drop": orifice_pressure_drop(q_peak, k, pcr)}
+    lin["orifice_drops"] = drops
+    cost = design_cost(lab, base, catalogue)["total"] if design is not None else 0.0
+    return Evaluation(design, lab, cost, lin)
+
+
+def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) -> Evaluation:
+    """Run the nonlinear checker on one candidate and judge it against the target."""
+    from nonlinear.check import run_check
+
+    rep, _ = run_check(ev.lab)
+    m = rep["measures"]
+    err = max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
+    nl = {"max_abs_error_percent": err, "tracking_error_min_percent": m["tracking_error_min_percent"],
+          "tracking_error_max_percent": m["tracking_error_max_percent"],
+          "ripple_amplitude": m["ripple_amplitude"], "settling_time": m["settling_time"],
+          "peak_pressure": m["peak_pressure"], "min_pressure": m["min_pressure"],
+          "orifice_pressure_drop": m["orifice_pressure_drop"], "warnings": rep["warnings"]}
+    if base_ripple:
+        nl["attenuation_db"] = -20 * math.log10(m["ripple_amplitude"] / base_ripple)
+    ev.nonlinear = nl
+    ev.meets = target.met(nl[_measure_key(target)])
+    return ev
+
+
+def _confirm_job(args: tuple) -> Evaluation:
+    ev, target, base_ripple = args
+    return confirm(ev, target, base_ripple)
+
+
+def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[str] = ("close-coupled", "rc"),
+           loadframes: Sequence[str] | None = None, max_confirm: int = 6, max_drop: float | None = None,
+           executor: Executor | None = None, progress: bool = False) -> SearchResult:
+    """Screen every catalogue combination, confirm the Pareto candidates, pick the cheapest passing.
+
+    Parameters
+    ----------
+    base : Lab
+        The lab as it is (its loadframes' commands are the scenario).
+    target : Target
+        What the disturbed loadframe must achieve.
+    catalogue : Catalogue
+        Parts on offer with their costs.
+    methods : sequence of str
+        Any of ``close-coupled``, ``rc``, ``rc2``, ``rc3`` (rc2/rc3 grow as the catalogue squared/cubed).
+    loadframes : sequence of str, optional
+        Where filters go (default: every loadframe, as the seed did).
+    max_confirm : int
+        Nonlinear runs at most.
+    max_drop : float, optional
+        Largest steady drop [Pa] a new orifice may take at its loadframe's mean flow.
+    executor : concurrent.futures.Executor, optional
+        Where nonlinear runs go (default: a process pool over all local cores).
+    progress : bool
+        Show progress bars on stderr.
+    """
+    from tqdm import tqdm
+
+    loadframes = list(loadframes) if loadframes else [lf.name for lf in base.loadframes]
+    for name in loadframes:
+        base.loadframe(name)
+    if max_confirm < 1:
+        raise LabError("--confirm", "at least one nonlinear confirmation is needed.")
+    segments = choose_segments(base)
+    vols = [p.size for p in catalogue.accumulators]
+    dias = [p.size for p in catalogue.orifices]
+    base_ev = screen(base, None, target, catalogue, base, segments)
+    base_ripple = base_ev.linear["ripple_amplitude"]
+    designs = list(enumerate_designs(loadframes, methods, vols, dias))
+    result = SearchResult(target, base_ev, [], [], None)
+    infeasible = 0
+    try:
+        for d in tqdm(designs, desc="linear screening", disable=not progress, unit="design"):
+            lab = build(base, d)
+            seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
+            try:
+                ev = screen(lab, d, target, catalogue, base, seg, base_ripple)
+            except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
+                infeasible += 1
+                continue
+            if max_drop is not None and any(v["mean_drop"] > max_drop for v in ev.linear["orifice_drops"].values()):
+                continue
+            result.screened.append(ev)
+        front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
+                                                   if target.kind == "error" else e.linear["ripple_amplitude"]))
+        todo = front[:max_confirm]
+        result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
+                            f"starves behind the orifice), {len(result.screened)} within the drop limit, "
+                            f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
+        base_nl = confirm(Evaluation(None, base, 0.0, base_ev.linear), target)
+        result.base = base_nl
+        ref = base_nl.nonlinear["ripple_amplitude"]
+        own = executor is None
+        ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
+        try:
+            futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
+            for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
+                result.confirmed.append(f.result())
+        finally:
+            if own:
+                ex.shutdown(cancel_futures=True)
+    except KeyboardInterrupt:
+        result.interrupted = True
+        result.notes.append("interrupted: the results so far are kept.")
+    passing = [e for e in result.confirmed if e.meets]
+    result.best = min(passing, key=lambda e: e.cost) if passing else None
+    if result.best is None and not result.interrupted:
+        result.notes.append("no confirmed design meets the target; widen --methods, the catalogue or --confirm.")
+    return result
