@@ -221,6 +221,14 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
         sys.exit(1)
 
 
+@cli.command()
+def wizard() -> None:
+    """Answer a few questions; get a sized, confirmed, costed filter (and its lab file)."""
+    from designer.wizard import run_wizard
+
+    run_wizard()
+
+
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
     try:

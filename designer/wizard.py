@@ -1,0 +1,124 @@
+"""``linhydro wizard``: the design questions asked one at a time in a terminal.
+
+Each answer is checked as it is given (a wrong unit or an impossible value is explained and asked
+again, through click's prompts); then the search runs with progress bars, the result table is
+shown, and the wizard offers to write the design file and the report.  It is a thin layer over
+:func:`designer.search.search` -- the same call ``linhydro design`` makes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import click
+
+from designer.candidates import METHODS
+from designer.catalogue import load_catalogue
+from designer.report import result_text, write_design
+from designer.search import search
+from designer.targets import parse_target
+from linhydro.errors import LabError
+from linhydro.lab import Lab, list_examples, load_lab
+from linhydro.units import to_si
+
+__all__ = ["run_wizard"]
+
+
+def _ask(text: str, default: str, parse: Callable[[str], Any]) -> Any:
+    """Prompt until ``parse`` accepts the answer; its LabError message is shown and asked again."""
+    def proc(value: str) -> Any:
+        try:
+            return parse(value)
+        except LabError as exc:
+            raise click.BadParameter(exc.message) from None
+    return click.prompt(text, default=default, value_proc=proc)
+
+
+def run_wizard() -> None:
+    """Ask, search, show, offer to write (see module docstring)."""
+    click.echo("linhydro wizard: size a crosstalk filter for your lab (Ctrl-C to stop).")
+    click.echo(f"Built-in labs: {', '.join(list_examples())}")
+    lab: Lab = _ask("Lab (built-in name or TOML file)", "seed_baseline", load_lab)
+    names = [lf.name for lf in lab.loadframes]
+
+    def pick(value: str) -> str:
+        if value not in names:
+            raise LabError("loadframe", f"{value!r} is not a loadframe of this lab; choose one of {', '.join(names)}.")
+        return value
+
+    steps = [lf.name for lf in lab.loadframes if type(lf.command).__name__ == "Step"]
+    sines = [lf.name for lf in lab.loadframes if type(lf.command).__name__ == "Sine"]
+    disturber = _ask("Disturbing loadframe (the one that makes the big move)", (steps or names)[0], pick)
+    disturbed = _ask("Disturbed loadframe (the one that must stay accurate)",
+                     next((n for n in sines + names if n != disturber), names[0]), pick)
+    if disturbed == disturber:
+        raise LabError("loadframe", "the disturbed loadframe must differ from the disturbing one.")
+
+    def scenario(value: str) -> str:
+        if value != "baseline":
+            raise LabError("scenario", f"{value!r}: only the 'baseline' scenario (the lab's own commands) is offered.")
+        return value
+
+    _ask("Scenario", "baseline", scenario)
+    target = _ask("Target", f"{disturbed} error < 1 %", lambda v: parse_target(v, lab))
+
+    def budget(value: str) -> float | None:
+        if value.strip().lower() in ("", "none"):
+            return None
+        try:
+            b = float(value.replace("$", "").replace(",", ""))
+        except ValueError:
+            raise LabError("budget", f"{value!r} is not an amount of dollars (or 'none').") from None
+        if b < 0:
+            raise LabError("budget", "the budget cannot be negative.")
+        return b
+
+    limit = _ask("Budget in $ (or none)", "none", budget)
+
+    def methods(value: str) -> list[str]:
+        ms = [m.strip() for m in value.split(",") if m.strip()]
+        bad = [m for m in ms if m not in METHODS]
+        if not ms or bad:
+            raise LabError("methods", f"unknown method(s) {bad or value!r}; choose from {', '.join(METHODS)}.")
+        return ms
+
+    ms = _ask("Methods to consider", "close-coupled,rc", methods)
+
+    def where(value: str) -> list[str]:
+        out = [pick(v.strip()) for v in value.split(",") if v.strip()]
+        if not out:
+            raise LabError("loadframes", "name at least one loadframe.")
+        return out
+
+    at = _ask("Put filters at", ",".join(names), where)
+    drop = _ask("Largest steady drop across a new orifice (or none)", "none",
+                lambda v: None if v.strip().lower() == "none" else to_si(v, "Pa", "max drop"))
+    click.echo("Screening every catalogue combination, then confirming the best in the nonlinear checker ...")
+    res = search(lab, target, load_catalogue(), ms, at, 6, drop, progress=True)
+    if limit is not None and res.best is not None and res.best.cost > limit:
+        within = [e for e in res.confirmed if e.meets and e.cost <= limit]
+        res.best = min(within, key=lambda e: e.cost) if within else None
+        res.notes.append(f"budget ${limit:.0f}: " + ("a design fits." if res.best else "no passing design fits."))
+    click.echo(result_text(res), nl=False)
+    if res.best is None:
+        click.echo("No design met the target; nothing to write.")
+        return
+    if click.confirm("Write the design as a lab file?", default=True):
+        path = Path(click.prompt("Design file", default="design.toml"))
+        if path.exists() and not click.confirm(f"{path} exists. Overwrite it?", default=False):
+            click.echo("Kept the existing file; the design was not written.")
+        else:
+            write_design(lab, res, path, overwrite=True)
+            click.echo(f"wrote {path}")
+            if click.confirm("Write a report (HTML and PDF)?", default=False):
+                out_dir = Path(click.prompt("Report folder", default="report"))
+                try:
+                    from reports import build_report
+                except ImportError:
+                    click.echo("The reports package is not available in this installation.")
+                    return
+                files = build_report(lab, [load_lab(path)], out_dir, overwrite=click.confirm(
+                    "Replace an existing report there?", default=False))
+                click.echo("wrote " + ", ".join(str(p) for p in files.values()))
