@@ -151,9 +151,27 @@ def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) ->
     return ev
 
 
+def filter_figures(ev: Evaluation) -> list[dict[str, Any]]:
+    """Cutoffs, roll-off and attenuations of each filter of a candidate (:mod:`linhydro.filters`)."""
+    from linhydro.filters import analyse_filter, find_filters
+
+    net = Network(ev.lab)
+    out = []
+    for flt in find_filters(ev.lab):
+        r = analyse_filter(net, flt, ev.lab.ripple_frequency())
+        out.append({"loadframe": r["loadframe"], "kind": r["kind"],
+                    "cutoff_3db_hz": r.get("isolated_gas", {}).get("cutoff_3db_hz"),
+                    "cutoff_3db_hz_seed_convention": r.get("isolated_seed", {}).get("cutoff_3db_hz"),
+                    "rolloff_db_per_decade": r.get("isolated_gas", {}).get("rolloff_db_per_decade"),
+                    "insertion_loss_db": r.get("insertion_loss_tap_db")})
+    return out
+
+
 def _confirm_job(args: tuple) -> Evaluation:
     ev, target, base_ripple = args
-    return confirm(ev, target, base_ripple)
+    ev = confirm(ev, target, base_ripple)
+    ev.linear["filters"] = filter_figures(ev)
+    return ev
 
 
 def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[str] = ("close-coupled", "rc"),

@@ -78,6 +78,12 @@ def test_search_finds_the_cheapest_confirmed_design(result, small_catalogue):
     expect = sum(small_catalogue.price("orifice", d) if d else 0 for d, _ in parts) + sum(
         small_catalogue.price("accumulator", v) for _, v in parts)
     assert result.best.cost == pytest.approx(expect)
+    # each confirmed design carries its filters' cutoffs: an RC stage's -3 dB is 1/(2 pi R C)
+    for e in result.confirmed:
+        for f in e.linear["filters"]:
+            assert f["kind"] in ("RC", "close-coupled") and f["loadframe"] in ("lf1", "lf2")
+            if f["kind"] == "RC":
+                assert 0.01 < f["cutoff_3db_hz"] < 100 and f["rolloff_db_per_decade"] == pytest.approx(-20, abs=0.5)
     front = result.pareto_front()
     for a in front:
         for b in result.confirmed:
