@@ -78,12 +78,23 @@ def test_search_finds_the_cheapest_confirmed_design(result, small_catalogue):
     expect = sum(small_catalogue.price("orifice", d) if d else 0 for d, _ in parts) + sum(
         small_catalogue.price("accumulator", v) for _, v in parts)
     assert result.best.cost == pytest.approx(expect)
-    # each confirmed design carries its filters' cutoffs: an RC stage's -3 dB is 1/(2 pi R C)
+    # each confirmed design carries its filters' cutoffs: an RC stage's -3 dB is 1/(2 pi R C), with
+    # R taken at the loadframe's mean flow (LF1, a step, has none: its orifice is nearly transparent)
+    import math
+
+    from linhydro.network import Network
+
     for e in result.confirmed:
+        net = Network(e.lab)
         for f in e.linear["filters"]:
             assert f["kind"] in ("RC", "close-coupled") and f["loadframe"] in ("lf1", "lf2")
             if f["kind"] == "RC":
-                assert 0.01 < f["cutoff_3db_hz"] < 100 and f["rolloff_db_per_decade"] == pytest.approx(-20, abs=0.5)
+                node = e.lab.loadframe(f["loadframe"]).ports[0]
+                o = next(o for o in e.lab.orifices if o.ports[1] == node)
+                c = sum(a.capacitance(net.ctx) for a in e.lab.accumulators if a.ports[0] == node)
+                fc = 1 / (2 * math.pi * o.resistance(net.ctx) * c)
+                assert f["cutoff_3db_hz"] == pytest.approx(fc, rel=1e-6)
+                assert f["rolloff_db_per_decade"] == pytest.approx(-20, abs=0.5)
     front = result.pareto_front()
     for a in front:
         for b in result.confirmed:
