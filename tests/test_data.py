@@ -1,0 +1,56 @@
+"""Measured data in: units converted, every kind of bad data named by column and row."""
+
+import numpy as np
+import pytest
+from scipy.io import savemat
+
+from linhydro.errors import LabError
+from linhydro.lab import load_lab
+from nonlinear.data import read_measurements
+
+PSI = 6894.757293168361
+LAB = load_lab("seed_baseline")
+
+
+def _csv(tmp_path, text):
+    p = tmp_path / "d.csv"
+    p.write_text(text)
+    return p
+
+
+def _rows(n=30, f=lambda t: 3000.0):
+    return "".join(f"{k * 0.01:.2f},{f(k * 0.01)},{k * 0.1}\n" for k in range(n))
+
+
+def test_csv_in_us_units_becomes_si(tmp_path):
+    m = read_measurements(_csv(tmp_path, "# a comment\ntime [s],hpu.pressure [psi],lf2.position [mm]\n" + _rows()), LAB)
+    assert m.signals["hpu.pressure"][0] == pytest.approx(3000 * PSI)
+    assert m.signals["lf2.position"][10] == pytest.approx(1e-3)
+    assert m.sample_rate == pytest.approx(100.0)
+
+
+def test_mat_and_dataframe(tmp_path):
+    t = np.arange(30) * 0.01
+    savemat(tmp_path / "d.mat", {"time": t, "lf1__flow__gpm": np.full(30, 8.0)})
+    m = read_measurements(tmp_path / "d.mat", LAB)
+    assert m.signals["lf1.flow"][0] == pytest.approx(8 * 3.785411784e-3 / 60)
+    import pandas as pd
+    df = pd.DataFrame({"time [s]": t, "lf2.pressure [bar]": np.full(30, 200.0)})
+    assert read_measurements(df, LAB).signals["lf2.pressure"][0] == pytest.approx(2e7)
+
+
+@pytest.mark.parametrize("header, rows, words", [
+    ("time [s],hpu.pressure [gpm],lf2.position [mm]\n", _rows(), "dimension"),
+    ("time [s],lf9.pressure [psi],lf2.position [mm]\n", _rows(), "no point 'lf9'"),
+    ("time [s],hpu.speed [psi],lf2.position [mm]\n", _rows(), "no known quantity"),
+    ("time [s],hpu.position [mm],lf2.position [mm]\n", _rows(), "only a loadframe"),
+    ("time [s],hpu.pressure,lf2.position [mm]\n", _rows(), "needs a unit"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows(3), "at least 20"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("3000.0,1.0", "nan,1.0"), "data row 11"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("0.10,", "0.05,", 1), "must increase"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("0.10,3000.0,1.0\n", ""), "gap"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("3000.0,1.0", "abc,1.0"), "not a number"),
+])
+def test_bad_data_is_named(tmp_path, header, rows, words):
+    with pytest.raises(LabError, match=words):
+        read_measurements(_csv(tmp_path, header + rows), LAB)
