@@ -1,0 +1,147 @@
+"""Fit a lab's parameters to measured data with the nonlinear checker (issue 5, step 1-2).
+
+Bounded least squares (``scipy.optimize.least_squares``, trust-region reflective) over the named
+parameters, each fitted as log10 of its SI value (positive physical parameters, scale-free),
+simulating the lab with :func:`nonlinear.model.simulate` for every evaluation.  The residual
+vector stacks every measured, non-command signal, each scaled by its own spread so that psi and
+mm weigh alike.  95 % confidence intervals come from the Jacobian at the optimum
+(cov = s^2 (J^T J)^-1); a parameter whose interval spans more than a factor 10, or a
+near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from nonlinear.data import Measurements
+from nonlinear.model import simulate
+from nonlinear.params import get_param, param_decl, with_params
+from nonlinear.residuals import residual_report
+
+__all__ = ["FitResult", "simulate_like", "fit", "parse_fit_spec"]
+
+
+@dataclass
+class FitResult:
+    """Fitted values with intervals, the fitted lab, and the residual reports before and after."""
+
+    params: dict[str, dict[str, Any]]
+    lab: Lab
+    before: dict[str, dict[str, Any]]
+    after: dict[str, dict[str, Any]]
+    evaluations: int
+    warnings: list[str] = field(default_factory=list)
+
+
+def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
+    """The lab's model outputs at the measurement times, for the measured signals."""
+    sim = simulate(lab, float(meas.t[-1]), sample_rate=min(meas.sample_rate, 4000.0))
+    out = {}
+    for name in meas.signals:
+        if name not in sim.signals:
+            raise LabError("--data", f"the model has no output {name!r} to compare with the data.")
+        out[name] = np.interp(meas.t, sim.t, sim.signals[name])
+    return out
+
+
+def parse_fit_spec(spec: str, lab: Lab) -> tuple[str, float, float]:
+    """``path`` or ``path=lo..hi`` (SI numbers or quantities) -> (path, lower, upper) in SI."""
+    from linhydro.units import to_si
+
+    path, _, rng = spec.partition("=")
+    path = path.strip()
+    decl = param_decl(path)
+    x0 = get_param(lab, path)
+    if rng:
+        lo_s, _, hi_s = rng.partition("..")
+        def conv(text: str) -> float:
+            text = text.strip()
+            try:
+                return float(text)          # a bare number is taken in the declared SI unit
+            except ValueError:
+                return to_si(text, decl.unit, f"--fit {path}")
+
+        try:
+            lo, hi = conv(lo_s), conv(hi_s)
+        except ValueError:
+            raise LabError("--fit", f"{spec!r}: write the range as lo..hi, e.g. {path}=1e-13..1e-10") from None
+    else:
+        if x0 <= 0:
+            raise LabError("--fit", f"{path} is {x0:g} in the lab file; give a range, e.g. {path}=lo..hi.")
+        lo, hi = x0 / 30.0, x0 * 30.0
+    if not (0 < lo < hi):
+        raise LabError("--fit", f"{spec!r}: the range must be 0 < lo < hi (the fit works in log space).")
+    return path, lo, hi
+
+
+def _scales(meas: Measurements) -> dict[str, float]:
+    return {n: float(np.std(v)) or 1.0 for n, v in meas.signals.items()}
+
+
+def _fitted_signals(meas: Measurements) -> list[str]:
+    return [n for n in meas.signals if not n.endswith(".command")]
+
+
+def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40) -> FitResult:
+    """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``."""
+    names = _fitted_signals(meas)
+    if not names:
+        raise LabError("--data", "the data hold only commands; nothing to fit to.")
+    scale = _scales(meas)
+    paths = [p for p, _, _ in specs]
+    lo = np.log10([max(lo, 1e-300) for _, lo, _ in specs])
+    hi = np.log10([hi for _, _, hi in specs])
+    x0 = np.clip(np.log10([max(get_param(lab, p), 1e-300) for p in paths]), lo + 1e-9, hi - 1e-9)
+    count = [0]
+    failures: list[str] = []
+
+    def resid(x: np.ndarray) -> np.ndarray:
+        count[0] += 1
+        try:
+            model = simulate_like(with_params(lab, dict(zip(paths, 10.0**x, strict=True))), meas)
+        except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
+            failures.append(str(exc))
+            return np.full(sum(meas.signals[n].size for n in names), 1e3)
+        return np.concatenate([(model[n] - meas.signals[n]) / scale[n] for n in names]) / math.sqrt(meas.t.size)
+
+    base_model = simulate_like(lab, meas)
+    inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
+    before = {n: residual_report(meas.t, meas.signals[n], base_model[n], inputs) for n in names}
+    sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf")
+    best = with_params(lab, dict(zip(paths, 10.0**sol.x, strict=True)))
+    model = simulate_like(best, meas)
+    after = {n: residual_report(meas.t, meas.signals[n], model[n], inputs) for n in names}
+    J = sol.jac
+    m, k = J.shape
+    s2 = 2 * sol.cost / max(m - k, 1)
+    jtj = J.T @ J
+    warnings = []
+    cond = float(np.linalg.cond(jtj)) if k else 0.0
+    try:
+        cov = np.linalg.inv(jtj) * s2
+    except np.linalg.LinAlgError:
+        cov = np.full((k, k), np.inf)
+    params = {}
+    for i, p in enumerate(paths):
+        sd = math.sqrt(cov[i, i]) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf
+        lo95, hi95 = 10 ** (sol.x[i] - 1.96 * sd), 10 ** (sol.x[i] + 1.96 * sd)
+        params[p] = {"value": float(10 ** sol.x[i]), "ci95": [float(lo95), float(hi95)],
+                     "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
+                     "at_bound": bool(abs(sol.x[i] - lo[i]) < 1e-6 or abs(sol.x[i] - hi[i]) < 1e-6)}
+        if not math.isfinite(sd) or hi95 / lo95 > 10:
+            warnings.append(f"{p} is not identifiable from these data (95 % interval "
+                            f"{lo95:.3g} .. {hi95:.3g} {param_decl(p).unit}).")
+        if params[p]["at_bound"]:
+            warnings.append(f"{p} ended at the edge of its range; widen it.")
+    if failures:
+        warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
+    if cond > 1e10:
+        warnings.append(f"the parameters are nearly interchangeable in these data (condition number {cond:.2g}).")
+    return FitResult(params, best, before, after, count[0], warnings)

@@ -1,0 +1,89 @@
+"""Naming and setting a lab's parameters by path: ``loadframe.lf2.viscous_friction``.
+
+Paths are ``<section>.<name>.<param>`` for components in ``[[line]] [[orifice]] [[accumulator]]
+[[loadframe]]`` and ``<section>.<param>`` for ``[hpu]`` and ``[fluid]``.  Values are written back
+into the lab-file data with the declared SI unit and the lab is re-read, so every bound the
+declaration sets is checked again (one path for user files, fits and hidden effects).
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump
+from linhydro.errors import LabError
+from linhydro.fluid import Fluid
+from linhydro.lab import Lab, lab_from_dict
+from linhydro.params import Param
+
+__all__ = ["param_decl", "get_param", "with_params"]
+
+_TABLES = {"line": Line, "orifice": Orifice, "accumulator": Accumulator, "loadframe": Loadframe}
+_SINGLE = {"hpu": Pump, "fluid": Fluid}
+
+
+def _decls(cls: Any) -> dict[str, Param]:
+    out = {p.name: p for p in cls.PARAMS}
+    for extra in ("OPTIONAL", "WALL", "OPV"):
+        v = getattr(cls, extra, None)
+        for p in (v if isinstance(v, tuple) else (v,) if v is not None else ()):
+            out[p.name] = p
+    return out
+
+
+def _split(path: str) -> tuple[str, str | None, str]:
+    parts = path.split(".")
+    if len(parts) == 2 and parts[0] in _SINGLE:
+        return parts[0], None, parts[1]
+    if len(parts) == 3 and parts[0] in _TABLES:
+        return parts[0], parts[1], parts[2]
+    raise LabError("--fit", f"{path!r} is not a parameter path; write <section>.<name>.<param> "
+                   "(e.g. loadframe.lf2.viscous_friction) or hpu.<param> / fluid.<param>.")
+
+
+def param_decl(path: str) -> Param:
+    """The declaration (unit, meaning, bounds) of the parameter at ``path``."""
+    section, _, name = _split(path)
+    decls = _decls(_TABLES.get(section) or _SINGLE[section])
+    if name not in decls:
+        raise LabError("--fit", f"{path!r}: a {section} has no parameter {name!r}; it has {', '.join(sorted(decls))}.")
+    return decls[name]
+
+
+def _obj(lab: Lab, section: str, comp: str | None) -> Any:
+    if section == "hpu":
+        return lab.pump
+    if section == "fluid":
+        return lab.fluid
+    group = {"line": lab.lines, "orifice": lab.orifices, "accumulator": lab.accumulators,
+             "loadframe": lab.loadframes}[section]
+    for c in group:
+        if c.name == comp:
+            return c
+    raise LabError("--fit", f"the lab has no {section} called {comp!r}.")
+
+
+def get_param(lab: Lab, path: str) -> float:
+    """The SI value of the parameter at ``path``."""
+    section, comp, name = _split(path)
+    param_decl(path)
+    return float(getattr(_obj(lab, section, comp), name))
+
+
+def with_params(lab: Lab, values: dict[str, float]) -> Lab:
+    """A copy of ``lab`` with parameters set (SI values), re-read and re-checked."""
+    doc = copy.deepcopy(dict(lab.raw))
+    for path, v in values.items():
+        section, comp, name = _split(path)
+        decl = param_decl(path)
+        text = f"{float(v)!r} {decl.unit}".strip() if decl.unit else float(v)
+        if comp is None:
+            doc[section][name] = text
+        else:
+            rows = doc.get(section, [])
+            row = next((r for r in rows if r.get("name") == comp), None)
+            if row is None:
+                raise LabError("--fit", f"the lab has no {section} called {comp!r}.")
+            row[name] = text
+    return lab_from_dict(doc, source=lab.source)

@@ -1,0 +1,84 @@
+"""How wrong a model is, and how: fit metrics and the residual's signature.
+
+For each measured signal y and model output yhat (e = y - yhat, N samples):
+
+* NRMSE = rms(e) / (max(y) - min(y)); fit % = 100 (1 - ||e|| / ||y - mean(y)||) (the System
+  Identification Toolbox's definition); maximum |e|;
+* whiteness: the share of autocorrelation lags 1..h outside the 99 % band +-2.58/sqrt(N), and the
+  Ljung-Box statistic Q = N (N + 2) sum_k r_k^2 / (N - k) with its chi-square p-value (h lags);
+* cross-correlation with each input (command) at its largest lag;
+* the residual spectrum's significant peaks (amplitude above 5x the median of the spectrum);
+* where in time its energy sits (share in each tenth of the record).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.stats import chi2
+
+__all__ = ["fit_metrics", "whiteness", "spectrum_peaks", "residual_report"]
+
+
+def fit_metrics(y: np.ndarray, yhat: np.ndarray) -> dict[str, float]:
+    """NRMSE, fit %, max |error| (module docstring)."""
+    e = y - yhat
+    span = float(np.ptp(y)) or 1.0
+    den = float(np.linalg.norm(y - y.mean())) or 1.0
+    return {"nrmse": float(np.sqrt(np.mean(e**2)) / span), "fit_percent": 100.0 * (1 - float(np.linalg.norm(e)) / den),
+            "max_error": float(np.abs(e).max())}
+
+
+def _acf(e: np.ndarray, h: int) -> np.ndarray:
+    e = e - e.mean()
+    n = e.size
+    f = np.fft.rfft(e, 2 * n)
+    ac = np.fft.irfft(f * np.conj(f))[: h + 1]
+    return ac / ac[0] if ac[0] > 0 else np.zeros(h + 1)
+
+
+def whiteness(e: np.ndarray, lags: int | None = None) -> dict[str, float | bool]:
+    """Autocorrelation band test and Ljung-Box test of a residual."""
+    n = e.size
+    h = lags or min(40, n // 5)
+    r = _acf(e, h)[1:]
+    band = 2.58 / math.sqrt(n)
+    q = n * (n + 2) * float(np.sum(r**2 / (n - np.arange(1, h + 1))))
+    p = float(chi2.sf(q, h))
+    outside = float(np.mean(np.abs(r) > band))
+    return {"lags": h, "band": band, "fraction_outside_band": outside, "ljung_box_q": q, "ljung_box_p": p,
+            "white": bool(p > 0.01 and outside <= 0.05)}
+
+
+def spectrum_peaks(e: np.ndarray, rate: float, count: int = 3) -> list[dict[str, float]]:
+    """Frequencies where the residual's amplitude spectrum stands above 5x its median."""
+    spec = np.abs(np.fft.rfft((e - e.mean()) * np.hanning(e.size))) * 2 / e.size * 2
+    f = np.fft.rfftfreq(e.size, 1.0 / rate)
+    med = float(np.median(spec[1:])) or 1e-300
+    idx = [i for i in range(1, spec.size - 1) if spec[i] >= spec[i - 1] and spec[i] >= spec[i + 1]
+           and spec[i] > 5 * med]
+    idx = sorted(idx, key=lambda i: -spec[i])[:count]
+    return [{"frequency_hz": float(f[i]), "amplitude": float(spec[i]), "over_median": float(spec[i] / med)}
+            for i in idx]
+
+
+def residual_report(t: np.ndarray, y: np.ndarray, yhat: np.ndarray,
+                    inputs: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    """Everything above for one signal."""
+    e = y - yhat
+    rate = 1.0 / float(np.median(np.diff(t)))
+    blocks = np.array_split(e**2, 10)
+    total = float(np.sum(e**2)) or 1.0
+    out: dict[str, Any] = {**fit_metrics(y, yhat), "whiteness": whiteness(e), "peaks": spectrum_peaks(e, rate),
+                           "energy_by_tenth": [float(b.sum() / total) for b in blocks]}
+    xc = {}
+    for name, u in (inputs or {}).items():
+        a, b = e - e.mean(), u - u.mean()
+        if np.std(a) > 0 and np.std(b) > 0:
+            c = np.correlate(a, b, "full") / (np.linalg.norm(a) * np.linalg.norm(b))
+            k = int(np.argmax(np.abs(c)))
+            xc[name] = {"max_abs_correlation": float(abs(c[k])), "lag_s": float((k - (e.size - 1)) / rate)}
+    out["cross_correlation"] = xc
+    return out

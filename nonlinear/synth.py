@@ -1,0 +1,73 @@
+"""Synthetic "measured" data: the nonlinear model with hidden changes, seen through real sensors.
+
+``synthesize`` runs the lab with parameters the lab file does not declare (the hidden effect),
+then samples chosen signals like a data-acquisition system would: a sample rate, Gaussian noise,
+an ADC's quantisation and a small offset.  ``linhydro synth`` writes the result as a CSV in the
+form :func:`nonlinear.data.read_measurements` reads.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from linhydro.errors import LabError
+from linhydro.lab import Lab
+from nonlinear.data import QUANTITY_UNITS, Measurements
+from nonlinear.model import simulate
+from nonlinear.params import with_params
+
+__all__ = ["Sensor", "DEFAULT_SENSORS", "synthesize", "write_csv"]
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A transducer: noise (1 sigma), quantisation step and offset, in SI."""
+
+    noise: float
+    step: float
+    offset: float
+
+
+#: Typical lab transducers: a 5000 psi pressure sensor (0.05 % noise, 16-bit), an LVDT, a flowmeter.
+DEFAULT_SENSORS = {
+    "pressure": Sensor(noise=17e3, step=34.5e6 / 65536, offset=10e3),
+    "position": Sensor(noise=2e-6, step=0.2 / 65536, offset=5e-6),
+    "command": Sensor(noise=0.0, step=0.0, offset=0.0),
+    "flow": Sensor(noise=2e-6, step=2e-3 / 4096, offset=0.0),
+}
+
+
+def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: float, rate: float = 500.0,
+               sensors: dict[str, Sensor] | None = None, seed: int = 0) -> Measurements:
+    """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured."""
+    truth = with_params(lab, hidden) if hidden else lab
+    sim = simulate(truth, t_end, sample_rate=rate)
+    rng = np.random.default_rng(seed)
+    sensors = {**DEFAULT_SENSORS, **(sensors or {})}
+    out = {}
+    for name in signals:
+        if name not in sim.signals:
+            raise LabError("--signals", f"the model has no signal {name!r}; it has {', '.join(sorted(sim.signals))}.")
+        qty = name.rpartition(".")[2]
+        s = sensors.get(qty, Sensor(0.0, 0.0, 0.0))
+        y = sim.signals[name] + s.offset + s.noise * rng.standard_normal(sim.t.size)
+        if s.step > 0:
+            y = np.round(y / s.step) * s.step
+        out[name] = y
+    return Measurements(sim.t.copy(), out, f"synthetic: {lab.name} with {hidden}")
+
+
+def write_csv(m: Measurements, path: Path, overwrite: bool = False) -> None:
+    """Write measurements as CSV in SI with units in the header."""
+    if path.exists() and not overwrite:
+        raise LabError("--output", f"{str(path)!r} exists; pass --overwrite to replace it.")
+    names = list(m.signals)
+    with path.open("w", newline="") as fh:
+        fh.write(f"# {m.source}\n")
+        w = csv.writer(fh)
+        w.writerow(["time [s]"] + [f"{n} [{QUANTITY_UNITS[n.rpartition('.')[2]]}]" for n in names])
+        w.writerows(np.column_stack([m.t] + [m.signals[n] for n in names]).tolist())
