@@ -229,6 +229,101 @@ def wizard() -> None:
     run_wizard()
 
 
+@cli.command()
+@click.argument("lab")
+@click.option("--hidden", multiple=True,
+              help='A parameter the data differ in, e.g. "loadframe.lf2.viscous_friction=6000" '
+                   "(SI number or a quantity with unit); repeat for more.")
+@click.option("--signals", default="hpu.pressure,lf2.pressure,lf2.position,lf2.command", show_default=True,
+              help="Comma-separated signals to record.")
+@click.option("--t-end", type=float, default=2.0, show_default=True, help="Recorded time [s].")
+@click.option("--rate", type=float, default=500.0, show_default=True, help="Sample rate [Hz].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file to write.")
+@click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
+def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: float, seed: int, out: str,
+          overwrite: bool) -> None:
+    """Write synthetic "measured" data: the model with hidden changes, seen through real sensors."""
+    from nonlinear.params import param_decl
+    from nonlinear.synth import synthesize, write_csv
+
+    if Path(out).exists() and not overwrite:
+        _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
+    the_lab = _lab(lab)
+    values = {}
+    for h in hidden:
+        path, _, val = h.partition("=")
+        if not val:
+            _fail(f"--hidden {h!r}: write path=value, e.g. loadframe.lf2.viscous_friction=6000.")
+        decl = param_decl(path.strip())
+        from linhydro.units import to_si
+
+        try:
+            values[path.strip()] = float(val)
+        except ValueError:
+            values[path.strip()] = to_si(val.strip(), decl.unit, f"--hidden {path}")
+    m = synthesize(the_lab, values, [x.strip() for x in signals.split(",") if x.strip()], t_end, rate, seed=seed)
+    write_csv(m, Path(out), overwrite=True)
+    click.echo(f"wrote {out}: {m.t.size} samples of {', '.join(m.signals)}")
+
+
+@cli.command()
+@click.option("--lab", "lab", required=True, help="Lab file or built-in example.")
+@click.option("--data", "data", required=True, type=click.Path(dir_okay=False), help="Measured data (CSV or .mat).")
+@click.option("--fit", "fits", multiple=True, required=True,
+              help='A parameter to fit: path or path=lo..hi, e.g. "loadframe.lf2.viscous_friction"; repeat.')
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
+              help="Folder for the fitted lab file and the report JSON.")
+@click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
+def calibrate(lab: str, data: str, fits: tuple[str, ...], as_json: bool, out_dir: str | None, overwrite: bool) -> None:
+    """Fit the lab to measured data; report the error before and after and the residual's signature."""
+    from nonlinear.calibrate import fit, parse_fit_spec
+    from nonlinear.data import read_measurements
+
+    the_lab = _lab(lab)
+    meas = read_measurements(data, the_lab)
+    specs = [parse_fit_spec(f, the_lab) for f in fits]
+    if out_dir:
+        d = Path(out_dir)
+        for name in ("fitted_lab.toml", "calibration.json"):
+            if (d / name).exists() and not overwrite:
+                _fail(f"{d / name} exists; pass --overwrite to replace it.")
+    res = fit(the_lab, meas, specs)
+    rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
+           "warnings": res.warnings,
+           "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
+    if out_dir:
+        import tomli_w
+
+        d.mkdir(parents=True, exist_ok=True)
+        doc = dict(res.lab.raw)
+        doc.setdefault("choice", [])
+        for p, v in res.params.items():
+            doc["choice"].append({"parameter": f"{p} (fitted)", "seed": f"{v['initial']:g} {v['unit']}",
+                                  "chosen": f"{v['value']:.6g} {v['unit']}",
+                                  "reason": f"fitted to {data}; 95 % interval "
+                                            f"{v['ci95'][0]:.4g} .. {v['ci95'][1]:.4g}"})
+        (d / "fitted_lab.toml").write_text("# Written by `linhydro calibrate`.\n" + tomli_w.dumps(doc))
+        (d / "calibration.json").write_text(json.dumps(rep, indent=2))
+    if as_json:
+        click.echo(json.dumps(rep, indent=2))
+    else:
+        click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({res.evaluations} simulations)")
+        for w in res.warnings:
+            click.echo(f"  ! {w}")
+        for p, v in res.params.items():
+            click.echo(f"  {p}: {v['initial']:.4g} -> {v['value']:.4g} {v['unit']} "
+                       f"(95 % {v['ci95'][0]:.3g} .. {v['ci95'][1]:.3g})")
+        for n, r in rep["signals"].items():
+            b, a = r["before"], r["after"]
+            white = "white" if a["whiteness"]["white"] else "NOT white"
+            click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % -> {a['fit_percent']:6.2f} %, NRMSE "
+                       f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
+        if out_dir:
+            click.echo(f"wrote {Path(out_dir) / 'fitted_lab.toml'} and {Path(out_dir) / 'calibration.json'}")
+
+
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
     try:

@@ -99,3 +99,18 @@ def test_check_refuses_a_lab_without_the_baseline_roles(tmp_path):
     p.write_text(text.replace(', amplitude = "76.2 mm", time = "5 s"', ""))
     r = run("check", str(p))
     assert r.returncode == 2 and "step command" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_synth_then_calibrate(tmp_path):
+    data = tmp_path / "m.csv"
+    r = run("synth", "seed_baseline", "--hidden", "loadframe.lf2.viscous_friction=6000 N*s/m", "--t-end", "1.5",
+            "-o", str(data))
+    assert r.returncode == 0, r.stderr
+    r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "loadframe.lf2.viscous_friction",
+            "--json", "-o", str(tmp_path / "cal"))
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["params"]["loadframe.lf2.viscous_friction"]["value"] == pytest.approx(6000, rel=0.1)
+    assert (tmp_path / "cal" / "fitted_lab.toml").is_file()
+    r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "loadframe.lf2.nothing")
+    assert r.returncode == 2 and "no parameter" in r.stderr and "Traceback" not in r.stderr
