@@ -38,25 +38,36 @@ def test_residual_statistics_on_known_signals():
     assert fit_metrics(y, np.full(n, y.mean()))["fit_percent"] == pytest.approx(0.0, abs=1e-9)
 
 
-def test_planted_friction_is_recovered():
-    # LF2's viscous friction is 6000 N s/m in the "measured" data, 2000 in the lab file.  The
-    # sine's velocity amplitude and the actuator's pressure difference carry it: recovered within
-    # 5 %, the true value inside the 95 % interval, and the fitted model as close to the data as
-    # the true model is (the sensors' noise, quantisation and offset are all that remain).
-    lab = load_lab("seed_baseline")
-    meas = synthesize(lab, {"loadframe.lf2.viscous_friction": 6000.0}, SIGNALS, 2.0)
-    res = fit(lab, meas, [parse_fit_spec("loadframe.lf2.viscous_friction", lab)])
-    p = res.params["loadframe.lf2.viscous_friction"]
-    assert p["value"] == pytest.approx(6000.0, rel=0.05)
-    assert p["ci95"][0] < 6000.0 < p["ci95"][1]
+def test_planted_precharge_is_recovered():
+    # LF2's accumulator is precharged to 1400 psi in the "measured" data, 1000 psi in the lab file.
+    # The precharge sets the gas volume at 3000 psi and so the 20 Hz ripple at LF2: recovered
+    # within 1 % (the noise floor of a 0.05 %-noise pressure sensor over 1000 samples), the truth
+    # inside the 95 % interval, and the fitted model as close to the data as the true model is.
     from nonlinear.calibrate import simulate_like
-    from nonlinear.residuals import fit_metrics
 
-    truth = simulate_like(with_params(lab, {"loadframe.lf2.viscous_friction": 6000.0}), meas)
-    floor = fit_metrics(meas.signals["lf2.position"], truth["lf2.position"])["nrmse"]
-    before, after = res.before["lf2.position"], res.after["lf2.position"]
-    assert after["nrmse"] < before["nrmse"]
-    assert after["nrmse"] < 1.05 * floor
+    lab = load_lab("seed_baseline")
+    path, true = "accumulator.acc_lf2.precharge", 1400 * 6894.757
+    meas = synthesize(lab, {path: true}, SIGNALS, 2.0)
+    res = fit(lab, meas, [parse_fit_spec(path, lab)])
+    p = res.params[path]
+    assert p["value"] == pytest.approx(true, rel=0.01)
+    assert p["ci95"][0] < true < p["ci95"][1]
+    truth = simulate_like(with_params(lab, {path: true}), meas)
+    floor = fit_metrics(meas.signals["lf2.pressure"], truth["lf2.pressure"])["nrmse"]
+    before, after = res.before["lf2.pressure"], res.after["lf2.pressure"]
+    assert before["nrmse"] > 1.5 * after["nrmse"]
+    assert after["nrmse"] < 1.02 * floor
+
+
+def test_weakly_identifiable_friction_is_reported_as_such():
+    # Friction barely shows in pressures and position here: the fit's interval is wide, and it
+    # must still contain the truth (an honest interval, not a confident wrong answer).
+    lab = load_lab("seed_baseline")
+    path = "loadframe.lf2.viscous_friction"
+    meas = synthesize(lab, {path: 6000.0}, SIGNALS, 2.0)
+    p = fit(lab, meas, [parse_fit_spec(path, lab)]).params[path]
+    assert p["ci95"][0] < 6000.0 < p["ci95"][1]
+    assert p["ci95"][1] / p["ci95"][0] > 2
 
 
 def test_fit_specs():

@@ -103,14 +103,14 @@ def test_check_refuses_a_lab_without_the_baseline_roles(tmp_path):
 
 def test_synth_then_calibrate(tmp_path):
     data = tmp_path / "m.csv"
-    r = run("synth", "seed_baseline", "--hidden", "loadframe.lf2.viscous_friction=6000 N*s/m", "--t-end", "1.5",
+    r = run("synth", "seed_baseline", "--hidden", "accumulator.acc_lf2.precharge=1400 psi", "--t-end", "2",
             "-o", str(data))
     assert r.returncode == 0, r.stderr
-    r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "loadframe.lf2.viscous_friction",
+    r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "accumulator.acc_lf2.precharge",
             "--json", "-o", str(tmp_path / "cal"))
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
-    assert rep["params"]["loadframe.lf2.viscous_friction"]["value"] == pytest.approx(6000, rel=0.1)
+    assert rep["params"]["accumulator.acc_lf2.precharge"]["value"] == pytest.approx(1400 * 6894.757, rel=0.01)
     assert (tmp_path / "cal" / "fitted_lab.toml").is_file()
     r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "loadframe.lf2.nothing")
     assert r.returncode == 2 and "no parameter" in r.stderr and "Traceback" not in r.stderr
