@@ -324,6 +324,76 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], as_json: bool, out_dir
             click.echo(f"wrote {Path(out_dir) / 'fitted_lab.toml'} and {Path(out_dir) / 'calibration.json'}")
 
 
+@cli.command()
+@click.argument("lab")
+@click.option("--design", "designs", multiple=True, help="A design lab file (or example) to compare; repeat.")
+@click.option("--format", "formats", default="html,pdf", show_default=True, help="html, pdf or both.")
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Report folder.")
+@click.option("--overwrite", is_flag=True, help="Replace an existing report in the folder.")
+@click.option("--linear-only", is_flag=True, help="Skip the nonlinear runs (faster, no time traces).")
+def report(lab: str, designs: tuple[str, ...], formats: str, out_dir: str, overwrite: bool, linear_only: bool) -> None:
+    """A report for a lab manager: parameters, Bode plots, time traces, seed tables, costs, audit."""
+    from reports import build_report
+
+    fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
+    files = build_report(_lab(lab), [_lab(d) for d in designs], Path(out_dir), formats=fmts, overwrite=overwrite,
+                         run_nonlinear=not linear_only)
+    for p in files.values():
+        click.echo(f"wrote {p}")
+
+
+def _fresh_dir(base: Path) -> Path:
+    """``base``, or ``base-2``, ``base-3`` ... the first that does not exist yet (nothing is overwritten)."""
+    if not base.exists():
+        return base
+    k = 2
+    while Path(f"{base}-{k}").exists():
+        k += 1
+    return Path(f"{base}-{k}")
+
+
+@cli.command()
+@click.option("-o", "--output", "out_dir", default="linhydro-demo", show_default=True,
+              type=click.Path(file_okay=False), help="Folder for the demo's files (a new one if it exists).")
+def demo(out_dir: str) -> None:
+    """The whole chain on the seed's lab: analysis, design, nonlinear confirmation, report."""
+    from designer.catalogue import load_catalogue
+    from designer.report import result_text, write_design
+    from designer.search import search
+    from designer.targets import parse_target
+    from linhydro.analysis import analyze as run_analysis
+    from linhydro.lab import load_lab
+
+    d = _fresh_dir(Path(out_dir))
+    if str(d) != out_dir:
+        click.echo(f"{out_dir} exists; writing to {d} instead (nothing is overwritten).")
+    d.mkdir(parents=True)
+    lab = load_lab("seed_baseline")
+    click.echo("1/4 linear analysis of the seed's baseline lab (linhydro analyze seed_baseline)")
+    res = run_analysis(lab)
+    for w in res["warnings"]:
+        click.echo(f"    ! {w}")
+    ct = res["crosstalk"]
+    for r in ct["ripple"][:1]:
+        click.echo(f"    LF2's {r['frequency_hz']:g} Hz ripple at LF2, predicted: "
+                   f"{r['pressure_amplitude'][lab.loadframe('lf2').ports[0]] / 6894.757:.0f} psi")
+    click.echo("2/4 filter design: target 'lf2 error < 1 %' (linhydro design ... --methods close-coupled,rc)")
+    result = search(lab, parse_target("lf2 error < 1 %", lab), load_catalogue(), ("close-coupled", "rc"),
+                    max_confirm=4, progress=sys.stderr.isatty())
+    click.echo(result_text(result), nl=False)
+    if result.best is None:
+        _fail("no design met the target.")
+    design_file = write_design(lab, result, d / "design.toml")
+    click.echo(f"3/4 the chosen design, confirmed by the nonlinear checker, is {design_file}")
+    click.echo("4/4 report (linhydro report seed_baseline --design design.toml --design seed_rc_filter)")
+    from reports import build_report
+
+    files = build_report(lab, [load_lab(design_file), load_lab("seed_rc_filter")], d)
+    for p in files.values():
+        click.echo(f"    wrote {p}")
+    click.echo(f"Done. Open {files.get('html', next(iter(files.values())))} in a browser.")
+
+
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
     try:
