@@ -270,19 +270,30 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
 @cli.command()
 @click.option("--lab", "lab", required=True, help="Lab file or built-in example.")
 @click.option("--data", "data", required=True, type=click.Path(dir_okay=False), help="Measured data (CSV or .mat).")
-@click.option("--fit", "fits", multiple=True, required=True,
-              help='A parameter to fit: path or path=lo..hi, e.g. "loadframe.lf2.viscous_friction"; repeat.')
+@click.option("--fit", "fits", multiple=True,
+              help='A parameter to fit: path or path=lo..hi, e.g. "loadframe.lf2.viscous_friction"; repeat '
+                   "(default: the lab file's [[uncertain]] entries).")
+@click.option("--trace/--no-trace", "do_trace", default=True, show_default=True,
+              help="After the fit, search the effect library for what the residual still carries.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
               help="Folder for the fitted lab file and the report JSON.")
 @click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
-def calibrate(lab: str, data: str, fits: tuple[str, ...], as_json: bool, out_dir: str | None, overwrite: bool) -> None:
-    """Fit the lab to measured data; report the error before and after and the residual's signature."""
+def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_json: bool, out_dir: str | None,
+              overwrite: bool) -> None:
+    """Fit the lab to measured data, trace what the residual still carries to the effects the model
+    lacks, and report the error before and after."""
     from nonlinear.calibrate import fit, parse_fit_spec
     from nonlinear.data import read_measurements
 
     the_lab = _lab(lab)
     meas = read_measurements(data, the_lab)
+    if not fits:
+        unc = the_lab.raw.get("uncertain", [])
+        fits = tuple(f"{u['parameter']}={u['range']}" if "range" in u else u["parameter"] for u in unc
+                     if isinstance(u, dict) and "parameter" in u)
+    if not fits:
+        _fail("name the parameters to fit with --fit, or mark them [[uncertain]] in the lab file.")
     specs = [parse_fit_spec(f, the_lab) for f in fits]
     if out_dir:
         d = Path(out_dir)
@@ -293,12 +304,28 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], as_json: bool, out_dir
     rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
            "warnings": res.warnings,
            "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
+    if do_trace:
+        from nonlinear.calibrate import simulate_like
+        from nonlinear.effects import trace
+        from nonlinear.residuals import residual_report
+
+        tr = trace(res.lab, meas)
+        final = simulate_like(tr.lab, meas)
+        inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
+        rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
+        for n in rep["signals"]:
+            rep["signals"][n]["after_effects"] = residual_report(meas.t, meas.signals[n], final[n], inputs)
+        res.lab = tr.lab
     if out_dir:
         import tomli_w
 
         d.mkdir(parents=True, exist_ok=True)
         doc = dict(res.lab.raw)
         doc.setdefault("choice", [])
+        for a in (rep.get("effects") or {}).get("accepted", []):
+            doc["choice"].append({"parameter": f"{a['path']} (effect found: {a['effect']})", "seed": "not declared",
+                                  "chosen": f"{a['value']:.6g}", "reason": f"traced from the residual of {data} "
+                                  f"(BIC {a['bic']:.1f}); 95 % interval {a['ci95'][0]:.4g} .. {a['ci95'][1]:.4g}"})
         for p, v in res.params.items():
             doc["choice"].append({"parameter": f"{p} (fitted)", "seed": f"{v['initial']:g} {v['unit']}",
                                   "chosen": f"{v['value']:.6g} {v['unit']}",
@@ -320,6 +347,22 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], as_json: bool, out_dir
             white = "white" if a["whiteness"]["white"] else "NOT white"
             click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % -> {a['fit_percent']:6.2f} %, NRMSE "
                        f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
+        eff = rep.get("effects")
+        if eff is not None:
+            if eff["accepted"]:
+                for a in eff["accepted"]:
+                    click.echo(f"  effect found: {a['effect']} at {a['path']} = {a['value']:.4g} "
+                               f"(95 % {a['ci95'][0]:.3g} .. {a['ci95'][1]:.3g})")
+            else:
+                click.echo("  no effect from the library earns its place (BIC).")
+            for n, r in rep["signals"].items():
+                b, a = r["before"], r["after_effects"]
+                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % before, "
+                           f"{a['fit_percent']:6.2f} % with the effects")
+            for n, u in (eff["unexplained"] or {}).items():
+                pk = ", ".join(f"{p['frequency_hz']:.3g} Hz" for p in u["peaks"]) or "no spectral peak"
+                p_lb = u["whiteness"]["ljung_box_p"]
+                click.echo(f"  unexplained in {n}: residual not white (Ljung-Box p = {p_lb:.2g}); peaks: {pk}")
         if out_dir:
             click.echo(f"wrote {Path(out_dir) / 'fitted_lab.toml'} and {Path(out_dir) / 'calibration.json'}")
 

@@ -1,0 +1,196 @@
+"""A library of physical effects the base model may lack, and the loop that finds them.
+
+Each effect names itself, says where in a lab it can sit (every loadframe, every accumulator,
+the pump, the oil), and the parameter(s) it adds with their plausible range -- the PySINDy
+pattern: a new effect is one small class.  Its *residual signature* is the change it makes to the
+model's outputs: the sensitivity of the simulated signals to its parameter, computed by one extra
+simulation.  The loop (:func:`trace`):
+
+1. rank every placed candidate by how well its signature lines up with the current residual
+   (cosine of the angle between the scaled residual and the scaled sensitivity);
+2. fit the best few (:func:`nonlinear.calibrate.fit`);
+3. accept the one that lowers the Bayesian information criterion
+   ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``;
+4. add it to the lab and repeat, until the residuals are white or no candidate earns its place.
+
+Effects here are changes of declared component parameters the lab file left at their defaults
+(internal leakage, spool bandwidth, null opening, friction, gas precharge and polytropic
+exponent, entrained air through the bulk modulus, compensator gains).  Effects that need new
+equations (Coulomb/Stribeck friction, pump flow ripple, sensor lag) are not in this library yet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from linhydro.lab import Lab
+from nonlinear.calibrate import FitResult, fit, simulate_like
+from nonlinear.data import Measurements
+from nonlinear.params import get_param, with_params
+from nonlinear.residuals import whiteness
+
+__all__ = ["Effect", "Candidate", "LIBRARY", "candidates", "trace", "TraceResult", "bic"]
+
+BIC_MARGIN = 10.0
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One kind of physical effect: where it sits, the parameter it adds, its plausible range."""
+
+    name: str
+    description: str
+    section: str            # "loadframe", "accumulator", "hpu", "fluid"
+    param: str
+    lower: float
+    upper: float
+    perturb: float          # relative or absolute step for the signature
+
+    def places(self, lab: Lab) -> list[str]:
+        """Parameter paths where this effect can sit in ``lab``."""
+        if self.section == "loadframe":
+            return [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
+        if self.section == "accumulator":
+            return [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
+        return [f"{self.section}.{self.param}"]
+
+
+LIBRARY: tuple[Effect, ...] = (
+    Effect("internal leakage", "leakage across the piston seal", "loadframe", "leakage_coefficient",
+           1e-14, 1e-10, 3e-12),
+    Effect("spool dynamics", "first-order servovalve spool lag", "loadframe", "valve_bandwidth", 5.0, 1000.0, 60.0),
+    Effect("valve lap", "null opening of the lands (underlap / worn edges)", "loadframe", "valve_null_opening",
+           1e-4, 0.1, 0.02),
+    Effect("actuator friction", "viscous friction of the seals", "loadframe", "viscous_friction", 10.0, 1e5, 2.0),
+    Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
+           1e5, 3e7, 1.3),
+    Effect("gas thermal behaviour", "polytropic exponent of the accumulator gas", "accumulator",
+           "polytropic_exponent", 1.0, 1.7, 1.15),
+    Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
+    Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
+)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """An effect placed at one parameter path."""
+
+    effect: Effect
+    path: str
+
+    def bounds(self) -> tuple[float, float]:
+        """Fit range in SI."""
+        return self.effect.lower, self.effect.upper
+
+    def trial(self, lab: Lab) -> float:
+        """A perturbed value for the signature: x * perturb, or the absolute step from zero."""
+        x = get_param(lab, self.path)
+        if self.effect.param in ("leakage_coefficient", "valve_bandwidth", "valve_null_opening") and x == 0:
+            return self.effect.perturb
+        if self.effect.param == "valve_null_opening":
+            return max(x * 4, self.effect.perturb)
+        return x * self.effect.perturb
+
+
+def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY) -> list[Candidate]:
+    """Every effect at every place it can sit."""
+    return [Candidate(e, p) for e in library for p in e.places(lab)]
+
+
+def _stack(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> np.ndarray:
+    return np.concatenate([(meas.signals[n] - model[n]) / (np.std(meas.signals[n]) or 1.0) for n in names])
+
+
+def bic(rss: float, n: int, k: int) -> float:
+    """Bayesian information criterion of a Gaussian least-squares fit."""
+    return n * math.log(max(rss, 1e-300) / n) + k * math.log(n)
+
+
+@dataclass
+class TraceResult:
+    """What the loop found."""
+
+    accepted: list[dict[str, Any]] = field(default_factory=list)
+    rounds: list[dict[str, Any]] = field(default_factory=list)
+    lab: Lab | None = None
+    unexplained: dict[str, Any] | None = None
+
+
+def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
+          max_rounds: int = 3) -> TraceResult:
+    """Find, fit and accept the effects the data carry (module docstring)."""
+    names = [n for n in meas.signals if not n.endswith(".command")]
+    out = TraceResult(lab=lab)
+    current = lab
+    fitted: list[Candidate] = []
+    model = simulate_like(current, meas)
+    e = _stack(meas, model, names)
+    n = e.size
+    k_now = 0
+    bic_now = bic(float(e @ e), n, k_now)
+    for _ in range(max_rounds):
+        if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
+            break
+        scores = []
+        for c in candidates(current, library):
+            if c in fitted:
+                continue
+            try:
+                trial = simulate_like(with_params(current, {c.path: c.trial(current)}), meas)
+            except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
+                continue
+            s = _stack(meas, model, names) - _stack(meas, trial, names)   # change in the scaled outputs
+            den = float(np.linalg.norm(s) * np.linalg.norm(e))
+            scores.append((abs(float(s @ e)) / den if den > 0 else 0.0, c))
+        scores.sort(key=lambda x: -x[0])
+        tried = []
+        best: tuple[float, Candidate, FitResult] | None = None
+        for score, c in scores[:top]:
+            specs = [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())]
+            res = fit(lab, meas, specs)
+            m2 = simulate_like(res.lab, meas)
+            e2 = _stack(meas, m2, names)
+            b2 = bic(float(e2 @ e2), n, len(specs))
+            tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
+                          "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
+            if best is None or b2 < best[0]:
+                best = (b2, c, res)
+        out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
+        if best is None or best[0] > bic_now - BIC_MARGIN:
+            break
+        bic_now, c, res = best
+        fitted.append(c)
+        # backward step: an effect accepted earlier that the new one makes redundant is dropped
+        # (greedy forward choice can take a broad effect first that two narrow ones explain better)
+        while len(fitted) > 1:
+            drops = []
+            for old in fitted[:-1]:
+                keep = [p for p in fitted if p is not old]
+                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep])
+                e3 = _stack(meas, simulate_like(r2.lab, meas), names)
+                drops.append((bic(float(e3 @ e3), n, len(keep)), old, r2))
+            b3, old, r2 = min(drops, key=lambda x: x[0])
+            if b3 > bic_now:
+                break
+            fitted.remove(old)
+            bic_now, res = b3, r2
+            out.rounds[-1].setdefault("dropped", []).append(old.path)
+        current = res.lab
+        model = simulate_like(current, meas)
+        e = _stack(meas, model, names)
+        out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
+                         "value": res.params[p.path]["value"], "ci95": res.params[p.path]["ci95"],
+                         "bic": bic_now} for p in fitted]
+    out.lab = current
+    remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
+    if not all(w["white"] for w in remaining.values()):
+        from nonlinear.residuals import spectrum_peaks
+
+        out.unexplained = {s: {"whiteness": remaining[s], "peaks": spectrum_peaks(meas.signals[s] - model[s],
+                                                                                  meas.sample_rate)}
+                           for s in names if not remaining[s]["white"]}
+    return out

@@ -1,0 +1,63 @@
+"""The loop on data with effects nobody declared: it must name them, place them and size them,
+accept nothing when nothing is there, and say what it cannot explain."""
+
+import numpy as np
+import pytest
+
+from linhydro.lab import load_lab
+from nonlinear.data import Measurements
+from nonlinear.effects import LIBRARY, candidates, trace
+from nonlinear.synth import synthesize
+
+SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
+PSI = 6894.757
+
+
+@pytest.fixture(scope="module")
+def lab():
+    return load_lab("seed_baseline")
+
+
+def test_every_effect_has_places(lab):
+    names = {c.effect.name for c in candidates(lab)}
+    assert names == {e.name for e in LIBRARY}
+    assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
+
+
+@pytest.mark.parametrize("path, true, rel", [
+    ("accumulator.acc_lf2.precharge", 1400 * PSI, 0.01),     # a gas precharge below its label
+    ("loadframe.lf2.valve_bandwidth", 25.0, 0.05),           # a slow spool at LF2
+])
+def test_one_hidden_effect_is_named_placed_and_sized(lab, path, true, rel):
+    meas = synthesize(lab, {path: true}, SIGNALS, 2.0)
+    res = trace(lab, meas)
+    assert [a["path"] for a in res.accepted] == [path]
+    assert res.accepted[0]["value"] == pytest.approx(true, rel=rel)
+    assert res.accepted[0]["ci95"][0] < true < res.accepted[0]["ci95"][1]
+
+
+def test_no_hidden_effect_accepts_nothing(lab):
+    res = trace(lab, synthesize(lab, {}, SIGNALS, 2.0))
+    assert res.accepted == [] and res.unexplained is None
+
+
+def test_two_hidden_effects_are_both_found(lab):
+    hidden = {"accumulator.acc_lf2.precharge": 1400 * PSI, "loadframe.lf2.valve_bandwidth": 25.0}
+    res = trace(lab, synthesize(lab, hidden, SIGNALS, 2.0))
+    found = {a["path"]: a["value"] for a in res.accepted}
+    assert set(found) == set(hidden)
+    for p, v in hidden.items():
+        assert found[p] == pytest.approx(v, rel=0.02)
+
+
+def test_an_effect_outside_the_library_is_reported_unexplained(lab):
+    # a 57 Hz pump flow ripple (not in the library) added to the pressure records
+    m = synthesize(lab, {}, SIGNALS, 2.0)
+    sig = dict(m.signals)
+    for name, amp in (("hpu.pressure", 5e4), ("lf2.pressure", 4e4)):
+        sig[name] = sig[name] + amp * np.sin(2 * np.pi * 57.0 * m.t)
+    res = trace(lab, Measurements(m.t, sig, "with pump ripple"))
+    assert res.accepted == []
+    assert res.unexplained and "hpu.pressure" in res.unexplained
+    peak = res.unexplained["hpu.pressure"]["peaks"][0]
+    assert peak["frequency_hz"] == pytest.approx(57.0, abs=1.0)
