@@ -439,9 +439,15 @@ def demo(out_dir: str) -> None:
 
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
+    from threadpoolctl import threadpool_limits
+
     try:
-        cli.main(standalone_mode=False)
+        # small dense systems: one BLAS thread (several spin against each other on a busy machine)
+        with threadpool_limits(limits=1):
+            cli.main(standalone_mode=False)
     except LabError as exc:
+        _fail(str(exc))
+    except RuntimeError as exc:         # e.g. the PDF renderer's system library is missing
         _fail(str(exc))
     except click.exceptions.Abort:
         _fail("aborted.")

@@ -1,6 +1,7 @@
 """Shared fixtures: the built-in seed labs with a fixed, modest segment count (fast tests)."""
 
 import pytest
+from threadpoolctl import threadpool_limits
 
 from linhydro.lab import load_lab
 
@@ -15,3 +16,10 @@ def baseline():
 @pytest.fixture(scope="session")
 def rc_lab():
     return load_lab("seed_rc_filter")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _one_blas_thread():
+    """The networks are small dense systems; several BLAS threads only spin on a busy machine."""
+    with threadpool_limits(limits=1):
+        yield

@@ -250,7 +250,7 @@ def test_cost_and_filters(doc: _Doc) -> None:
     assert cost["rows"][0] == ["seed_rc_filter", "$2,400", "$2,400"]  # type: ignore[index]
     t33 = _table(doc, "Table 3.3", "case")
     rc = [r for r in t33["rows"] if r[0] == "seed_rc_filter"]  # type: ignore[union-attr]
-    assert len(rc) == 2 and rc[0][4] == "4" and rc[0][5] == "7.81e+09" and rc[0][9] == "13"
+    assert rc and rc[0][1].startswith("lf1") and rc[0][4] == "4" and rc[0][5] == "7.81e+09" and rc[0][9] == "13"
 
 
 # ---- the PDF ---------------------------------------------------------------------------------

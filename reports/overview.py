@@ -1,0 +1,136 @@
+"""The report's opening: the results at a glance, and what the lab and the designs are."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from reports.cases import Case
+from reports.costs import dollars
+from reports.document import Bullets, Paragraph, Section, Table
+from reports.formatting import DASH, PSI, si_and_us
+from reports.parameters import command_text
+from reports.seed_tables import our_measures
+
+__all__ = ["glance_section", "lab_section", "TARGET_PERCENT"]
+
+#: The tracking-error target of ``linhydro check`` (its ``--target`` default), in %.
+TARGET_PERCENT = 1.0
+
+
+def _worst_error(rep: dict[str, Any]) -> float:
+    m = rep["measures"]
+    return max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
+
+
+def _filter_at(case: Case, lf: str | None) -> str:
+    for flt in case.analysis["filters"]:
+        if flt["loadframe"] == lf:
+            return flt["kind"]
+    return "none"
+
+
+def _line_ripple_db(case: Case, lf: str | None) -> str:
+    for flt in case.analysis["filters"]:
+        if flt["loadframe"] == lf and flt.get("insertion_loss_tap_db") is not None:
+            return f"{flt['insertion_loss_tap_db']:.1f} dB"
+    return DASH
+
+
+def _sentence(base: Case, d: Case, cost: dict[str, Any]) -> str:
+    lf = base.roles.disturbed
+    a, b = our_measures(base.check), our_measures(d.check)  # type: ignore[arg-type]
+    r0, r1 = a["ripple_lf2"], b["ripple_lf2"]
+    e0, e1 = _worst_error(base.check), _worst_error(d.check)  # type: ignore[arg-type]
+    change = "cuts" if r1 < r0 else "raises"
+    db = f" ({20 * math.log10(r1 / r0):+.1f} dB)" if r0 and r1 else ""
+    price = f", for {dollars(cost['total'])} of parts" if "total" in cost else ""
+    return (f"{d.name} {change} the pressure ripple at {lf} from {r0 / PSI:.3g} psi to {r1 / PSI:.3g} psi{db} "
+            f"and the worst tracking error from {e0:.2f} % to {e1:.2f} %{price}; its pressure stays between "
+            f"{si_and_us(b['min_pressure'], 'pressure', 3)} and {si_and_us(b['peak_pressure'], 'pressure', 3)}.")
+
+
+def glance_section(cases: list[Case], costs: dict[str, dict[str, Any]]) -> Section:
+    """One row per lab: ripple, tracking error, pressure range, cost, and whether it meets the target.
+
+    Parameters
+    ----------
+    cases : list of Case
+        The base lab first, then the designs.
+    costs : dict
+        :func:`reports.costs.costs_of` of ``cases``.
+
+    Returns
+    -------
+    Section
+        The "At a glance" table, and one sentence per design against the base lab.
+    """
+    sec = Section("glance")
+    base = cases[0]
+    lf = base.roles.disturbed or base.lab.loadframes[-1].name
+    rows = []
+    for c in cases:
+        cost = DASH if c.is_base else dollars(costs.get(c.name, {}).get("total"))
+        if c.check is not None:
+            m = our_measures(c.check)
+            err = _worst_error(c.check)
+            p_range = f"{si_and_us(m['min_pressure'], 'pressure', 3)} to {si_and_us(m['peak_pressure'], 'pressure', 3)}"
+            rows.append((c.name, _filter_at(c, lf), si_and_us(m["ripple_lf2"], "pressure", 3), f"{err:.2f} %",
+                         p_range, _line_ripple_db(c, lf), cost, "yes" if err < TARGET_PERCENT else "no"))
+        else:
+            rows.append((c.name, _filter_at(c, lf), DASH, DASH, DASH, _line_ripple_db(c, lf), cost, DASH))
+    sec.blocks.append(Table(
+        "Results at a glance",
+        ("lab", f"filter at {lf}", f"pressure ripple at {lf}", f"worst tracking error of {lf}",
+         "pressure range after the step", f"filter's effect on {lf}'s ripple in the line", "cost",
+         f"error under {TARGET_PERCENT:g} %"),
+        tuple(rows),
+        note="Ripple, error and pressures from the time-domain run of the baseline scenario (section "
+             "'Results in the form of the seed's Tables 3.1-3.2' has every measure); the filter's effect from "
+             "the linear model at the ripple frequency; cost of the parts a design adds to the base lab."))
+    if base.check is not None:
+        lines = [_sentence(base, d, costs.get(d.name, {})) for d in cases[1:] if d.check is not None]
+        if lines:
+            sec.blocks.append(Bullets(tuple(lines)))
+    return sec
+
+
+def lab_section(cases: list[Case]) -> Section:
+    """The base lab's description and scenario, and the list of designs.
+
+    Parameters
+    ----------
+    cases : list of Case
+        The base lab first, then the designs.
+
+    Returns
+    -------
+    Section
+        The "The lab and the designs compared" section.
+    """
+    base = cases[0]
+    lab = base.lab
+    sec = Section("lab")
+    sec.blocks.append(Paragraph(lab.description or "The lab file gives no description."))
+    sec.blocks.append(Paragraph(
+        f"Lab file {base.name}: {len(lab.loadframes)} loadframe{'s' if len(lab.loadframes) != 1 else ''} "
+        "on one HPU set to "
+        f"{si_and_us(lab.pump.set_pressure, 'pressure')}, at most {si_and_us(lab.pump.max_flow, 'flow')}; "
+        f"{len(lab.lines)} line{'s' if len(lab.lines) != 1 else ''}, {len(lab.orifices)} orifice"
+        f"{'s' if len(lab.orifices) != 1 else ''}, {len(lab.accumulators)} accumulator"
+        f"{'s' if len(lab.accumulators) != 1 else ''}."))
+    sec.blocks.append(Bullets(tuple(f"{lf.name} on node {lf.ports[0]}: {command_text(lf.command)}"
+                                    for lf in lab.loadframes)))
+    r = base.roles
+    if r.disturber and r.disturbed:
+        how = ("the baseline scenario" if r.from_scenario
+               else "taken as the first two loadframes (the lab has no step-and-sine scenario)")
+        sec.blocks.append(Paragraph(f"Disturber {r.disturber}, disturbed {r.disturbed} ({how})."))
+    designs = cases[1:]
+    if designs:
+        sec.blocks.append(Paragraph("Designs compared against it:"))
+        sec.blocks.append(Bullets(tuple(f"{d.name}: {d.lab.name}. {d.lab.description}".strip()
+                                        for d in designs)))
+    else:
+        sec.blocks.append(Paragraph("No design is compared: the report describes the lab alone."))
+    return sec
