@@ -8,7 +8,7 @@ that ripple against the base lab, a crosstalk proxy -- the peak over 0.1-30 Hz o
 from the disturber's command to the disturbed loadframe's supply pressure -- and the steady drop
 across each new orifice at the loadframe's mean and peak flow.  Candidates on the (cost, proxy)
 Pareto front are then run through the nonlinear checker (:mod:`nonlinear.check`) in order of
-cost, on all local cores or a Dask cluster, until the cheapest passing design is confirmed.
+cost.  Both stages run on all local cores (a process pool) or on a Dask cluster's executor.
 """
 
 from __future__ import annotations
@@ -167,6 +167,27 @@ def filter_figures(ev: Evaluation) -> list[dict[str, Any]]:
     return out
 
 
+def _worker_init() -> None:
+    """One BLAS thread per worker process (small dense systems; spinning threads slow them)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
+    """Screen a chunk of designs (run in a worker); returns the evaluations and the infeasible count."""
+    base, designs, target, catalogue, segments, base_ripple = args
+    out, bad = [], 0
+    for d in designs:
+        lab = build(base, d)
+        seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
+        try:
+            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple))
+        except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
+            bad += 1
+    return out, bad
+
+
 def _confirm_job(args: tuple) -> Evaluation:
     ev, target, base_ripple = args
     ev = confirm(ev, target, base_ripple)
@@ -215,18 +236,21 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     designs = list(enumerate_designs(loadframes, methods, vols, dias))
     result = SearchResult(target, base_ev, [], [], None)
     infeasible = 0
+    own = executor is None
+    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
     try:
-        for d in tqdm(designs, desc="linear screening", disable=not progress, unit="design"):
-            lab = build(base, d)
-            seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
-            try:
-                ev = screen(lab, d, target, catalogue, base, seg, base_ripple)
-            except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
-                infeasible += 1
-                continue
-            if max_drop is not None and any(v["mean_drop"] > max_drop for v in ev.linear["orifice_drops"].values()):
-                continue
-            result.screened.append(ev)
+        chunk = max(1, min(50, len(designs) // (4 * (os.cpu_count() or 1)) or 1))
+        jobs = [designs[i:i + chunk] for i in range(0, len(designs), chunk)]
+        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple)) for job in jobs]
+        with tqdm(total=len(designs), desc="linear screening", disable=not progress, unit="design") as bar:
+            for f, job in zip(futs, jobs, strict=True):
+                evs, bad = f.result()
+                infeasible += bad
+                for ev in evs:
+                    if max_drop is None or all(v["mean_drop"] <= max_drop
+                                               for v in ev.linear["orifice_drops"].values()):
+                        result.screened.append(ev)
+                bar.update(len(job))
         front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
                                                    if target.kind == "error" else e.linear["ripple_amplitude"]))
         todo = front[:max_confirm]
@@ -236,18 +260,15 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         base_nl = confirm(Evaluation(None, base, 0.0, base_ev.linear), target)
         result.base = base_nl
         ref = base_nl.nonlinear["ripple_amplitude"]
-        own = executor is None
-        ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1)
-        try:
-            futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
-            for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
-                result.confirmed.append(f.result())
-        finally:
-            if own:
-                ex.shutdown(cancel_futures=True)
+        futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
+        for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
+            result.confirmed.append(f.result())
     except KeyboardInterrupt:
         result.interrupted = True
         result.notes.append("interrupted: the results so far are kept.")
+    finally:
+        if own:
+            ex.shutdown(cancel_futures=True)
     passing = [e for e in result.confirmed if e.meets]
     result.best = min(passing, key=lambda e: e.cost) if passing else None
     if result.best is None and not result.interrupted:
