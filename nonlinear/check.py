@@ -10,17 +10,15 @@ command amplitude (seed Fig. 2.28), peak flows and the steady drop across each o
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
 from linhydro.lab import Lab
+from nonlinear.data import write_signals_csv
 from nonlinear.measures import Traces, crosstalk_measures, excursion, rise_time, settling_time
 from nonlinear.model import SimResult, simulate
 
@@ -116,13 +114,4 @@ def run_step(lab: Lab, t_end: float | None = None, rtol: float = 1e-5) -> tuple[
 
 def write_traces(sim: SimResult, path: Path, overwrite: bool = False) -> None:
     """Save the time traces as CSV with units in the header (``time [s]``, ``hpu.pressure [Pa]`` ...)."""
-    if path.exists() and not overwrite:
-        raise LabError("--traces", f"{str(path)!r} exists; pass --overwrite to replace it.")
-    units = {"pressure": "Pa", "pressure_a": "Pa", "pressure_b": "Pa", "dp": "Pa", "flow": "m^3/s",
-             "position": "m", "command": "m", "error": "m", "velocity": "m/s", "spool": "1"}
-    names = sorted(sim.signals)
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time [s]"] + [f"{n} [{units.get(n.rpartition('.')[2], '1')}]" for n in names])
-        data = np.column_stack([sim.t] + [sim.signals[n] for n in names])
-        w.writerows(data.tolist())
+    write_signals_csv(sim.t, {n: sim.signals[n] for n in sorted(sim.signals)}, path, overwrite)

@@ -27,11 +27,13 @@ from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.units import to_si
 
-__all__ = ["Measurements", "read_measurements", "QUANTITY_UNITS"]
+__all__ = ["Measurements", "read_measurements", "write_signals_csv", "QUANTITY_UNITS"]
 
 #: SI unit of each quantity a column may carry
 QUANTITY_UNITS = {"pressure": "Pa", "flow": "m^3/s", "position": "m", "command": "m", "error": "m",
                   "velocity": "m/s"}
+#: SI units of the other signals the simulator records (written, not read back)
+_OTHER_UNITS = {"pressure_a": "Pa", "pressure_b": "Pa", "dp": "Pa", "spool": "1"}
 _HEADER = re.compile(r"^\s*(?P<name>[^\[\]]+?)\s*\[(?P<unit>[^\]]*)\]\s*$")
 
 
@@ -163,3 +165,21 @@ def read_measurements(src: str | Path | Any, lab: Lab, min_samples: int = 20) ->
     if not rows:
         raise LabError(str(p), "has no header and no data.")
     return _from_table(rows[0], rows[1:], lab, str(p), min_samples)
+
+
+def write_signals_csv(t: np.ndarray, signals: dict[str, np.ndarray], path: Path, overwrite: bool = False,
+                      comment: str = "") -> None:
+    """Write signals as CSV in SI with units in the header (``time [s]``, ``hpu.pressure [Pa]`` ...).
+
+    The form :func:`read_measurements` reads.  An existing file is never replaced unless asked.
+    """
+    if path.exists() and not overwrite:
+        raise LabError("--output", f"{str(path)!r} exists; pass --overwrite to replace it.")
+    names = list(signals)
+    units = {**QUANTITY_UNITS, **_OTHER_UNITS}
+    with path.open("w", newline="") as fh:
+        if comment:
+            fh.write(f"# {comment}\n")
+        w = csv.writer(fh)
+        w.writerow(["time [s]"] + [f"{n} [{units.get(n.rpartition('.')[2], '1')}]" for n in names])
+        w.writerows(np.column_stack([t] + [signals[n] for n in names]).tolist())

@@ -8,7 +8,6 @@ form :func:`nonlinear.data.read_measurements` reads.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import numpy as np
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab
-from nonlinear.data import QUANTITY_UNITS, Measurements
+from nonlinear.data import Measurements, write_signals_csv
 from nonlinear.model import simulate
 from nonlinear.params import with_params
 
@@ -63,11 +62,4 @@ def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: fl
 
 def write_csv(m: Measurements, path: Path, overwrite: bool = False) -> None:
     """Write measurements as CSV in SI with units in the header."""
-    if path.exists() and not overwrite:
-        raise LabError("--output", f"{str(path)!r} exists; pass --overwrite to replace it.")
-    names = list(m.signals)
-    with path.open("w", newline="") as fh:
-        fh.write(f"# {m.source}\n")
-        w = csv.writer(fh)
-        w.writerow(["time [s]"] + [f"{n} [{QUANTITY_UNITS[n.rpartition('.')[2]]}]" for n in names])
-        w.writerows(np.column_stack([m.t] + [m.signals[n] for n in names]).tolist())
+    write_signals_csv(m.t, m.signals, path, overwrite, comment=m.source)
