@@ -71,7 +71,6 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
          pump_node, pump_p, lf_node, lf_p, fluid):
-    orifice_fn, valve_fn, darcy_fn, command_fn = _orifice, _valve, _darcy, _command
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -81,7 +80,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         a = br_a[k]
         b = br_b[k]
         q = y[nn + k]
-        dp_f = darcy_fn(q, br_len[k], br_d[k], rho, nu, br_eps[k])
+        dp_f = _darcy(q, br_len[k], br_d[k], rho, nu, br_eps[k])
         dy[nn + k] = (y[a] - y[b] - dp_f) / br_inert[k]
         qin[a] -= q
         qin[b] += q
@@ -90,7 +89,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     for k in range(or_a.shape[0]):
         a = or_a[k]
         b = or_b[k]
-        q = orifice_fn(y[a] - y[b], or_k[k], or_pcr[k])
+        q = _orifice(y[a] - y[b], or_k[k], or_pcr[k])
         qin[a] -= q
         qin[b] += q
         aux[iaux + k] = q
@@ -120,7 +119,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         zi = y[s + 4]
         p = lf_p[j]
         area = p[0]
-        r = command_fn(p[13], p[14], p[15], p[16], p[17], t)
+        r = _command(p[13], p[14], p[15], p[16], p[17], t)
         err = r - x
         u_raw = p[8] * err + p[9] * zi
         uc = min(max(u_raw, -1.0), 1.0)
@@ -135,7 +134,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             us = uc
             dy[s + 5] = -y[s + 5]   # unused state when the spool is static: keep it at 0
         ps = y[lf_node[j]]
-        qa, qb, q_s, q_r = valve_fn(us, ps, p_tank, pa, pb, p[6], p[7], p[18])
+        qa, qb, q_s, q_r = _valve(us, ps, p_tank, pa, pb, p[6], p[7], p[18])
         half = p[2] * 0.5
         v_min = 0.05 * area * half + p[3]
         va = p[3] + area * (half + x)
