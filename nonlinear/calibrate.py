@@ -25,7 +25,7 @@ from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
 from nonlinear.residuals import residual_report
 
-__all__ = ["FitResult", "simulate_like", "fit", "parse_fit_spec"]
+__all__ = ["FitResult", "simulate_like", "driven_by", "fit", "parse_fit_spec"]
 
 
 @dataclass
@@ -40,9 +40,23 @@ class FitResult:
     warnings: list[str] = field(default_factory=list)
 
 
+def driven_by(lab: Lab, meas: Measurements) -> Lab:
+    """The lab with every loadframe command the data recorded replaced by that recording."""
+    from dataclasses import replace
+
+    from linhydro.commands import Profile
+
+    lfs = tuple(replace(lf, command=Profile(meas.t, meas.signals[f"{lf.name}.command"], "measured"))
+                if f"{lf.name}.command" in meas.signals else lf for lf in lab.loadframes)
+    return lab.replace(loadframes=lfs)
+
+
 def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
-    """The lab's model outputs at the measurement times, for the measured signals."""
-    sim = simulate(lab, float(meas.t[-1]), sample_rate=min(meas.sample_rate, 4000.0))
+    """The lab's model outputs at the measurement times, for the measured signals.
+
+    Commands recorded in the data drive the simulation; anything not recorded comes from the lab.
+    """
+    sim = simulate(driven_by(lab, meas), float(meas.t[-1]), sample_rate=min(meas.sample_rate, 4000.0))
     out = {}
     for name in meas.signals:
         if name not in sim.signals:

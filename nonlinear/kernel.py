@@ -49,7 +49,8 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
     """Position command r(t) [m] of a loadframe, as :mod:`linhydro.commands` defines it.
 
     kind 0 hold; 1 step (c1 amplitude, c2 time); 2 sine (c1 amplitude, c2 frequency, c3 offset,
-    c4 start); 3 ramp (c1 rate, c2 start, c3 duration).
+    c4 start); 3 ramp (c1 rate, c2 start, c3 duration).  Kind 4 (a recorded profile) is
+    interpolated in the kernel itself from the plant's profile arrays.
     """
     if kind == 1.0:
         return c1 if t >= c2 else 0.0
@@ -70,7 +71,7 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
-         pump_node, pump_p, lf_node, lf_p, fluid):
+         pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x):
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -119,7 +120,11 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         zi = y[s + 4]
         p = lf_p[j]
         area = p[0]
-        r = _command(p[13], p[14], p[15], p[16], p[17], t)
+        if p[13] == 4.0:    # a recorded profile: samples prof_*[c1 : c1 + c2], linear interpolation
+            i0 = int(p[14])
+            r = np.interp(t, prof_t[i0:i0 + int(p[15])], prof_x[i0:i0 + int(p[15])])
+        else:
+            r = _command(p[13], p[14], p[15], p[16], p[17], t)
         err = r - x
         u_raw = p[8] * err + p[9] * zi
         uc = min(max(u_raw, -1.0), 1.0)

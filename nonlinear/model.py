@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from linhydro import pipeline
-from linhydro.commands import Hold, Ramp, Sine, Step
+from linhydro.commands import Hold, Profile, Ramp, Sine, Step
 from linhydro.components.loadframe import VALVE_P_CR
 from linhydro.errors import LabError
 from linhydro.lab import Lab
@@ -68,7 +68,14 @@ class Plant:
         return slice(s, s + N_LF_STATES)
 
 
-def _command_row(cmd: object, path: str) -> list[float]:
+def _command_row(cmd: object, path: str, profiles: list[np.ndarray] | None = None) -> list[float]:
+    """The kernel's command columns; a profile's samples are appended to ``profiles``."""
+    if isinstance(cmd, Profile):
+        if profiles is None:
+            raise LabError(path, "a profile command needs the plant's profile arrays.")
+        start = sum(p.shape[1] for p in profiles)
+        profiles.append(np.vstack([cmd.time, cmd.values]))
+        return [4.0, float(start), float(cmd.time.size), 0, 0]
     if isinstance(cmd, Hold):
         return [0.0, 0, 0, 0, 0]
     if isinstance(cmd, Step):
@@ -77,7 +84,15 @@ def _command_row(cmd: object, path: str) -> list[float]:
         return [2.0, cmd.amplitude, cmd.frequency, cmd.offset, cmd.start]
     if isinstance(cmd, Ramp):
         return [3.0, cmd.rate, cmd.start, cmd.duration, 0]
-    raise LabError(path, "CSV profile commands are not simulated by the nonlinear checker yet.")
+    raise LabError(path, f"the nonlinear checker does not know the command {cmd!r}.")
+
+
+def _profile_arrays(profiles: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """All loadframes' recorded profiles end to end: (times, positions)."""
+    if not profiles:
+        return np.zeros(1), np.zeros(1)
+    both = np.hstack(profiles)
+    return np.ascontiguousarray(both[0]), np.ascontiguousarray(both[1])
 
 
 def _tracking_time(kp: float, ki: float) -> float:
@@ -140,18 +155,20 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
                        _tracking_time(pump.kp, pump.ki)])
     rows = []
+    profiles: list[np.ndarray] = []
     for lf in lab.loadframes:
         rows.append([lf.piston_area, lf.rod_mass, lf.stroke, lf.dead_volume, lf.viscous_friction,
                      lf.leakage_coefficient, lf.k_land, VALVE_P_CR, lf.kp, lf.ki,
                      2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
-                    + _command_row(lf.command, f"loadframe.{lf.name}.command")
+                    + _command_row(lf.command, f"loadframe.{lf.name}.command", profiles)
                     + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki)])
     lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
     arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
               np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
               int(index[pump.ports[0]]), pump_p,
               np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
-              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]))
+              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]),
+              *_profile_arrays(profiles))
     n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
     return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states,
                  [lf.name for lf in lab.loadframes], [o.name for o in ors])

@@ -214,3 +214,38 @@ def test_a_sine_the_valve_cannot_follow_is_reported():
     warn = valve_warnings(lab.replace(loadframes=(lab.loadframes[0], fast)))
     assert len(warn) == 1 and "cannot follow" in warn[0] and "lf2" in warn[0]
     assert valve_warnings(lab) == []
+
+
+def test_a_csv_profile_command_drives_the_simulation(tmp_path):
+    # the same 10 Hz, 3 mm sine given as a 1 kHz CSV profile: linear interpolation of a sine at
+    # 100 samples per period errs by at most (pi f dt)^2 / 2 of its amplitude -> about 1.5e-6 m
+    from linhydro.commands import Sine
+    from linhydro.lab import example_path, lab_from_dict
+
+    t = np.arange(0, 2.0005, 1e-3)
+    csv = tmp_path / "lf2.csv"
+    csv.write_text("time [s],position [mm]\n" + "".join(f"{a:.4f},{3 * np.sin(2 * np.pi * 10 * a):.9f}\n" for a in t))
+    import tomllib
+
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    doc["loadframe"][1]["command"] = {"kind": "csv", "file": str(csv)}
+    lab_csv = lab_from_dict(doc, base_dir=tmp_path)
+    lab = load_lab("seed_baseline")
+    a = simulate(lab, 2.0).signals["lf2.position"]
+    b = simulate(lab_csv, 2.0).signals["lf2.position"]
+    assert isinstance(lab.loadframes[1].command, Sine)
+    assert np.abs(a - b).max() < 2e-6
+
+
+def test_recorded_commands_drive_the_model():
+    # the data recorded a 2 mm sine although the lab file says 3 mm: the model follows the data
+    from linhydro.commands import Sine
+    from nonlinear.calibrate import simulate_like
+    from nonlinear.synth import synthesize
+
+    lab = load_lab("seed_baseline")
+    small = lab.replace(loadframes=(lab.loadframes[0], replace(lab.loadframes[1], command=Sine(0.002, 10.0))))
+    meas = synthesize(small, {}, ["lf2.position", "lf2.command"], 1.5)
+    model = simulate_like(lab, meas)
+    w = meas.t > 0.5
+    assert np.ptp(model["lf2.position"][w]) == pytest.approx(np.ptp(meas.signals["lf2.position"][w]), rel=0.01)
