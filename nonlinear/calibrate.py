@@ -40,15 +40,29 @@ class FitResult:
     warnings: list[str] = field(default_factory=list)
 
 
+COMMAND_MATCH = 0.005   # a recorded command within 0.5 % of its range of the lab's keeps the lab's form
+
+
 def driven_by(lab: Lab, meas: Measurements) -> Lab:
-    """The lab with every loadframe command the data recorded replaced by that recording."""
+    """The lab with every loadframe command the data recorded replaced by that recording.
+
+    Where the lab file's own command reproduces the recording (within ``COMMAND_MATCH`` of its
+    range at every sample), the lab's exact form is kept: interpolating a sampled sine or step
+    between its samples would add an error of its own (0.2 % of a 10 Hz sine at 500 Hz).
+    """
     from dataclasses import replace
 
     from linhydro.commands import Profile
 
-    lfs = tuple(replace(lf, command=Profile(meas.t, meas.signals[f"{lf.name}.command"], "measured"))
-                if f"{lf.name}.command" in meas.signals else lf for lf in lab.loadframes)
-    return lab.replace(loadframes=lfs)
+    lfs = []
+    for lf in lab.loadframes:
+        rec = meas.signals.get(f"{lf.name}.command")
+        if rec is not None:
+            span = float(np.ptp(rec)) or 1e-12
+            if float(np.max(np.abs(lf.command.position(meas.t) - rec))) > COMMAND_MATCH * span:
+                lf = replace(lf, command=Profile(meas.t, rec, "measured"))
+        lfs.append(lf)
+    return lab.replace(loadframes=tuple(lfs))
 
 
 def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
@@ -128,7 +142,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     base_model = simulate_like(lab, meas)
     inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
     before = {n: residual_report(meas.t, meas.signals[n], base_model[n], inputs) for n in names}
-    sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf")
+    sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf",
+                        xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
     best = with_params(lab, dict(zip(paths, 10.0**sol.x, strict=True)))
     model = simulate_like(best, meas)
     after = {n: residual_report(meas.t, meas.signals[n], model[n], inputs) for n in names}

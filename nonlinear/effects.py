@@ -120,9 +120,48 @@ class TraceResult:
     unexplained: dict[str, Any] | None = None
 
 
+def _signature_job(args: tuple) -> np.ndarray | None:
+    current, meas, path, value, names = args
+    try:
+        trial = simulate_like(with_params(current, {path: value}), meas)
+    except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
+        return None
+    return _stack(meas, trial, names)
+
+
+def _fit_job(args: tuple) -> tuple[FitResult, float]:
+    lab, meas, specs, names, n = args
+    res = fit(lab, meas, specs)
+    e2 = _stack(meas, simulate_like(res.lab, meas), names)
+    return res, bic(float(e2 @ e2), n, len(specs))
+
+
+def _init_worker() -> None:
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
-          max_rounds: int = 3) -> TraceResult:
-    """Find, fit and accept the effects the data carry (module docstring)."""
+          max_rounds: int = 3, executor: Any = None) -> TraceResult:
+    """Find, fit and accept the effects the data carry (module docstring).
+
+    Signatures and candidate fits run on ``executor`` (default: a process pool on all cores).
+    """
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    own = executor is None
+    ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_init_worker)
+    try:
+        return _trace(lab, meas, library, top, max_rounds, ex)
+    finally:
+        if own:
+            ex.shutdown(cancel_futures=True)
+
+
+def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, max_rounds: int,
+           ex: Any) -> TraceResult:
     names = [n for n in meas.signals if not n.endswith(".command")]
     out = TraceResult(lab=lab)
     current = lab
@@ -135,26 +174,23 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     for _ in range(max_rounds):
         if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             break
+        cands = [c for c in candidates(current, library) if c not in fitted]
+        base_stack = _stack(meas, model, names)
+        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names) for c in cands]))
         scores = []
-        for c in candidates(current, library):
-            if c in fitted:
+        for c, trial in zip(cands, sigs, strict=True):
+            if trial is None:
                 continue
-            try:
-                trial = simulate_like(with_params(current, {c.path: c.trial(current)}), meas)
-            except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
-                continue
-            s = _stack(meas, model, names) - _stack(meas, trial, names)   # change in the scaled outputs
+            s = base_stack - trial                       # change in the scaled outputs
             den = float(np.linalg.norm(s) * np.linalg.norm(e))
             scores.append((abs(float(s @ e)) / den if den > 0 else 0.0, c))
         scores.sort(key=lambda x: -x[0])
         tried = []
         best: tuple[float, Candidate, FitResult] | None = None
-        for score, c in scores[:top]:
-            specs = [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())]
-            res = fit(lab, meas, specs)
-            m2 = simulate_like(res.lab, meas)
-            e2 = _stack(meas, m2, names)
-            b2 = bic(float(e2 @ e2), n, len(specs))
+        picks = scores[:top]
+        jobs = [(lab, meas, [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())], names, n)
+                for _, c in picks]
+        for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
                           "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
             if best is None or b2 < best[0]:
