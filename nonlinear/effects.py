@@ -48,7 +48,8 @@ class Effect:
     param: str
     lower: float
     upper: float
-    perturb: float          # relative or absolute step for the signature
+    factor: float           # signature trial: the current value times this ...
+    absolute: float = 0.0   # ... or this value where the lab has the parameter at zero (absent)
 
     def places(self, lab: Lab) -> list[str]:
         """Parameter paths where this effect can sit in ``lab``."""
@@ -61,10 +62,11 @@ class Effect:
 
 LIBRARY: tuple[Effect, ...] = (
     Effect("internal leakage", "leakage across the piston seal", "loadframe", "leakage_coefficient",
-           1e-14, 1e-10, 3e-12),
-    Effect("spool dynamics", "first-order servovalve spool lag", "loadframe", "valve_bandwidth", 5.0, 1000.0, 60.0),
+           1e-14, 1e-10, 3.0, 3e-12),
+    Effect("spool dynamics", "first-order servovalve spool lag", "loadframe", "valve_bandwidth", 5.0, 1000.0,
+           0.5, 60.0),
     Effect("valve lap", "null opening of the lands (underlap / worn edges)", "loadframe", "valve_null_opening",
-           1e-4, 0.1, 0.02),
+           1e-4, 0.1, 4.0, 0.02),
     Effect("actuator friction", "viscous friction of the seals", "loadframe", "viscous_friction", 10.0, 1e5, 2.0),
     Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
            1e5, 3e7, 1.3),
@@ -87,13 +89,10 @@ class Candidate:
         return self.effect.lower, self.effect.upper
 
     def trial(self, lab: Lab) -> float:
-        """A perturbed value for the signature: x * perturb, or the absolute step from zero."""
+        """The value the signature is taken at: current x times the effect's factor, or its
+        absolute trial value where the lab has the parameter at zero."""
         x = get_param(lab, self.path)
-        if self.effect.param in ("leakage_coefficient", "valve_bandwidth", "valve_null_opening") and x == 0:
-            return self.effect.perturb
-        if self.effect.param == "valve_null_opening":
-            return max(x * 4, self.effect.perturb)
-        return x * self.effect.perturb
+        return x * self.effect.factor if x != 0 else self.effect.absolute
 
 
 def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY) -> list[Candidate]:
