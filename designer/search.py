@@ -25,7 +25,7 @@ import numpy as np
 from designer.candidates import Design, build, enumerate_designs
 from designer.catalogue import Catalogue, design_cost
 from designer.targets import Target
-from linhydro.commands import Sine
+from linhydro.commands import Sine, Step
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
@@ -95,7 +95,7 @@ def pareto(items: Sequence[Any], key: Callable[[Any], tuple[float, float]]) -> l
 
 def _roles(lab: Lab, target: Target) -> tuple[str, str]:
     dist = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
-    steps = [lf.name for lf in lab.loadframes if lf.name in dist and type(lf.command).__name__ == "Step"]
+    steps = [lf.name for lf in lab.loadframes if lf.name in dist and isinstance(lf.command, Step)]
     return (steps or dist or [target.loadframe])[0], target.loadframe
 
 

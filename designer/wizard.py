@@ -19,6 +19,7 @@ from designer.catalogue import load_catalogue
 from designer.report import result_text, write_design
 from designer.search import search
 from designer.targets import parse_target
+from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
 from linhydro.lab import Lab, list_examples, load_lab
 from linhydro.units import to_si
@@ -48,8 +49,8 @@ def run_wizard() -> None:
             raise LabError("loadframe", f"{value!r} is not a loadframe of this lab; choose one of {', '.join(names)}.")
         return value
 
-    steps = [lf.name for lf in lab.loadframes if type(lf.command).__name__ == "Step"]
-    sines = [lf.name for lf in lab.loadframes if type(lf.command).__name__ == "Sine"]
+    steps = [lf.name for lf in lab.loadframes if isinstance(lf.command, Step)]
+    sines = [lf.name for lf in lab.loadframes if isinstance(lf.command, Sine)]
     disturber = _ask("Disturbing loadframe (the one that makes the big move)", (steps or names)[0], pick)
     disturbed = _ask("Disturbed loadframe (the one that must stay accurate)",
                      next((n for n in sines + names if n != disturber), names[0]), pick)
