@@ -134,3 +134,30 @@ def test_design_cli(tmp_path):
     r = subprocess.run([sys.executable, "-m", "linhydro.cli", "design", "seed_baseline", "--target",
                         "lf2 error < 1 %", "-o", str(out)], capture_output=True, text=True, timeout=900)
     assert r.returncode == 2 and "exists" in r.stderr and "Traceback" not in r.stderr
+
+
+class _InterruptingExecutor:
+    """Runs jobs inline; the user presses Ctrl-C while the n-th result is awaited."""
+
+    def __init__(self, n):
+        self.n, self.calls = n, 0
+
+    def submit(self, fn, *args):
+        executor = self
+
+        class _Future:
+            def result(self):
+                executor.calls += 1
+                if executor.calls == executor.n:
+                    raise KeyboardInterrupt
+                return fn(*args)
+
+        return _Future()
+
+
+def test_an_interrupted_search_keeps_what_it_found(base, small_catalogue):
+    res = search(base, parse_target("lf2 error < 1 %", base), small_catalogue, methods=("close-coupled", "rc"),
+                 max_confirm=2, executor=_InterruptingExecutor(3))
+    assert res.interrupted and any("interrupted" in n for n in res.notes)
+    assert len(res.screened) > 0            # the chunks screened before Ctrl-C are kept
+    assert res.best is None and res.confirmed == []
