@@ -314,7 +314,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
         inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
         rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
         for n in rep["signals"]:
-            rep["signals"][n]["after_effects"] = residual_report(meas.t, meas.signals[n], final[n], inputs)
+            rep["signals"][n]["after_effects"] = residual_report(meas.time_of(n), meas.signals[n], final[n], inputs)
         res.lab = tr.lab
     if out_dir:
         import tomli_w

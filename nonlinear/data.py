@@ -17,7 +17,7 @@ from __future__ import annotations
 import csv
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,16 +44,23 @@ class Measurements:
     Attributes
     ----------
     t : ndarray
-        Time [s], strictly increasing.
+        Time [s], strictly increasing: the time base of every signal not in ``times``.
     signals : dict of str to ndarray
         ``"point.quantity"`` to values in SI.
     source : str
         Where they came from.
+    times : dict of str to ndarray
+        Signals sampled on a time base of their own (a 10 Hz flow beside 100 Hz pressures).
     """
 
     t: np.ndarray
     signals: dict[str, np.ndarray]
     source: str
+    times: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def time_of(self, name: str) -> np.ndarray:
+        """The time base [s] of the signal ``name``."""
+        return self.times.get(name, self.t)
 
     @property
     def sample_rate(self) -> float:
