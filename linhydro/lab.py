@@ -1,8 +1,12 @@
 """A lab described as data: read a TOML file into components, check it, name its parts.
 
-The file is a network: the HPU at its outlet node, lines and orifices joining named nodes,
-accumulators and fittings on nodes, loadframes drawing from nodes.  Any tree of lines and any
-number of loadframes.  See ``linhydro/examples/seed_baseline.toml`` for every key.
+The file is a network: the HPU at its outlet node, lines, orifices and relief valves joining named
+nodes, accumulators and fittings on nodes, loadframes drawing from nodes.  Any tree of lines and
+any number of loadframes.  The node name ``tank`` is reserved: a branch to it ends at the tank
+pressure (a relief valve's or a return filter's outlet) and is not part of the tree.  The HPU is
+a pressure-compensated pump (``[hpu]``, the default) or a fixed-displacement one
+(``kind = "fixed"``).  See ``linhydro/examples/seed_baseline.toml`` and
+``linhydro/examples/zema_rig.toml`` for every key.
 """
 
 from __future__ import annotations
@@ -14,15 +18,16 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, Volume
+from linhydro.components import Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
+from linhydro.components.base import TANK
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
 
 __all__ = ["Lab", "Analysis", "load_lab", "list_examples", "example_path"]
 
-_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "accumulator",
-             "loadframe", "choice", "scenario", "uncertain", "seed")
+_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "relief_valve",
+             "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed")
 
 
 @dataclass(frozen=True)
@@ -34,6 +39,7 @@ class Analysis:
     segment_error: float
     min_frequency: float
     node_volume: float
+    time: float = 0.0
 
     PARAMS = (
         Param("max_frequency", "Hz", "frequency", "Highest frequency analysed (sets line segments)",
@@ -44,6 +50,8 @@ class Analysis:
               maximum=0.5),
         Param("node_volume", "m^3", "volume", "Oil at every node besides its lines (valve manifold, "
               "fittings, tee); both models use it", default="0.05 L", inclusive=True),
+        Param("time", "s", "time", "Time in the lab's schedules at which the linear models are taken",
+              default="0 s", inclusive=True),
     )
     RIPPLE = Param("ripple_frequency", "Hz", "frequency",
                    "Frequency at which attenuations and crosstalk gains are reported "
@@ -67,7 +75,7 @@ class Lab:
     name: str
     description: str
     fluid: Fluid
-    pump: Pump
+    pump: Pump | FixedPump
     tank_pressure: float
     analysis: Analysis
     lines: tuple[Line, ...]
@@ -75,21 +83,28 @@ class Lab:
     accumulators: tuple[Accumulator, ...]
     volumes: tuple[Volume, ...]
     loadframes: tuple[Loadframe, ...]
+    reliefs: tuple[ReliefValve, ...] = ()
     choices: tuple[Mapping[str, Any], ...] = ()
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     # ---- structure -------------------------------------------------------------------------
     @property
-    def two_ports(self) -> tuple[Line | Orifice, ...]:
-        """Lines and orifices: the branches of the network."""
-        return self.lines + self.orifices
+    def two_ports(self) -> tuple[Line | Orifice | ReliefValve, ...]:
+        """Lines, orifices and relief valves: the branches of the network (with those to the tank)."""
+        return self.lines + self.orifices + self.reliefs
+
+    @property
+    def tree_branches(self) -> tuple[Line | Orifice | ReliefValve, ...]:
+        """The branches between two nodes (those ending at the tank are shunts, not tree edges)."""
+        return tuple(b for b in self.two_ports if TANK not in b.ports)
 
     def components(self) -> Iterator[Any]:
         """Every component on the pressure side, pump first."""
         yield self.pump
         yield from self.lines
         yield from self.orifices
+        yield from self.reliefs
         yield from (a for a in self.accumulators if a.side == "pressure")
         yield from self.volumes
         yield from self.loadframes
@@ -99,7 +114,8 @@ class Lab:
         seen: dict[str, None] = {self.pump.ports[0]: None}
         for c in self.components():
             for n in c.ports:
-                seen.setdefault(n, None)
+                if n != TANK:
+                    seen.setdefault(n, None)
         return list(seen)
 
     def component(self, name: str) -> Any:
@@ -160,7 +176,14 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
             raise LabError(key, f"expected a [{key}] table.")
     meta = doc.get("lab", {})
     fluid = Fluid.from_table(doc["fluid"])
-    pump = Pump.from_table(doc["hpu"])
+    kind = doc["hpu"].get("kind", "compensated")
+    if kind not in ("compensated", "fixed"):
+        raise LabError("hpu.kind", f"got {kind!r}; expected \"compensated\" (a PID pressure-compensated pump, "
+                       "the default) or \"fixed\" (a fixed-displacement pump).")
+    hpu = {k: v for k, v in doc["hpu"].items() if k != "kind"}
+    pump = FixedPump.from_table(doc["hpu"]) if kind == "fixed" else Pump.from_table(hpu)
+    if pump.ports[0] == TANK:
+        raise LabError("hpu.node", f"{TANK!r} is the reserved name of the tank; name the pump's outlet node otherwise.")
     tank = parse_params((Param("pressure", "Pa", "pressure", "Tank (return) pressure", default="0 Pa",
                                inclusive=True),), doc.get("tank", {}), "tank")["pressure"]
     analysis = Analysis.from_table(doc.get("analysis", {}))
@@ -183,6 +206,7 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
 
     lines = build("line", Line)
     orifices = build("orifice", Orifice)
+    reliefs = build("relief_valve", ReliefValve)
     accs = build("accumulator", Accumulator)
     lfs = build("loadframe", Loadframe, base_dir=base_dir)
     extra: dict[str, float] = {}
@@ -191,8 +215,15 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
         if name in extra:
             raise LabError(f"node.{name}.name", f"the node name {name!r} is used twice.")
         extra[name] = Volume.from_table(name, t, f"node.{name}").volume
-    used = {pump.ports[0]} | {p for c in (*lines, *orifices, *lfs) for p in c.ports} | {
+    for c in (*accs, *lfs):
+        if c.ports[0] == TANK:
+            raise LabError(f"{'accumulator' if c in accs else 'loadframe'}.{c.name}.node",
+                           f"{TANK!r} is the tank; put the component on a node of the circuit.")
+    used = {pump.ports[0]} | {p for c in (*lines, *orifices, *reliefs, *lfs) for p in c.ports} | {
         a.ports[0] for a in accs if a.side == "pressure"}
+    used.discard(TANK)
+    if TANK in extra:
+        raise LabError(f"node.{TANK}.name", f"{TANK!r} is the tank (at the tank pressure); it holds no oil volume.")
     for name in extra:
         if name not in used:
             raise LabError(f"node.{name}.name", f"no line, orifice, accumulator or loadframe uses the node {name!r}.")
@@ -201,7 +232,7 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
     lab = Lab(
         name=str(meta.get("name", Path(source).stem)), description=str(meta.get("description", "")),
         fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, lines=lines,
-        orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs,
+        orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs, reliefs=reliefs,
         choices=choices, source=source, raw=doc,
     )
     _check_topology(lab)
@@ -210,10 +241,11 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
 
 
 def _check_topology(lab: Lab) -> None:
-    if not lab.loadframes:
-        raise LabError("loadframe", "the lab has no [[loadframe]]; there is nothing to analyse.")
+    if not lab.loadframes and not any(TANK in b.ports for b in lab.two_ports):
+        raise LabError("loadframe", "the lab has no [[loadframe]] and no branch to the tank; nothing draws "
+                       "flow, so there is nothing to analyse.")
     adj: dict[str, set[str]] = {}
-    for b in lab.two_ports:
+    for b in lab.tree_branches:
         a, c = b.ports
         adj.setdefault(a, set()).add(c)
         adj.setdefault(c, set()).add(a)
@@ -237,10 +269,10 @@ def _check_topology(lab: Lab) -> None:
             raise LabError(f"{kind}.{comp.name}.node",
                            f"node {comp.ports[0]!r} is not connected to the pump's node {root!r}.")
     for b in lab.two_ports:
-        if b.ports[0] not in seen:
-            kind = "line" if isinstance(b, Line) else "orifice"
+        if not any(p in seen for p in b.ports):
+            kind = "line" if isinstance(b, Line) else "orifice" if isinstance(b, Orifice) else "relief_valve"
             raise LabError(f"{kind}.{b.name}", f"is not connected to the pump's node {root!r}.")
-    n_edges = len(lab.two_ports)
+    n_edges = len(lab.tree_branches)
     if n_edges != len(seen) - 1:
         raise LabError("line", f"the lines and orifices form a loop ({n_edges} branches joining "
                        f"{len(seen)} nodes); linhydro handles tree networks (each node fed by one path).")
@@ -248,8 +280,14 @@ def _check_topology(lab: Lab) -> None:
 
 def _check_operating(lab: Lab) -> None:
     p_set = lab.pump.set_pressure
+    key = "operating_pressure" if isinstance(lab.pump, FixedPump) else "set_pressure"
     if p_set <= lab.tank_pressure:
-        raise LabError("hpu.set_pressure", "must be above the tank pressure.")
+        raise LabError(f"hpu.{key}", "must be above the tank pressure.")
+    if isinstance(lab.pump, FixedPump):
+        if not lab.reliefs:
+            raise LabError("relief_valve", "a fixed-displacement pump needs a [[relief_valve]] that limits its "
+                           "pressure; without one the pressure rises without bound when the flow has nowhere to go.")
+        return
     for a in lab.accumulators:
         if a.side == "pressure" and a.precharge >= p_set:
             raise LabError(f"accumulator.{a.name}.precharge",

@@ -18,6 +18,9 @@ Two realisations of the same assembly:
 Signal names: inputs ``NODE.flow`` (flow injected into a node), ``LF.demand`` (flow drawn at a
 loadframe's node), ``LF.command``; outputs ``NODE.pressure`` (a loadframe's or the HPU's name
 stands for its node), ``LF.flow``, ``LF.position``, ``LF.error``, ``LF.spool``, ``hpu.flow``.
+
+A port at the tank (node ``tank``) is held at the tank pressure: its row and column drop out
+of the nodal equations (the ground of the electrical analogy).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ import control
 import numpy as np
 
 from linhydro import pipeline
-from linhydro.components import Line
+from linhydro.components import TANK, Line
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.linear import LinearPort
@@ -144,6 +147,11 @@ class Network:
         raise LabError("--to", f"{name!r} is not an output; outputs are NODE.pressure and "
                        f"{', '.join(self.ext_outputs)}.")
 
+    def _ports(self, comp: object) -> tuple[list[int], list[int]]:
+        """(which of the component's ports are nodes, their node indices): tank ports drop out."""
+        keep = [i for i, p in enumerate(comp.ports) if p != TANK]
+        return keep, [self._index[comp.ports[i]] for i in keep]
+
     # ---- frequency response ----------------------------------------------------------------
     def _port_response(self, comp: object, lp: LinearPort, s: np.ndarray) -> np.ndarray:
         if self.model == "distributed" and isinstance(comp, Line):
@@ -161,14 +169,14 @@ class Network:
         for comp, lp in self.parts:
             M = self._port_response(comp, lp, s)
             k = lp.nports
-            idx = [self._index[p] for p in comp.ports]
+            keep, idx = self._ports(comp)
             ni, no = len(lp.inputs), len(lp.outputs)
             ix = np.ix_(idx, idx)
-            Y[:, ix[0], ix[1]] += M[:, :k, :k]
+            Y[:, ix[0], ix[1]] += M[:, keep][:, :, keep]
             if ni:
-                Bw[:, idx, iw:iw + ni] += M[:, :k, k:]
+                Bw[:, idx, iw:iw + ni] += M[:, keep, k:]
             if no:
-                Cz[:, iz:iz + no, idx] += M[:, k:, :k]
+                Cz[:, iz:iz + no, idx] += M[:, k:, keep]
             if ni and no:
                 Dz[:, iz:iz + no, iw:iw + ni] += M[:, k:, k:]
             iw += ni
@@ -230,9 +238,9 @@ class Network:
         blocks = []
         nx = 0
         for comp, lp in self.parts:
-            idx = [self._index[p] for p in comp.ports]
-            cap[idx] += lp.port_capacitance
-            blocks.append((comp, lp, idx, nx))
+            keep, idx = self._ports(comp)
+            cap[idx] += lp.port_capacitance[keep]
+            blocks.append((comp, lp, (keep, idx), nx))
             nx += lp.A.shape[0]
         nw, nz = len(self.ext_inputs), len(self.ext_outputs)
         # flows into components: q = Cq x + Dqp p + Dqw w ;  z = Cz x + Dzp p + Dzw w
@@ -246,18 +254,18 @@ class Network:
         Dzp = np.zeros((nz, nn))
         Dzw = np.zeros((nz, nw))
         iw = iz = 0
-        for _comp, lp, idx, x0 in blocks:
+        for _comp, lp, (keep, idx), x0 in blocks:
             k, ns = lp.nports, lp.A.shape[0]
             ni, no = len(lp.inputs), len(lp.outputs)
             sx = slice(x0, x0 + ns)
             A[sx, sx] = lp.A
-            Bp[sx, idx] += lp.B[:, :k]
+            Bp[sx, idx] += lp.B[:, keep]
             Bw[sx, iw:iw + ni] += lp.B[:, k:]
-            Cq[idx, sx] += lp.C[:k]
-            Dqp[np.ix_(idx, idx)] += lp.D[:k, :k]
-            Dqw[idx, iw:iw + ni] += lp.D[:k, k:]
+            Cq[idx, sx] += lp.C[keep]
+            Dqp[np.ix_(idx, idx)] += lp.D[np.ix_(keep, keep)]
+            Dqw[idx, iw:iw + ni] += lp.D[keep, k:]
             Cz[iz:iz + no, sx] += lp.C[k:]
-            Dzp[iz:iz + no, idx] += lp.D[k:, :k]
+            Dzp[iz:iz + no, idx] += lp.D[k:, keep]
             Dzw[iz:iz + no, iw:iw + ni] += lp.D[k:, k:]
             iw += ni
             iz += no

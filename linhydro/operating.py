@@ -4,18 +4,28 @@ Mean flows follow the tree from the pump: each branch carries the mean supply fl
 loadframes beyond it (``A |v0|`` each, see :meth:`Loadframe.mean_supply_flow`).  The pump's
 integral action holds its outlet at the set pressure; each node downstream sits lower by the
 friction drop of its line (Darcy, seed Eqs. 2.2.5-2.2.6) or the drop of its orifice (Eq. 2.2.1).
+
+A lab with a fixed-displacement pump has no set pressure: what its relief valves, orifices and
+loads pass decides it.  Its operating point is the root of the static network equations at
+``analysis.time`` (:func:`static_operating_point`): flow balance at every node, each branch's
+own steady law (line friction, orifice, relief valve at its scheduled setting), the pump's
+``Q_d - G_leak P``, the loadframes' mean draw.  The nonlinear model's steady state solves the
+same equations with the same functions (tested).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from linhydro import pipeline
-from linhydro.components import Line, LinearContext, Orifice
-from linhydro.components.orifice import orifice_pressure_drop
+from linhydro.components import TANK, FixedPump, Line, LinearContext, Orifice, ReliefValve
+from linhydro.components.orifice import orifice_flow, orifice_pressure_drop
+from linhydro.errors import LabError
 from linhydro.lab import Lab
 
-__all__ = ["OperatingPoint", "operating_point", "tree"]
+__all__ = ["OperatingPoint", "operating_point", "static_operating_point", "tree"]
 
 
 @dataclass(frozen=True)
@@ -27,16 +37,16 @@ class OperatingPoint:
     pressure_drop: dict[str, float]
 
 
-def tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice, str]], list[str]]:
+def tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
     """Parent branch of every node (``branch, upstream node``) and nodes in order from the pump."""
     root = lab.pump.ports[0]
-    parent: dict[str, tuple[Line | Orifice, str]] = {}
+    parent: dict[str, tuple[Line | Orifice | ReliefValve, str]] = {}
     order = [root]
     frontier = [root]
     while frontier:
         nxt = []
         for n in frontier:
-            for b in lab.two_ports:
+            for b in lab.tree_branches:
                 a, c = b.ports
                 for here, there in ((a, c), (c, a)):
                     if here == n and there not in parent and there != root:
@@ -49,6 +59,11 @@ def tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice, str]], list[str]]:
 
 def operating_point(lab: Lab) -> OperatingPoint:
     """Mean flows and steady pressures of ``lab`` (see module docstring)."""
+    if isinstance(lab.pump, FixedPump):
+        return static_operating_point(lab)
+    if lab.reliefs:
+        raise LabError("relief_valve", "relief valves are modelled with a fixed-displacement pump ([hpu] kind = "
+                       "\"fixed\"); a pressure-compensated pump's set pressure would fight them.")
     parent, order = tree(lab)
     node_flow = {n: 0.0 for n in order}
     p_set = lab.pump.set_pressure
@@ -84,4 +99,78 @@ def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
     """The :class:`LinearContext` for ``lab`` at ``op``."""
     return LinearContext(fluid=lab.fluid, pressure=op.pressure, flow=op.flow,
                          tank_pressure=lab.tank_pressure, seed_capacitance=seed_capacitance,
-                         line_segments=line_segments or {}, supply_flow=supply_flow)
+                         line_segments=line_segments or {}, supply_flow=supply_flow, time=lab.analysis.time)
+
+
+def _branch_flow(b: Line | Orifice | ReliefValve, dp: float, q_line: float, lab: Lab, t: float) -> float:
+    f = lab.fluid
+    if isinstance(b, Line):
+        return q_line
+    if isinstance(b, Orifice):
+        return float(orifice_flow(dp, b.opening_at(t) * b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity)))
+    return b.flow(dp, t)
+
+
+def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
+    """The steady state of a fixed-pump lab at time ``t`` (default ``analysis.time``).
+
+    Unknowns: every node pressure and every line's flow; equations: the flow balance at each
+    node and each line's friction law ``P_a - P_b = dp_friction(Q)``.  Solved by
+    ``scipy.optimize.root`` from the pump's operating pressure, in scaled variables.
+
+    Raises
+    ------
+    LabError
+        No steady state found (a pump that nothing relieves, say).
+    """
+    from scipy.optimize import root
+
+    t = lab.analysis.time if t is None else t
+    nodes = lab.nodes()
+    idx = {n: i for i, n in enumerate(nodes)}
+    f = lab.fluid
+    pump = lab.pump
+    draw = {lf.name: lf.mean_supply_flow(pump.set_pressure, lab.tank_pressure) for lf in lab.loadframes}
+    p_scale, q_scale = pump.set_pressure, max(pump.max_flow, 1e-12)
+    nn, lines = len(nodes), lab.lines
+
+    def pressures(x: np.ndarray) -> dict[str, float]:
+        p = {n: float(x[i]) * p_scale for i, n in enumerate(nodes)}
+        p[TANK] = lab.tank_pressure
+        return p
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        p = pressures(x)
+        q_lines = x[nn:] * q_scale
+        r = np.zeros(nn + len(lines))
+        r[idx[pump.ports[0]]] += pump.flow(p[pump.ports[0]])
+        for lf in lab.loadframes:
+            r[idx[lf.ports[0]]] -= draw[lf.name]
+        for k, b in enumerate(lab.two_ports):
+            a, c = b.ports
+            q = _branch_flow(b, p[a] - p[c], float(q_lines[k]) if k < len(lines) else 0.0, lab, t)
+            if a in idx:
+                r[idx[a]] -= q
+            if c in idx:
+                r[idx[c]] += q
+        r[:nn] /= q_scale
+        for k, ln in enumerate(lines):
+            a, c = ln.ports
+            dp = pipeline.darcy_drop(float(q_lines[k]), ln.length, ln.inner_diameter, f.density,
+                                     f.kinematic_viscosity, ln.roughness / ln.inner_diameter)
+            r[nn + k] = (p[a] - p[c] - dp) / p_scale
+        return r
+
+    x0 = np.concatenate([np.ones(nn), np.zeros(len(lines))])
+    sol = root(residual, x0, method="hybr", tol=1e-13)
+    if not sol.success or np.max(np.abs(residual(sol.x))) > 1e-9:
+        raise LabError("operating point", f"no steady state of the lab at t = {t:g} s ({sol.message.strip()}); "
+                       "does a relief valve or an open path to the tank take the pump's flow?")
+    p = pressures(sol.x)
+    flow: dict[str, float] = dict(draw)
+    drops: dict[str, float] = {}
+    for k, b in enumerate(lab.two_ports):
+        a, c = b.ports
+        flow[b.name] = _branch_flow(b, p[a] - p[c], float(sol.x[nn + k]) * q_scale if k < len(lines) else 0.0, lab, t)
+        drops[b.name] = p[a] - p[c]
+    return OperatingPoint({n: p[n] for n in nodes}, flow, drops)

@@ -10,16 +10,22 @@ State layout (see :class:`nonlinear.model.Plant`)::
 
     y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u]
 
+The tank, where a branch ends at it, is a node held at the tank pressure (its rate is zero).
+
 Equations (the seed's numbers):
 
 * node:   (sum_k V_k/beta_k + C_acc(P)) dP/dt = sum of flows in  (Eq. 2.2.7 with the accumulators'
   gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge);
 * branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
-* orifice: Q = K dp/(dp^2 + p_cr^2)^(1/4)                         (Eq. 2.2.1, laminar near 0);
+* orifice: Q = a(t) K dp/(dp^2 + p_cr^2)^(1/4)                   (Eq. 2.2.1, laminar near 0; a(t) the
+  opening schedule of a switching valve, 1 for a fixed orifice);
+* relief valve: Q = G w softplus((dp - p_set(t))/w)              (linhydro.components.relief);
 * pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e + (clip(I) - I)/(ki T_t) with I = ki z:
   the integral term cannot wind up beyond the output range, and the RHS stays continuous
   (a smooth form of integrator clamping; Astrom & Hagglund, *PID Controllers*, 1995, 3.5);
   leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
+  a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
+  (linhydro.components.fixed_pump);
 * loadframe: 4-way valve lands, two chambers, rod mass, end stops, position PI with anti-wind-up,
   optional first-order spool                                      (Eqs. 2.2.10-2.2.15).
 """
@@ -34,6 +40,7 @@ import numpy as np
 
 from linhydro.components.loadframe import opening, valve_flows
 from linhydro.components.orifice import orifice_flow
+from linhydro.components.relief import relief_flow
 from linhydro.pipeline import darcy_drop
 
 __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
@@ -71,7 +78,8 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
-         pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x):
+         pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x, or_sched, rv_a, rv_b, rv_p, sch_t, sch_v,
+         tank_node):
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -90,7 +98,24 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     for k in range(or_a.shape[0]):
         a = or_a[k]
         b = or_b[k]
-        q = _orifice(y[a] - y[b], or_k[k], or_pcr[k])
+        kk = or_k[k]
+        if or_sched[k, 1] > 0:      # a switching valve: its opening schedule
+            i0 = or_sched[k, 0]
+            kk *= np.interp(t, sch_t[i0:i0 + or_sched[k, 1]], sch_v[i0:i0 + or_sched[k, 1]])
+        q = _orifice(y[a] - y[b], kk, or_pcr[k])
+        qin[a] -= q
+        qin[b] += q
+        aux[iaux + k] = q
+    # relief valves
+    iaux += or_a.shape[0]
+    for k in range(rv_a.shape[0]):
+        a = rv_a[k]
+        b = rv_b[k]
+        p_s = rv_p[k, 2]
+        if rv_p[k, 4] > 0:
+            i0 = int(rv_p[k, 3])
+            p_s = np.interp(t, sch_t[i0:i0 + int(rv_p[k, 4])], sch_v[i0:i0 + int(rv_p[k, 4])])
+        q = _relief(y[a] - y[b], p_s, rv_p[k, 0], rv_p[k, 1])
         qin[a] -= q
         qin[b] += q
         aux[iaux + k] = q
@@ -106,9 +131,12 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     if pump_p[4] > 0.0:
         i_term = pump_p[4] * y[iz]
         dz += (min(max(i_term, 0.0), pump_p[1]) - i_term) / (pump_p[4] * pump_p[5])
+    else:
+        dz = -y[iz]     # no integral action (a fixed pump): keep the unused state at 0
     dy[iz] = dz
-    qin[pn] += qp - pump_p[2] * y[pn]
-    aux[0] = qp
+    q_leak = pump_p[2] * y[pn]
+    qin[pn] += qp + pump_p[6] - q_leak
+    aux[0] = qp if pump_p[6] == 0.0 else pump_p[6] - q_leak
     # loadframes
     nl = lf_node.shape[0]
     for j in range(nl):
@@ -176,11 +204,13 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
                 cap[n] += (acc_vt[k] - acc_vmin[k]) / beta
     for n in range(nn):
         dy[n] = qin[n] / cap[n]
+    if tank_node >= 0:
+        dy[tank_node] = 0.0
 
 
 # The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
 # their numba-compiled twins for the compiled one (the same source either way).
-_orifice, _valve, _darcy, _command = orifice_flow, valve_flows, darcy_drop, command_value
+_orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 try:
     import numba
@@ -188,6 +218,9 @@ try:
     _JIT = numba.njit(cache=True)
     _orifice = _JIT(orifice_flow)
     _darcy, _command = _JIT(darcy_drop), _JIT(command_value)
+    _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
+                                                             "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
+                                      "relief_flow"))
     # valve_flows calls opening() and orifice_flow() by global name: compile it against their
     # compiled twins, from the same source
     _valve = _JIT(types.FunctionType(valve_flows.__code__, {**valve_flows.__globals__, "opening": _JIT(opening),

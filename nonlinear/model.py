@@ -12,7 +12,10 @@ Where the nonlinear model needs what the linear one does not, it says so here:
   analysis frequency) unless given;
 * a chamber never shrinks below 5 % of its half-stroke volume; the end stops are a stiff
   spring-damper (``K_STOP``, ``C_STOP``);
-* the return side is the tank pressure (return-line accumulators are not simulated yet);
+* the return side is the tank pressure (return-line accumulators are not simulated yet); a
+  branch to the node ``tank`` ends there;
+* a fixed-pump lab starts from its static operating point at t = 0
+  (:func:`linhydro.operating.static_operating_point`), the schedules at their first values;
 * the valve lands' laminar transition is at ``linhydro.components.loadframe.VALVE_P_CR``.
 """
 
@@ -28,9 +31,11 @@ from scipy.sparse import lil_matrix
 
 from linhydro import pipeline
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
+from linhydro.components import TANK, FixedPump
 from linhydro.components.loadframe import VALVE_P_CR
 from linhydro.errors import LabError
 from linhydro.lab import Lab
+from linhydro.schedule import Schedule
 from nonlinear.kernel import LF_FIELDS, N_LF_STATES, make_kernel
 
 __all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state", "steady_state"]
@@ -51,6 +56,13 @@ class Plant:
     n_states: int
     lf_names: list[str]
     orifice_names: list[str]
+    relief_names: list[str]
+    tank_node: int = -1
+
+    @property
+    def n_aux(self) -> int:
+        """Length of the kernel's algebraic-output vector (pump, loadframes, orifices, reliefs)."""
+        return 1 + 3 * len(self.lf_names) + len(self.orifice_names) + len(self.relief_names)
 
     @property
     def nn(self) -> int:
@@ -107,6 +119,8 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     if lab.pump.kd != 0.0:
         raise LabError("hpu.kd", "a derivative gain is not simulated by the nonlinear checker yet; set kd = 0.")
     names = lab.nodes()
+    if any(TANK in c.ports for c in lab.components()):
+        names.append(TANK)
     index = {n: i for i, n in enumerate(names)}
     vol_over_beta = {n: 0.0 for n in names}
     br_a, br_b, br_inert, br_len, br_d, br_eps = [], [], [], [], [], []
@@ -141,7 +155,21 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     accs = [a for a in lab.accumulators if a.side == "pressure"]
     for a in accs:
         vol_over_beta[a.ports[0]] += a.port_volume / fl.bulk_modulus
+    tank_node = index.get(TANK, -1)
+    if tank_node >= 0:
+        vol_over_beta[TANK] = 1.0      # held at the tank pressure (the kernel zeroes its rate)
     c_oil = np.array([vol_over_beta[n] for n in names])
+    sch_t: list[float] = []
+    sch_v: list[float] = []
+
+    def schedule(sc: Schedule | None) -> tuple[int, int]:
+        if sc is None:
+            return 0, 0
+        st, sv = sc.arrays()
+        start = len(sch_t)
+        sch_t.extend(st)
+        sch_v.extend(sv)
+        return start, st.size
     acc_arrays = (np.array([index[a.ports[0]] for a in accs], dtype=np.int64),
                   np.array([a.volume for a in accs]), np.array([a.precharge for a in accs]),
                   np.array([a.polytropic_exponent for a in accs]),
@@ -151,9 +179,20 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
                  np.array([index[o.ports[1]] for o in ors], dtype=np.int64),
                  np.array([o.k(fl.density) for o in ors]),
                  np.array([o.p_cr(fl.density, fl.kinematic_viscosity) for o in ors]))
+    or_sched = np.array([schedule(o.opening) for o in ors], dtype=np.int64).reshape(len(ors), 2)
+    rvs = list(lab.reliefs)
+    rv_rows = []
+    for r in rvs:
+        sc = r.setting if isinstance(r.setting, Schedule) else None
+        const = 0.0 if sc is not None else float(r.setting)
+        rv_rows.append([r.gain, r.transition, const, *schedule(sc)])
+    rv_arrays = (np.array([index[r.ports[0]] for r in rvs], dtype=np.int64),
+                 np.array([index[r.ports[1]] for r in rvs], dtype=np.int64),
+                 np.array(rv_rows, dtype=float).reshape(len(rvs), 5))
     pump = lab.pump
+    fixed = isinstance(pump, FixedPump)
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
-                       _tracking_time(pump.kp, pump.ki)])
+                       _tracking_time(pump.kp, pump.ki), pump.displacement_flow if fixed else 0.0])
     rows = []
     profiles: list[np.ndarray] = []
     for lf in lab.loadframes:
@@ -168,15 +207,22 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
               int(index[pump.ports[0]]), pump_p,
               np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
               np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]),
-              *_profile_arrays(profiles))
+              *_profile_arrays(profiles), or_sched, *rv_arrays,
+              np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node))
     n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
     return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states,
-                 [lf.name for lf in lab.loadframes], [o.name for o in ors])
+                 [lf.name for lf in lab.loadframes], [o.name for o in ors], [r.name for r in rvs], tank_node)
 
 
 def initial_state(plant: Plant) -> np.ndarray:
-    """Everything at rest at the set pressure: pump integral delivering the leakage flow."""
+    """Everything at rest at the set pressure: pump integral delivering the leakage flow.
+
+    A fixed-pump lab starts instead from its static operating point at t = 0: node pressures and
+    line flows (interior line nodes interpolated: the friction drop is uniform along a line).
+    """
     lab = plant.lab
+    if isinstance(lab.pump, FixedPump):
+        return _static_initial_state(plant)
     y = np.zeros(plant.n_states)
     p_set = lab.pump.set_pressure
     y[: plant.nn] = p_set
@@ -184,6 +230,31 @@ def initial_state(plant: Plant) -> np.ndarray:
     for j in range(len(lab.loadframes)):
         s = plant.lf_slice(j)
         y[s.start + 2] = y[s.start + 3] = 0.5 * (p_set + lab.tank_pressure)
+    return y
+
+
+def _static_initial_state(plant: Plant) -> np.ndarray:
+    from linhydro.operating import static_operating_point
+
+    lab = plant.lab
+    op = static_operating_point(lab, t=0.0)
+    index = {nm: i for i, nm in enumerate(plant.node_names)}
+    y = np.zeros(plant.n_states)
+    for n, i in plant.named_nodes.items():
+        y[i] = op.pressure[n]
+    if plant.tank_node >= 0:
+        y[plant.tank_node] = lab.tank_pressure
+    k = 0
+    for ln in lab.lines:
+        n = plant.segments[ln.name]
+        pa, pb = (op.pressure.get(p, lab.tank_pressure) for p in ln.ports)
+        for j in range(1, n):
+            y[index[f"{ln.name}#{j}"]] = pa + (pb - pa) * j / n
+        y[plant.nn + k: plant.nn + k + n] = op.flow[ln.name]
+        k += n
+    for j in range(len(lab.loadframes)):
+        s = plant.lf_slice(j)
+        y[s.start + 2] = y[s.start + 3] = 0.5 * (y[int(plant.arrays[18][j])] + lab.tank_pressure)
     return y
 
 
@@ -202,8 +273,8 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
         a, b, q = br_a[k], br_b[k], nn + k
         S[q, a] = S[q, b] = S[q, q] = True
         S[a, q] = S[b, q] = True
-    for k in range(len(or_a)):
-        a, b = or_a[k], or_b[k]
+    rv_a, rv_b = plant.arrays[24], plant.arrays[25]
+    for a, b in list(zip(or_a, or_b, strict=True)) + list(zip(rv_a, rv_b, strict=True)):
         S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
     iz = nn + nb
     S[iz, pump_node] = S[iz, iz] = S[pump_node, iz] = True
@@ -270,8 +341,7 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     plant = build_plant(lab, segments)
     rhs, is_compiled = make_kernel(compiled)
     arrays = plant.arrays
-    nl = len(plant.lf_names)
-    n_aux = 1 + 3 * nl + len(plant.orifice_names)
+    n_aux = plant.n_aux
     aux = np.zeros(n_aux)
     t_start = _time.perf_counter()
 
@@ -328,7 +398,7 @@ def steady_state(plant: Plant, t: float = 0.0) -> np.ndarray:
     from scipy.optimize import root
 
     rhs, _ = make_kernel(True)
-    aux = np.zeros(1 + 3 * len(plant.lf_names) + len(plant.orifice_names))
+    aux = np.zeros(plant.n_aux)
     y0 = initial_state(plant)
     scale = np.where(np.abs(y0) > 0, np.abs(y0), 1.0)
 
@@ -352,7 +422,7 @@ def jacobian(plant: Plant, y: np.ndarray, t: float = 0.0, eps: float = 1e-7) -> 
     """
     rhs, _ = make_kernel(True)
     n = y.size
-    aux = np.zeros(1 + 3 * len(plant.lf_names) + len(plant.orifice_names))
+    aux = np.zeros(plant.n_aux)
     f0 = np.empty(n)
     rhs(t, y, f0, aux, *plant.arrays)
     J = np.empty((n, n))
@@ -389,8 +459,10 @@ def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict
         sig[f"{name}.spool"] = aux_all[1 + nl + j]
         sig[f"{name}.command"] = aux_all[1 + 2 * nl + j]
         sig[f"{name}.error"] = sig[f"{name}.command"] - sig[f"{name}.position"]
-    for k, name in enumerate(plant.orifice_names):
+    for k, name in enumerate(plant.orifice_names + plant.relief_names):
         o = plant.lab.component(name)
         sig[f"{name}.flow"] = aux_all[1 + 3 * nl + k]
-        sig[f"{name}.dp"] = y[plant.named_nodes[o.ports[0]]] - y[plant.named_nodes[o.ports[1]]]
+        pa, pb = (y[plant.named_nodes[p]] if p != TANK else np.full(t.size, plant.lab.tank_pressure)
+                  for p in o.ports)
+        sig[f"{name}.dp"] = pa - pb
     return sig

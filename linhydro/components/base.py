@@ -8,7 +8,10 @@ from dataclasses import dataclass, field
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 
-__all__ = ["LinearContext", "two_ports"]
+__all__ = ["LinearContext", "TANK", "two_ports"]
+
+#: the reserved node name of the tank: a node at the tank pressure, not a state of either model
+TANK = "tank"
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,8 @@ class LinearContext:
         loadframe moving in +x draws; default, for crosstalk) or "exact" (the strict derivative of
         all lands at the operating point, which vanishes at null -- used to tie the linear model to
         the nonlinear one).
+    time : float
+        Time [s] at which scheduled settings (relief valves, switching valves) are taken.
     """
 
     fluid: Fluid
@@ -45,6 +50,7 @@ class LinearContext:
     seed_capacitance: bool = False
     line_segments: Mapping[str, int] = field(default_factory=dict)
     supply_flow: str = "directional"
+    time: float = 0.0
 
 
 def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:

@@ -10,6 +10,10 @@ so the linear resistance stays finite at zero flow.  ``p_cr`` follows from a cri
 number ``Re_cr`` of the orifice jet: ``Q_cr = Re_cr nu pi d / 4``, ``p_cr = (Q_cr / K)^2``.
 
 Linearised (seed Eq. 3.2.3): ``R = d(dp)/dQ = 2 Q0 / K^2`` in the turbulent limit.
+
+A switching valve is an orifice with an ``opening`` schedule (fraction 0..1 of its area against
+time, :mod:`linhydro.schedule`): ``K(t) = a(t) K``, the laminar transition ``p_cr`` kept at the
+full opening's.  The linear model takes ``a`` at ``analysis.time``.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import numpy as np
 from linhydro.components.base import LinearContext, two_ports
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
+from linhydro.schedule import Schedule, parse_schedule
 
 __all__ = [
     "Orifice",
@@ -92,6 +97,7 @@ class Orifice:
     cd: float
     re_critical: float
     operating_flow: float | None = None
+    opening: Schedule | None = None
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("diameter", "m", "length", "Orifice diameter"),
@@ -104,17 +110,24 @@ class Orifice:
         Param("operating_flow", "m^3/s", "flow",
               "Steady flow to linearise at (default: the mean flow of the loadframes it feeds)",
               minimum=0.0, inclusive=True),
+        Param("opening", "", "dimensionless", "Opening fraction of a switching valve: a schedule of "
+              "[time, fraction] pairs (default: always open)", minimum=0.0, inclusive=True, maximum=1.0),
     )
 
     @classmethod
     def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Orifice:
         """Build from a lab file's ``[[orifice]]`` table (keys ``from``, ``to`` and PARAMS)."""
-        vals = parse_params(cls.PARAMS, {k: v for k, v in table.items() if k != "operating_flow"},
+        vals = parse_params(cls.PARAMS, {k: v for k, v in table.items() if k not in ("operating_flow", "opening")},
                             path, extra_keys=("name", "from", "to"))
         op = None
         if "operating_flow" in table:
             op = cls.OPTIONAL[0].parse(table["operating_flow"], path)
-        return cls(name=name, ports=two_ports(table, path), operating_flow=op, **vals)
+        opening = parse_schedule(table["opening"], cls.OPTIONAL[1], path) if "opening" in table else None
+        return cls(name=name, ports=two_ports(table, path), operating_flow=op, opening=opening, **vals)
+
+    def opening_at(self, t: float) -> float:
+        """Opening fraction at time t (1 without a schedule)."""
+        return 1.0 if self.opening is None else float(self.opening(t))
 
     def k(self, density: float) -> float:
         """Flow coefficient K [m^3/s/Pa^0.5]."""
@@ -125,10 +138,13 @@ class Orifice:
         return critical_pressure(self.diameter, self.k(density), nu, self.re_critical)
 
     def resistance(self, ctx: LinearContext) -> float:
-        """Linear resistance at the operating flow (the stated one, else the context's)."""
+        """Linear resistance at the operating flow (the stated one, else the context's); inf if shut."""
         q0 = self.operating_flow if self.operating_flow is not None else ctx.flow.get(self.name, 0.0)
         f = ctx.fluid
-        return orifice_resistance(q0, self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity))
+        a = self.opening_at(ctx.time)
+        if a <= 0.0:
+            return math.inf
+        return orifice_resistance(q0, a * self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """Pure conductance G = 1/R between the two ports."""
