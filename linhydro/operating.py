@@ -164,6 +164,16 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
     x0 = np.concatenate([np.ones(nn), np.zeros(len(lines))])
     sol = root(residual, x0, method="hybr", tol=1e-13)
     if not sol.success or np.max(np.abs(residual(sol.x))) > 1e-9:
+        # relief valves shut at the first guess leave the Jacobian singular: march the same
+        # equations as a stable pseudo-transient (unit capacitances and inertances, Kelley &
+        # Keyes, SIAM J. Numer. Anal. 35, 1998) towards the steady state, then polish
+        from scipy.integrate import solve_ivp
+
+        march = solve_ivp(lambda _t, x: residual(x), (0.0, 1e3), x0, method="BDF", rtol=1e-8, atol=1e-10)
+        sol = root(residual, march.y[:, -1], method="hybr", tol=1e-13)
+        if np.max(np.abs(residual(march.y[:, -1]))) < np.max(np.abs(residual(sol.x))):
+            sol.x = march.y[:, -1]      # a trapped node (a shut valve) leaves the polish singular
+    if np.max(np.abs(residual(sol.x))) > 1e-9:
         raise LabError("operating point", f"no steady state of the lab at t = {t:g} s ({sol.message.strip()}); "
                        "does a relief valve or an open path to the tank take the pump's flow?")
     p = pressures(sol.x)

@@ -30,7 +30,7 @@ import numpy as np
 from linhydro.lab import Lab
 from nonlinear.calibrate import FitResult, fit, simulate_like
 from nonlinear.data import Measurements
-from nonlinear.params import get_param, with_params
+from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
 
 __all__ = ["Effect", "Candidate", "LIBRARY", "candidates", "trace", "TraceResult", "bic"]
@@ -52,12 +52,14 @@ class Effect:
     absolute: float = 0.0   # ... or this value where the lab has the parameter at zero (absent)
 
     def places(self, lab: Lab) -> list[str]:
-        """Parameter paths where this effect can sit in ``lab``."""
+        """Parameter paths where this effect can sit in ``lab`` (components that declare it)."""
         if self.section == "loadframe":
-            return [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
-        if self.section == "accumulator":
-            return [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
-        return [f"{self.section}.{self.param}"]
+            paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
+        elif self.section == "accumulator":
+            paths = [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
+        else:
+            paths = [f"{self.section}.{self.param}"]
+        return [p for p in paths if declared(lab, p)]
 
 
 LIBRARY: tuple[Effect, ...] = (
@@ -74,6 +76,8 @@ LIBRARY: tuple[Effect, ...] = (
            "polytropic_exponent", 1.0, 1.7, 1.15),
     Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
+    Effect("pump leakage", "internal leakage of a fixed-displacement pump (flow lost in proportion to pressure)",
+           "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
 )
 
 

@@ -1,7 +1,8 @@
 """Naming and setting a lab's parameters by path: ``loadframe.lf2.viscous_friction``.
 
-Paths are ``<section>.<name>.<param>`` for components in ``[[line]] [[orifice]] [[accumulator]]
-[[loadframe]]`` and ``<section>.<param>`` for ``[hpu]`` and ``[fluid]``.  Values are written back
+Paths are ``<section>.<name>.<param>`` for components in ``[[line]] [[orifice]] [[relief_valve]]
+[[accumulator]] [[loadframe]]`` and ``<section>.<param>`` for ``[hpu]`` (either kind of pump) and
+``[fluid]``.  Values are written back
 into the lab-file data with the declared SI unit and the lab is re-read, so every bound the
 declaration sets is checked again (one path for user files, fits and hidden effects).
 """
@@ -11,25 +12,35 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump
+from linhydro.components import Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.lab import Lab, lab_from_dict
 from linhydro.params import Param
 
-__all__ = ["param_decl", "get_param", "with_params"]
+__all__ = ["param_decl", "get_param", "with_params", "declared"]
 
-_TABLES = {"line": Line, "orifice": Orifice, "accumulator": Accumulator, "loadframe": Loadframe}
-_SINGLE = {"hpu": Pump, "fluid": Fluid}
+_TABLES = {"line": Line, "orifice": Orifice, "relief_valve": ReliefValve, "accumulator": Accumulator,
+           "loadframe": Loadframe}
+_SINGLE = {"hpu": (Pump, FixedPump), "fluid": Fluid}
 
 
 def _decls(cls: Any) -> dict[str, Param]:
+    if isinstance(cls, tuple):
+        return {k: v for c in cls for k, v in _decls(c).items()}
     out = {p.name: p for p in cls.PARAMS}
     for extra in ("OPTIONAL", "WALL", "OPV"):
         v = getattr(cls, extra, None)
         for p in (v if isinstance(v, tuple) else (v,) if v is not None else ()):
             out[p.name] = p
     return out
+
+
+def declared(lab: Lab, path: str) -> bool:
+    """Whether the component at ``path`` declares the parameter (a fixed pump has no ``kp``)."""
+    section, comp, name = _split(path)
+    obj = _obj(lab, section, comp)
+    return name in _decls(type(obj))
 
 
 def _split(path: str) -> tuple[str, str | None, str]:
@@ -56,8 +67,8 @@ def _obj(lab: Lab, section: str, comp: str | None) -> Any:
         return lab.pump
     if section == "fluid":
         return lab.fluid
-    group = {"line": lab.lines, "orifice": lab.orifices, "accumulator": lab.accumulators,
-             "loadframe": lab.loadframes}[section]
+    group = {"line": lab.lines, "orifice": lab.orifices, "relief_valve": lab.reliefs,
+             "accumulator": lab.accumulators, "loadframe": lab.loadframes}[section]
     for c in group:
         if c.name == comp:
             return c
