@@ -54,3 +54,18 @@ def test_mat_and_dataframe(tmp_path):
 def test_bad_data_is_named(tmp_path, header, rows, words):
     with pytest.raises(LabError, match=words):
         read_measurements(_csv(tmp_path, header + rows), LAB)
+
+
+def test_two_mat_variables_for_one_signal_are_refused(tmp_path):
+    t = np.arange(30) * 0.01
+    savemat(tmp_path / "d.mat", {"time": t, "lf2__position__mm": np.zeros(30), "lf2__position__in": np.zeros(30)})
+    with pytest.raises(LabError, match="a second variable for the signal 'lf2.position'"):
+        read_measurements(tmp_path / "d.mat", LAB)
+
+
+def test_flow_through_an_orifice_in_a_csv_header(tmp_path):
+    rc = load_lab("seed_rc_filter")
+    m = read_measurements(_csv(tmp_path, "time [s],orifice_lf2.flow [gpm],lf2.position [mm]\n" + _rows()), rc)
+    assert m.signals["orifice_lf2.flow"][0] == pytest.approx(3000 * 3.785411784e-3 / 60)
+    with pytest.raises(LabError, match="only its flow"):
+        read_measurements(_csv(tmp_path, "time [s],orifice_lf2.pressure [psi],lf2.position [mm]\n" + _rows()), rc)
