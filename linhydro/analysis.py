@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from linhydro import pipeline, stability
+from linhydro.components import FixedPump
 from linhydro.components.accumulator import capacitance_seed
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
@@ -48,6 +49,12 @@ def _components(net: Network) -> list[dict[str, Any]]:
                     "operating_flow_stated": o.operating_flow is not None,
                     "resistance": o.resistance(ctx),
                     "pressure_drop": net.op.pressure_drop.get(o.name)})
+    for r in net.lab.reliefs:
+        dp = net.op.pressure_drop.get(r.name, 0.0)
+        out.append({"name": r.name, "type": "relief_valve", "ports": list(r.ports),
+                    "setting": r.setting_at(net.lab.analysis.time), "override": r.override,
+                    "rated_flow": r.rated_flow, "pressure_drop": dp, "flow": net.op.flow.get(r.name, 0.0),
+                    "conductance": r.linear(ctx).D[0, 0]})
     for a in net.lab.accumulators:
         if a.side != "pressure":
             continue
@@ -87,8 +94,9 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
     f_r = lab.ripple_frequency()
     filters = [analyse_filter(net, flt, f_r) for flt in find_filters(lab)]
     lf_m = stability.loadframe_margins(net)
-    pump_m = stability.pump_margins(net)
-    warnings = [m.warning for m in lf_m + [pump_m] if m.warning]
+    pump_m = None if isinstance(lab.pump, FixedPump) else stability.pump_margins(net)   # no pressure loop
+    loops = lf_m + ([pump_m] if pump_m else [])
+    warnings = [m.warning for m in loops if m.warning]
     for lf in lab.loadframes:
         kq, _, _ = lf.coefficients(net.ctx)
         if hasattr(lf.command, "peak_velocity") and lf.command.peak_velocity() * lf.piston_area > kq:
@@ -98,7 +106,9 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
     result: dict[str, Any] = {
         "lab": {"name": lab.name, "source": lab.source, "description": lab.description},
         "settings": {"model": model, "seed_capacitance": seed_capacitance,
-                     "max_frequency_hz": lab.analysis.max_frequency, "ripple_frequency_hz": f_r},
+                     "max_frequency_hz": lab.analysis.max_frequency, "ripple_frequency_hz": f_r,
+                     "time_s": lab.analysis.time},
+        "reference": lab.raw.get("lab", {}).get("reference"),
         "choices": [dict(c) for c in lab.choices],
         "operating_point": {"pressure": net.op.pressure, "flow": net.op.flow,
                             "pressure_drop": net.op.pressure_drop},
@@ -110,7 +120,7 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
                       if m.frequency > 0.01],
             "lines": stability.line_resonances(net),
         },
-        "margins": [m.as_dict() for m in lf_m + [pump_m]],
+        "margins": [m.as_dict() for m in loops],
         "warnings": warnings,
     }
     try:
@@ -141,7 +151,8 @@ def format_text(res: dict[str, Any]) -> str:
         L += [f"  ! {w}" for w in res["warnings"]]
     if res["choices"]:
         L.append("")
-        L.append("Where the seed disagrees with itself, this lab file chose:")
+        L.append("Where the seed disagrees with itself, this lab file chose:" if res.get("reference") == "seed"
+                 else "What this lab file measured, assumed or chose:")
         for c in res["choices"]:
             L.append(f"  - {c.get('parameter')}: seed {c.get('seed')} -> {c.get('chosen')}")
             L.append(f"      why: {c.get('reason')}")
@@ -159,6 +170,11 @@ def format_text(res: dict[str, Any]) -> str:
         elif c["type"] == "orifice":
             L.append(f"  orifice {c['name']:<11} d {dual(c['diameter'], 'length', 4)}  Cd {c['cd']}  "
                      f"at {dual(c['operating_flow'], 'flow', 3)}: R {dual(c['resistance'], 'resistance', 3)}")
+        elif c["type"] == "relief_valve":
+            L.append(f"  relief {c['name']:<12} set {dual(c['setting'], 'pressure', 4)} "
+                     f"at t = {res['settings']['time_s']:g} s, drop {dual(c['pressure_drop'], 'pressure', 4)}, "
+                     f"flow {dual(c['flow'], 'flow', 3)}: "
+                     f"G {c['conductance']:.3g} m^3/(s Pa)")
         elif c["type"] == "accumulator":
             L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} "
                      f"pre {dual(c['precharge'], 'pressure', 4)}"
