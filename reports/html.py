@@ -1,4 +1,5 @@
-"""The report's HTML: one self-contained page rendered from ``reports/templates/report.html.j2``.
+"""The report's HTML: one self-contained page rendered from ``reports/templates/report.html.j2``
+(or another template of that folder: the calibration report's ``calibration.html.j2``).
 
 Jinja2 with autoescaping: every text of the document is escaped, and the figures arrive as
 ``data:`` URIs, the stylesheet inlined, so the page needs no other file and makes no request.
@@ -29,7 +30,8 @@ def _environment() -> Environment:
                        undefined=StrictUndefined, trim_blocks=False, lstrip_blocks=False)
 
 
-def render_html(title: str, subtitle: str, sections: list[Section], generated: _dt.date | None = None) -> str:
+def render_html(title: str, subtitle: str, sections: list[Section], generated: _dt.date | None = None, *,
+                template: str = "report.html.j2") -> str:
     """The whole report as one HTML document.
 
     Parameters
@@ -40,6 +42,8 @@ def render_html(title: str, subtitle: str, sections: list[Section], generated: _
         In order; each is numbered from 1 here.
     generated : date, optional
         The date shown (today by default).
+    template : str
+        The template in ``reports/templates`` to render (the crosstalk report's by default).
 
     Returns
     -------
@@ -48,6 +52,6 @@ def render_html(title: str, subtitle: str, sections: list[Section], generated: _
     """
     for i, s in enumerate(sections, start=1):
         s.number = i
-    tpl = _environment().get_template("report.html.j2")
+    tpl = _environment().get_template(template)
     return tpl.render(title=title, subtitle=subtitle, sections=sections, version=linhydro_version(),
                       generated=(generated or _dt.date.today()).isoformat())
