@@ -278,14 +278,28 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
               help="Folder for the fitted lab file and the report JSON.")
+@click.option("--report", "report_formats", default=None, is_flag=False, flag_value="html,pdf",
+              metavar="[html,pdf]",
+              help="Also write the report calibration.html and/or calibration.pdf into the -o folder: errors "
+                   "before and after, the effects found, the residuals' evidence (--report alone: both).")
 @click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
 def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_json: bool, out_dir: str | None,
-              overwrite: bool) -> None:
+              report_formats: str | None, overwrite: bool) -> None:
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
     lacks, and report the error before and after."""
     from nonlinear.calibrate import fit, parse_fit_spec
     from nonlinear.data import read_measurements
 
+    report_files: dict[str, Path] = {}
+    if report_formats is not None:
+        if not out_dir:
+            _fail("--report needs a folder to write to: add -o DIR.")
+        from reports.calibration import planned_files
+        from reports.pdf import check_available
+
+        report_files = planned_files(Path(out_dir), report_formats.split(","))
+        if "pdf" in report_files:
+            check_available()
     the_lab = _lab(lab)
     meas = read_measurements(data, the_lab)
     if not fits:
@@ -297,30 +311,40 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
     specs = [parse_fit_spec(f, the_lab) for f in fits]
     if out_dir:
         d = Path(out_dir)
-        for name in ("fitted_lab.toml", "calibration.json"):
-            if (d / name).exists() and not overwrite:
-                _fail(f"{d / name} exists; pass --overwrite to replace it.")
+        if d.exists() and not d.is_dir():
+            _fail(f"-o {out_dir!r} exists and is not a folder.")
+        targets = [d / "fitted_lab.toml", d / "calibration.json", *report_files.values()]
+        existing = [str(p) for p in targets if p.exists()]
+        if existing and not overwrite:
+            _fail(f"{', '.join(existing)} exist{'s' if len(existing) == 1 else ''}; refusing to overwrite "
+                  f"(pass --overwrite to replace {'it' if len(existing) == 1 else 'them'}).")
     res = fit(the_lab, meas, specs)
     rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
            "warnings": res.warnings,
            "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
+    tr = None
+    states = None
+    final_lab = res.lab
     if do_trace:
-        from nonlinear.calibrate import simulate_like
         from nonlinear.effects import trace
-        from nonlinear.residuals import residual_report
+        from reports.calibration import model_states
 
         tr = trace(res.lab, meas)
-        final = simulate_like(tr.lab, meas)
-        inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
+        # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
+        states = model_states(the_lab, meas, res, tr)
         rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
         for n in rep["signals"]:
-            rep["signals"][n]["after_effects"] = residual_report(meas.time_of(n), meas.signals[n], final[n], inputs)
-        res.lab = tr.lab
+            rep["signals"][n]["after_effects"] = states[-1].reports[n]
+            rep["signals"][n]["after_each_effect"] = [
+                {"effect": s.effect["effect"], "path": s.effect["path"], **s.reports[n]}
+                for s in states[2:] if s.effect is not None]
+        final_lab = tr.lab
+    written: list[Path] = []
     if out_dir:
         import tomli_w
 
         d.mkdir(parents=True, exist_ok=True)
-        doc = dict(res.lab.raw)
+        doc = dict(final_lab.raw)
         doc.setdefault("choice", [])
         for a in (rep.get("effects") or {}).get("accepted", []):
             doc["choice"].append({"parameter": f"{a['path']} (effect found: {a['effect']})", "seed": "not declared",
@@ -333,8 +357,17 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
                                             f"{v['ci95'][0]:.4g} .. {v['ci95'][1]:.4g}"})
         (d / "fitted_lab.toml").write_text("# Written by `linhydro calibrate`.\n" + tomli_w.dumps(doc))
         (d / "calibration.json").write_text(json.dumps(rep, indent=2))
+        written += [d / "fitted_lab.toml", d / "calibration.json"]
+        if report_files:
+            from reports.calibration import build_calibration_report
+
+            files = build_calibration_report(the_lab, meas, res, tr, d, formats=tuple(report_files),
+                                             overwrite=overwrite, states=states)
+            written += list(files.values())
     if as_json:
         click.echo(json.dumps(rep, indent=2))
+        if written:
+            click.echo(f"wrote {', '.join(str(p) for p in written)}", err=True)
     else:
         click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({res.evaluations} simulations)")
         for w in res.warnings:
@@ -363,8 +396,8 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
                 pk = ", ".join(f"{p['frequency_hz']:.3g} Hz" for p in u["peaks"]) or "no spectral peak"
                 p_lb = u["whiteness"]["ljung_box_p"]
                 click.echo(f"  unexplained in {n}: residual not white (Ljung-Box p = {p_lb:.2g}); peaks: {pk}")
-        if out_dir:
-            click.echo(f"wrote {Path(out_dir) / 'fitted_lab.toml'} and {Path(out_dir) / 'calibration.json'}")
+        for p in written:
+            click.echo(f"wrote {p}")
 
 
 @cli.command()

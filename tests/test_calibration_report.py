@@ -1,0 +1,192 @@
+"""The calibration report: `linhydro calibrate --report` on 1 s of synthetic data with one hidden effect.
+
+The data hide a gas precharge of 1400 psi at acc_lf2 (the lab file says 1000 psi); the fit is of the
+HPU's compensator gain only, so the precharge is left for the tracing loop to find.  One CLI run (about
+15 s) is shared by the tests; the PDF checks use poppler's ``pdftotext`` (installed by ``.ci/run``).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from linhydro.errors import LabError
+
+EFFECT, PATH = "gas precharge", "accumulator.acc_lf2.precharge"
+FIT = "hpu.kp"
+
+
+def run(*args: object) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "linhydro.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=600)
+
+
+def _tool(name: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        if os.environ.get("CI"):
+            pytest.fail(f"{name} (poppler-utils) is not installed; .ci/run installs it")
+        pytest.skip(f"{name} (Debian poppler-utils) is not installed")
+    return path
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("data") / "measured.csv"
+    r = run("synth", "seed_baseline", "--hidden", f"{PATH}=1400 psi", "--t-end", "1", "-o", path)
+    assert r.returncode == 0, r.stderr
+    return path
+
+
+@pytest.fixture(scope="module")
+def calibrated(data: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    out = tmp_path_factory.mktemp("cal") / "out"     # does not exist yet: created
+    r = run("calibrate", "--lab", "seed_baseline", "--data", data, "--fit", FIT, "--json", "--report", "-o", out)
+    assert r.returncode == 0, r.stderr
+    return {"out": out, "stderr": r.stderr, "json": json.loads(r.stdout), "data": data,
+            "html": (out / "calibration.html").read_text(encoding="utf-8")}
+
+
+def _fit_rows(html: str) -> dict[str, list[str]]:
+    """The "Fit % of each signal" table: signal -> its cells."""
+    table = html[html.index("<caption>Fit % of each signal</caption>"):]
+    table = table[: table.index("</table>")]
+    rows = {}
+    for tr in re.findall(r"<tr>(.*?)</tr>", table, flags=re.S):
+        cells = re.findall(r"<td>(.*?)</td>", tr, flags=re.S)
+        if cells:
+            rows[cells[0]] = cells[1:]
+    return rows
+
+
+def test_writes_the_report_beside_the_json_and_says_so(calibrated: dict[str, object]) -> None:
+    out = calibrated["out"]
+    assert isinstance(out, Path)
+    for name in ("fitted_lab.toml", "calibration.json", "calibration.html", "calibration.pdf"):
+        assert (out / name).is_file(), name
+        assert str(out / name) in str(calibrated["stderr"])     # --json keeps stdout for the JSON
+    assert (out / "calibration.pdf").stat().st_size > 10_000
+    assert not list(out.glob("*.part"))
+
+
+def test_the_loop_found_the_hidden_effect(calibrated: dict[str, object]) -> None:
+    rep = calibrated["json"]
+    assert isinstance(rep, dict)
+    assert [a["path"] for a in rep["effects"]["accepted"]] == [PATH]
+
+
+def test_html_names_the_effect_where_it_sits_and_its_interval(calibrated: dict[str, object]) -> None:
+    html = str(calibrated["html"])
+    assert EFFECT in html and PATH in html
+    assert "accumulator acc_lf2 at node lf2" in html              # where in the lab, in words
+    assert "MPa" in html and "psi" in html                          # the value in both unit systems
+    assert "95 % interval" in html and FIT in html
+    for heading in ("Fitted parameters", "Effects found in the residual", "What remains unexplained"):
+        assert heading in html
+
+
+def test_html_has_fit_percent_before_and_after(calibrated: dict[str, object]) -> None:
+    rep = calibrated["json"]
+    assert isinstance(rep, dict)
+    rows = _fit_rows(str(calibrated["html"]))
+    assert set(rows) == set(rep["signals"])
+    for name, sig in rep["signals"].items():
+        before, fitted, final = rows[name][:3]
+        assert before == f"{sig['before']['fit_percent']:.2f}"
+        assert fitted == f"{sig['after']['fit_percent']:.2f}"
+        assert final == f"{sig['after_effects']['fit_percent']:.2f}"
+    # the precharge is what the pressures lacked: their fit improves by far
+    p = rep["signals"]["lf2.pressure"]
+    assert p["after_effects"]["fit_percent"] > p["before"]["fit_percent"] + 30
+
+
+def test_json_has_the_error_after_each_effect(calibrated: dict[str, object]) -> None:
+    rep = calibrated["json"]
+    assert isinstance(rep, dict)
+    for sig in rep["signals"].values():
+        steps = sig["after_each_effect"]
+        assert [(s["effect"], s["path"]) for s in steps] == [(EFFECT, PATH)]
+        assert steps[-1]["fit_percent"] == pytest.approx(sig["after_effects"]["fit_percent"])
+
+
+def test_html_embeds_the_evidence_figures(calibrated: dict[str, object]) -> None:
+    html = str(calibrated["html"])
+    rep = calibrated["json"]
+    assert isinstance(rep, dict)
+    imgs = re.findall(r'<img src="([^"]+)" alt="([^"]+)">', html)
+    assert {alt for _, alt in imgs} == {f"Residual evidence for {n}" for n in rep["signals"]}
+    for src, _ in imgs:
+        assert src.startswith("data:image/png;base64,")
+        assert base64.b64decode(src.split(",", 1)[1])[:8] == b"\x89PNG\r\n\x1a\n"
+    low = html.lower()
+    for needle in ("http://", "https://", "<script", "<link", "file:"):
+        assert needle not in low, needle
+
+
+def test_pdf_text_names_the_effect(calibrated: dict[str, object]) -> None:
+    exe = _tool("pdftotext")
+    pdf = Path(str(calibrated["out"])) / "calibration.pdf"
+    text = subprocess.run([exe, "-layout", str(pdf), "-"], check=True, capture_output=True, text=True,
+                          timeout=120).stdout
+    flat = " ".join(text.split())
+    assert EFFECT in flat
+    assert "6. What remains unexplained" in flat
+    assert "linhydro calibration report" in flat                     # the page footer
+
+
+def test_second_run_refuses_and_leaves_the_files(calibrated: dict[str, object]) -> None:
+    out = Path(str(calibrated["out"]))
+    before = {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()}
+    r = run("calibrate", "--lab", "seed_baseline", "--data", calibrated["data"], "--fit", FIT, "--report", "-o", out)
+    assert r.returncode == 2
+    assert "refusing to overwrite" in r.stderr and "--overwrite" in r.stderr and "calibration.html" in r.stderr
+    assert "Traceback" not in r.stderr
+    assert {p.name: (p.stat().st_mtime_ns, p.read_bytes()) for p in out.iterdir()} == before
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--report",), "add -o DIR"),
+    (("--report", "docx", "-o", "x"), "not a report format"),
+])
+def test_bad_report_options_are_one_sentence_and_exit_2(data: Path, args: tuple[str, ...], words: str) -> None:
+    r = run("calibrate", "--lab", "seed_baseline", "--data", data, "--fit", FIT, *args)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_without_the_trace_the_report_says_so(data: Path, tmp_path: Path) -> None:
+    r = run("calibrate", "--lab", "seed_baseline", "--data", data, "--fit", FIT, "--no-trace", "--report", "html",
+            "-o", tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert f"wrote {tmp_path / 'calibration.html'}" in r.stdout
+    assert not (tmp_path / "calibration.pdf").exists()
+    html = (tmp_path / "calibration.html").read_text(encoding="utf-8")
+    assert "not searched (--no-trace)" in html and FIT in html
+
+
+def test_api_refuses_to_overwrite_and_bad_formats(data: Path, tmp_path: Path) -> None:
+    from linhydro.lab import load_lab
+    from nonlinear.calibrate import fit, parse_fit_spec
+    from nonlinear.data import read_measurements
+    from reports.calibration import build_calibration_report
+
+    lab = load_lab("seed_baseline")
+    meas = read_measurements(data, lab)
+    res = fit(lab, meas, [parse_fit_spec(FIT, lab)], max_evaluations=4)
+    files = build_calibration_report(lab, meas, res, None, tmp_path, formats=("html",))
+    assert files == {"html": tmp_path / "calibration.html"}
+    stamp = files["html"].stat().st_mtime_ns
+    with pytest.raises(LabError, match="refusing to overwrite"):
+        build_calibration_report(lab, meas, res, None, tmp_path, formats=("html",))
+    with pytest.raises(LabError, match="not a report format"):
+        build_calibration_report(lab, meas, res, None, tmp_path / "new", formats=("docx",))
+    with pytest.raises(LabError, match="expected a FitResult"):
+        build_calibration_report(lab, meas, {"params": {}}, None, tmp_path / "new", formats=("html",))  # type: ignore[arg-type]
+    assert files["html"].stat().st_mtime_ns == stamp and not (tmp_path / "new").exists()
