@@ -3,10 +3,13 @@
 Bounded least squares (``scipy.optimize.least_squares``, trust-region reflective) over the named
 parameters, each fitted as log10 of its SI value (positive physical parameters, scale-free),
 simulating the lab with :func:`nonlinear.model.simulate` for every evaluation.  The residual
-vector stacks every measured, non-command signal, each scaled by its own spread so that psi and
-mm weigh alike.  95 % confidence intervals come from the Jacobian at the optimum
-(cov = s^2 (J^T J)^-1); a parameter whose interval spans more than a factor 10, or a
-near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
+vector stacks every measured, non-command signal, each scaled by its own spread and by
+1/sqrt(its sample count) so that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh
+alike.  Each signal is compared on its own time base (:meth:`Measurements.time_of`); the model
+runs once, to the latest measured time, at the highest sample rate of any signal (at most 4 kHz).
+95 % confidence intervals come from the Jacobian at the optimum (cov = s^2 (J^T J)^-1); a
+parameter whose interval spans more than a factor 10, or a near-singular J^T J (condition
+> 1e10), is reported as not identifiable from these data.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ def driven_by(lab: Lab, meas: Measurements) -> Lab:
     Where the lab file's own command reproduces the recording (within ``COMMAND_MATCH`` of its
     range at every sample), the lab's exact form is kept: interpolating a sampled sine or step
     between its samples would add an error of its own (0.2 % of a 10 Hz sine at 500 Hz).
+    Only commands on the main time base ``meas.t`` drive; :func:`fit` warns about any other.
     """
     from dataclasses import replace
 
@@ -56,7 +60,7 @@ def driven_by(lab: Lab, meas: Measurements) -> Lab:
 
     lfs = []
     for lf in lab.loadframes:
-        rec = meas.signals.get(f"{lf.name}.command")
+        rec = _commands(meas).get(f"{lf.name}.command")
         if rec is not None:
             span = float(np.ptp(rec)) or 1e-12
             if float(np.max(np.abs(lf.command.position(meas.t) - rec))) > COMMAND_MATCH * span:
@@ -65,17 +69,38 @@ def driven_by(lab: Lab, meas: Measurements) -> Lab:
     return lab.replace(loadframes=tuple(lfs))
 
 
+def _commands(meas: Measurements) -> dict[str, np.ndarray]:
+    """The recorded loadframe commands on the main time base (the ones that drive and are inputs)."""
+    return {n: v for n, v in meas.signals.items() if n.endswith(".command") and n not in meas.times}
+
+
+def _sim_span(meas: Measurements) -> tuple[float, float]:
+    """(end time, sample rate) a simulation needs to cover every signal on its own time base."""
+    bases = [meas.t] + [meas.time_of(n) for n in meas.times if n in meas.signals]
+    for name in meas.signals:
+        t0 = float(meas.time_of(name)[0])
+        if t0 < 0:
+            raise LabError("--data", f"the signal {name!r} starts at t = {t0:g} s; the simulation starts from rest "
+                           f"at 0 s, so measured times must be >= 0.")
+    t_end = max(float(b[-1]) for b in bases)
+    rate = max(1.0 / float(np.median(np.diff(b))) for b in bases)
+    return t_end, min(rate, 4000.0)
+
+
 def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     """The lab's model outputs at the measurement times, for the measured signals.
 
-    Commands recorded in the data drive the simulation; anything not recorded comes from the lab.
+    Each signal is interpolated at its own times (``meas.time_of(name)``); the simulation runs to
+    the latest of them.  Commands recorded in the data drive the simulation; anything not recorded
+    comes from the lab.
     """
-    sim = simulate(driven_by(lab, meas), float(meas.t[-1]), sample_rate=min(meas.sample_rate, 4000.0))
+    t_end, rate = _sim_span(meas)
+    sim = simulate(driven_by(lab, meas), t_end, sample_rate=rate)
     out = {}
     for name in meas.signals:
         if name not in sim.signals:
             raise LabError("--data", f"the model has no output {name!r} to compare with the data.")
-        out[name] = np.interp(meas.t, sim.t, sim.signals[name])
+        out[name] = np.interp(meas.time_of(name), sim.t, sim.signals[name])
     return out
 
 
@@ -123,6 +148,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     if not names:
         raise LabError("--data", "the data hold only commands; nothing to fit to.")
     scale = _scales(meas)
+    weight = {n: 1.0 / (scale[n] * math.sqrt(meas.signals[n].size)) for n in names}
     paths = [p for p, _, _ in specs]
     lo = np.log10([max(lo, 1e-300) for _, lo, _ in specs])
     hi = np.log10([hi for _, _, hi in specs])
@@ -137,21 +163,23 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
             failures.append(str(exc))
             return np.full(sum(meas.signals[n].size for n in names), 1e3)
-        return np.concatenate([(model[n] - meas.signals[n]) / scale[n] for n in names]) / math.sqrt(meas.t.size)
+        return np.concatenate([(model[n] - meas.signals[n]) * weight[n] for n in names])
 
     base_model = simulate_like(lab, meas)
-    inputs = {n: v for n, v in meas.signals.items() if n.endswith(".command")}
-    before = {n: residual_report(meas.t, meas.signals[n], base_model[n], inputs) for n in names}
+    inputs = _commands(meas)
+    before = {n: residual_report(meas.time_of(n), meas.signals[n], base_model[n], inputs, inputs_t=meas.t)
+              for n in names}
     sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf",
                         xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
     best = with_params(lab, dict(zip(paths, 10.0**sol.x, strict=True)))
     model = simulate_like(best, meas)
-    after = {n: residual_report(meas.t, meas.signals[n], model[n], inputs) for n in names}
+    after = {n: residual_report(meas.time_of(n), meas.signals[n], model[n], inputs, inputs_t=meas.t) for n in names}
     J = sol.jac
     m, k = J.shape
     s2 = 2 * sol.cost / max(m - k, 1)
     jtj = J.T @ J
-    warnings = []
+    warnings = [f"{n} is on a time base of its own, not the main one; it does not drive the simulation (the "
+                f"lab's command does)." for n in meas.signals if n.endswith(".command") and n in meas.times]
     cond = float(np.linalg.cond(jtj)) if k else 0.0
     try:
         cov = np.linalg.inv(jtj) * s2

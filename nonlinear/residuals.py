@@ -6,7 +6,9 @@ For each measured signal y and model output yhat (e = y - yhat, N samples):
   Identification Toolbox's definition); maximum |e|;
 * whiteness: the share of autocorrelation lags 1..h outside the 99 % band +-2.58/sqrt(N), and the
   Ljung-Box statistic Q = N (N + 2) sum_k r_k^2 / (N - k) with its chi-square p-value (h lags);
-* cross-correlation with each input (command) at its largest lag;
+* cross-correlation with each input (command) at its largest lag -- an input sampled on another
+  time base is interpolated onto the signal's times where the two overlap (``inputs_t``), and
+  one that cannot be placed is skipped with a note in ``notes``;
 * the residual spectrum's significant peaks (amplitude above 5x the median of the spectrum);
 * where in time its energy sits (share in each tenth of the record).
 """
@@ -64,9 +66,31 @@ def spectrum_peaks(e: np.ndarray, rate: float, count: int = 3) -> list[dict[str,
             for i in idx]
 
 
+def _input_on(t: np.ndarray, u: np.ndarray, inputs_t: np.ndarray | None
+              ) -> tuple[np.ndarray | None, np.ndarray | None, str]:
+    """(mask of the signal's times ``t`` the input covers, the input at those times), or Nones and why."""
+    if inputs_t is None or (inputs_t.size == t.size and np.array_equal(inputs_t, t)):
+        if u.size == t.size:
+            return np.ones(t.size, dtype=bool), u, ""
+        return None, None, (f"{u.size} samples against the signal's {t.size} and no time base given for it; "
+                            f"cross-correlation skipped.")
+    if inputs_t.size != u.size:
+        raise ValueError(f"an input has {u.size} samples but its time base has {inputs_t.size}.")
+    inside = (t >= inputs_t[0]) & (t <= inputs_t[-1])
+    if inside.sum() < 3:
+        return None, None, (f"its time base ({inputs_t[0]:g} .. {inputs_t[-1]:g} s) does not overlap the "
+                            f"signal's ({t[0]:g} .. {t[-1]:g} s); cross-correlation skipped.")
+    return inside, np.interp(t[inside], inputs_t, u), ""
+
+
 def residual_report(t: np.ndarray, y: np.ndarray, yhat: np.ndarray,
-                    inputs: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
-    """Everything above for one signal."""
+                    inputs: dict[str, np.ndarray] | None = None,
+                    inputs_t: np.ndarray | None = None) -> dict[str, Any]:
+    """Everything above for one signal sampled at ``t``.
+
+    ``inputs`` are sampled at ``inputs_t`` (default: at ``t``); on another time base they are
+    interpolated onto ``t`` for the cross-correlation (module docstring).
+    """
     e = y - yhat
     rate = 1.0 / float(np.median(np.diff(t)))
     blocks = np.array_split(e**2, 10)
@@ -74,11 +98,19 @@ def residual_report(t: np.ndarray, y: np.ndarray, yhat: np.ndarray,
     out: dict[str, Any] = {**fit_metrics(y, yhat), "whiteness": whiteness(e), "peaks": spectrum_peaks(e, rate),
                            "energy_by_tenth": [float(b.sum() / total) for b in blocks]}
     xc = {}
+    notes = []
     for name, u in (inputs or {}).items():
-        a, b = e - e.mean(), u - u.mean()
+        inside, ui, why = _input_on(t, u, inputs_t)
+        if inside is None or ui is None:
+            notes.append(f"input {name}: {why}")
+            continue
+        ei = e[inside]
+        a, b = ei - ei.mean(), ui - ui.mean()
         if np.std(a) > 0 and np.std(b) > 0:
             c = np.correlate(a, b, "full") / (np.linalg.norm(a) * np.linalg.norm(b))
             k = int(np.argmax(np.abs(c)))
-            xc[name] = {"max_abs_correlation": float(abs(c[k])), "lag_s": float((k - (e.size - 1)) / rate)}
+            xc[name] = {"max_abs_correlation": float(abs(c[k])), "lag_s": float((k - (ei.size - 1)) / rate)}
     out["cross_correlation"] = xc
+    if notes:
+        out["notes"] = notes
     return out

@@ -207,3 +207,86 @@ def test_a_missing_description_is_named(tmp_path):
     with pytest.raises(LabError, match="data file .*nope.toml.* does not exist"):
         read_measurements(tmp_path / "nope.toml", LAB)
 
+
+# ---- consumers: each signal compared on its own time base -----------------------------------------
+
+def _own_bases(meas, step, *names):
+    """``meas`` with ``names`` moved onto time bases of their own (every ``step``-th sample)."""
+    from nonlinear.data import Measurements
+
+    sig = dict(meas.signals)
+    for n in names:
+        sig[n] = meas.signals[n][::step]
+    return Measurements(meas.t, sig, meas.source, {n: meas.t[::step] for n in names})
+
+
+def test_simulate_like_samples_each_signal_at_its_own_times_to_the_latest():
+    from nonlinear.calibrate import simulate_like
+    from nonlinear.data import Measurements
+    from nonlinear.model import simulate
+
+    t_main = np.arange(0, 0.5, 1 / 500)
+    t_flow = np.arange(0, 1.0, 1 / 50)           # runs past the main base: the simulation must reach it
+    meas = Measurements(t_main, {"lf2.pressure": np.zeros(t_main.size), "lf1.flow": np.zeros(t_flow.size)}, "test",
+                        {"lf1.flow": t_flow})
+    out = simulate_like(LAB, meas)
+    assert out["lf2.pressure"].shape == t_main.shape and out["lf1.flow"].shape == t_flow.shape
+    sim = simulate(LAB, float(t_flow[-1]), sample_rate=500.0)
+    assert out["lf1.flow"] == pytest.approx(np.interp(t_flow, sim.t, sim.signals["lf1.flow"]), rel=1e-6, abs=1e-12)
+    late = Measurements(t_main, {"lf2.pressure": np.zeros(t_main.size)}, "test", {"lf2.pressure": t_main - 0.1})
+    with pytest.raises(LabError, match=r"'lf2\.pressure' starts at t = -0\.1 s"):
+        simulate_like(LAB, late)
+
+
+def test_a_command_on_a_time_base_of_its_own_does_not_drive():
+    from nonlinear.calibrate import driven_by
+    from nonlinear.data import Measurements
+
+    t = np.arange(0, 1, 1 / 100)
+    off_base = Measurements(t, {"lf2.command": np.zeros(t.size // 2)}, "test", {"lf2.command": t[::2]})
+    assert driven_by(LAB, off_base).loadframe("lf2").command == LAB.loadframe("lf2").command
+    on_base = Measurements(t, {"lf2.command": np.zeros(t.size)}, "test")
+    assert driven_by(LAB, on_base).loadframe("lf2").command != LAB.loadframe("lf2").command
+
+
+def test_residual_report_puts_inputs_on_the_signals_time_base():
+    from nonlinear.residuals import residual_report
+
+    rng = np.random.default_rng(3)
+    t_in = np.arange(0, 4, 1 / 200)
+    u = np.sin(2 * np.pi * 1.3 * t_in)
+    t_sig = np.arange(0, 4, 1 / 20)
+    y = 0.5 * np.interp(t_sig - 0.25, t_in, u) + 0.01 * rng.standard_normal(t_sig.size)   # e lags u by 0.25 s
+    rep = residual_report(t_sig, y, np.zeros(t_sig.size), {"lf2.command": u}, inputs_t=t_in)
+    xc = rep["cross_correlation"]["lf2.command"]
+    assert xc["max_abs_correlation"] > 0.9 and xc["lag_s"] == pytest.approx(0.25, abs=0.051)
+    assert "notes" not in rep
+    skipped = residual_report(t_sig, y, np.zeros(t_sig.size), {"lf2.command": u})      # no time base: named, skipped
+    assert skipped["cross_correlation"] == {} and "no time base given" in skipped["notes"][0]
+    apart = residual_report(t_sig, y, np.zeros(t_sig.size), {"lf2.command": u}, inputs_t=t_in + 10)
+    assert apart["cross_correlation"] == {} and "does not overlap" in apart["notes"][0]
+
+
+def test_fit_with_signals_on_time_bases_of_their_own():
+    # the planted precharge of test_calibrate, with LF2's pressure (and LF1's command) sampled at
+    # 100 Hz beside the 500 Hz rest: still recovered, the reports on the pressure's own 100 Hz
+    # base, and the off-base command named as not driving
+    from nonlinear.calibrate import fit, parse_fit_spec, simulate_like
+    from nonlinear.residuals import fit_metrics
+    from nonlinear.synth import synthesize
+
+    path, true = "accumulator.acc_lf2.precharge", 1400 * 6894.757
+    names = ["hpu.pressure", "lf2.pressure", "lf2.command", "lf1.command"]
+    meas = _own_bases(synthesize(LAB, {path: true}, names, 2.0), 5, "lf2.pressure", "lf1.command")
+    res = fit(LAB, meas, [parse_fit_spec(path, LAB)])
+    assert res.params[path]["value"] == pytest.approx(true, rel=0.02)
+    assert res.params[path]["ci95"][0] < true < res.params[path]["ci95"][1]
+    after = res.after["lf2.pressure"]
+    assert after["nrmse"] < res.before["lf2.pressure"]["nrmse"]
+    model = simulate_like(res.lab, meas)["lf2.pressure"]
+    assert model.size == meas.t[::5].size == 201
+    assert after["nrmse"] == pytest.approx(fit_metrics(meas.signals["lf2.pressure"], model)["nrmse"])
+    assert set(after["cross_correlation"]) == {"lf2.command"}        # the main-base command, interpolated
+    assert [w for w in res.warnings if "time base" in w] == [
+        "lf1.command is on a time base of its own, not the main one; it does not drive the simulation (the lab's "
+        "command does)."]
