@@ -290,3 +290,49 @@ def test_fit_with_signals_on_time_bases_of_their_own():
     assert [w for w in res.warnings if "time base" in w] == [
         "lf1.command is on a time base of its own, not the main one; it does not drive the simulation (the lab's "
         "command does)."]
+
+
+# ---- the real ZeMA measurements, through descriptions with the ZeMA lab's names -----------------
+
+def test_real_zema_files_read_as_they_come(tmp_path):
+    import pandas as pd
+
+    from linhydro.lab import example_path
+
+    zema = load_lab("zema_rig")
+    folder = example_path("zema_rig").parent / "zema"
+    wide = pd.read_csv(folder / "zema_acc_precharge_100Hz.csv", comment="#")
+    flow = pd.read_csv(folder / "zema_acc_precharge_10Hz.csv", comment="#")
+    rows = pd.read_csv(folder / "zema_flow_valve_x_leak_10Hz.csv", comment="#")
+    # the vendored description: 100 Hz pressures on the main base, the 10 Hz flow on its own
+    m = read_measurements(folder / "c1789_acc130.data.toml", zema)
+    assert np.array_equal(m.t, wide["t_s"].to_numpy()) and m.t.size == 6000
+    assert np.array_equal(m.signals["ps1.pressure"], wide["PS1_bar_c1789_acc130"].to_numpy() * 1e5)
+    assert set(m.times) == {"v10.flow"} and np.array_equal(m.time_of("v10.flow"), flow["t_s"].to_numpy())
+    assert m.signals["v10.flow"] == pytest.approx(flow["FS1_lpm_c1789_acc130"].to_numpy() * LPM, rel=1e-12)
+    # a description of our own: the row file's cycle 1746 beside cycle 1789's pressures, cropped to 0..10 s
+    (tmp_path / "z.toml").write_text(f'''
+[data]
+start = "0 s"
+stop = "10 s"
+[[data.source]]
+file = "{folder / 'zema_acc_precharge_100Hz.csv'}"
+time = {{ column = "t_s", unit = "s" }}
+[data.source.signals]
+"ps2.pressure" = {{ column = "PS2_bar_c1789_acc130", unit = "bar" }}
+[[data.source]]
+file = "{folder / 'zema_flow_valve_x_leak_10Hz.csv'}"
+layout = "rows"
+samples = "v"
+rate = "10 Hz"
+[data.source.signals]
+"v10.flow" = {{ select = {{ cycle = 1746, sensor = "FS1" }}, unit = "l/min" }}
+''')
+    m = read_measurements(tmp_path / "z.toml", zema)
+    assert m.t.size == 1001 and m.t[-1] == 10.0 and m.time_of("v10.flow").size == 101
+    row = rows[(rows["cycle"] == 1746) & (rows["sensor"] == "FS1")]
+    assert m.signals["v10.flow"] == pytest.approx(row[[f"v{k}" for k in range(101)]].to_numpy()[0] * LPM, rel=1e-12)
+    assert "cropped to 0 s .. 10 s" in m.source
+    with pytest.raises(LabError, match=r"2 rows of .* have cycle = 1746 \(lines .*\); select must match one row -- "
+                                       r"add one of sensor"):
+        read_measurements(_setup(tmp_path, (tmp_path / "z.toml").read_text().replace(', sensor = "FS1"', "")), zema)
