@@ -269,10 +269,15 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
 
 @cli.command()
 @click.option("--lab", "lab", required=True, help="Lab file or built-in example.")
-@click.option("--data", "data", required=True, type=click.Path(dir_okay=False), help="Measured data (CSV or .mat).")
+@click.option("--data", "data", required=True, type=click.Path(dir_okay=False),
+              help="Measured data: CSV, .mat, or a data description (.toml).")
 @click.option("--fit", "fits", multiple=True,
               help='A parameter to fit: path or path=lo..hi, e.g. "loadframe.lf2.viscous_friction"; repeat '
                    "(default: the lab file's [[uncertain]] entries).")
+@click.option("--no-fit", "no_fit", is_flag=True,
+              help="Fit nothing: take the lab's model as it stands (a calibrated lab) to the residual and trace.")
+@click.option("--weighting", type=click.Choice(["spread", "noise"]), default="spread", show_default=True,
+              help="Scale each signal's residual by its spread, or by its measurement noise (weighted least squares).")
 @click.option("--trace/--no-trace", "do_trace", default=True, show_default=True,
               help="After the fit, search the effect library for what the residual still carries.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
@@ -283,8 +288,8 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
               help="Also write the report calibration.html and/or calibration.pdf into the -o folder: errors "
                    "before and after, the effects found, the residuals' evidence (--report alone: both).")
 @click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
-def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_json: bool, out_dir: str | None,
-              report_formats: str | None, overwrite: bool) -> None:
+def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weighting: str, do_trace: bool,
+              as_json: bool, out_dir: str | None, report_formats: str | None, overwrite: bool) -> None:
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
     lacks, and report the error before and after."""
     from nonlinear.calibrate import fit, parse_fit_spec
@@ -302,12 +307,14 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
             check_available()
     the_lab = _lab(lab)
     meas = read_measurements(data, the_lab)
-    if not fits:
+    if no_fit and fits:
+        _fail("--no-fit and --fit contradict each other; give one.")
+    if not fits and not no_fit:
         unc = the_lab.raw.get("uncertain", [])
         fits = tuple(f"{u['parameter']}={u['range']}" if "range" in u else u["parameter"] for u in unc
                      if isinstance(u, dict) and "parameter" in u)
-    if not fits:
-        _fail("name the parameters to fit with --fit, or mark them [[uncertain]] in the lab file.")
+    if not fits and not no_fit:
+        _fail("name the parameters to fit with --fit, mark them [[uncertain]] in the lab file, or pass --no-fit.")
     specs = [parse_fit_spec(f, the_lab) for f in fits]
     if out_dir:
         d = Path(out_dir)
@@ -318,7 +325,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
         if existing and not overwrite:
             _fail(f"{', '.join(existing)} exist{'s' if len(existing) == 1 else ''}; refusing to overwrite "
                   f"(pass --overwrite to replace {'it' if len(existing) == 1 else 'them'}).")
-    res = fit(the_lab, meas, specs)
+    res = fit(the_lab, meas, specs, weighting=weighting)
     rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
            "warnings": res.warnings,
            "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
@@ -329,7 +336,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
         from nonlinear.effects import trace
         from reports.calibration import model_states
 
-        tr = trace(res.lab, meas)
+        tr = trace(res.lab, meas, weighting=weighting)
         # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
         states = model_states(the_lab, meas, res, tr)
         rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
@@ -345,6 +352,11 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], do_trace: bool, as_jso
 
         d.mkdir(parents=True, exist_ok=True)
         doc = dict(final_lab.raw)
+        # what was fitted is no longer uncertain: it is recorded as a choice below
+        left = [u for u in doc.get("uncertain", []) if u.get("parameter") not in res.params]
+        doc.pop("uncertain", None)
+        if left:
+            doc["uncertain"] = left
         doc.setdefault("choice", [])
         for a in (rep.get("effects") or {}).get("accepted", []):
             doc["choice"].append({"parameter": f"{a['path']} (effect found: {a['effect']})", "seed": "not declared",

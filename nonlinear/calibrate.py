@@ -28,7 +28,7 @@ from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
 from nonlinear.residuals import residual_report
 
-__all__ = ["FitResult", "simulate_like", "driven_by", "fit", "parse_fit_spec"]
+__all__ = ["FitResult", "simulate_like", "driven_by", "fit", "parse_fit_spec", "noise_level"]
 
 
 @dataclass
@@ -134,7 +134,25 @@ def parse_fit_spec(spec: str, lab: Lab) -> tuple[str, float, float]:
     return path, lo, hi
 
 
-def _scales(meas: Measurements) -> dict[str, float]:
+def noise_level(y: np.ndarray) -> float:
+    """A robust estimate of a signal's white measurement noise: median |dy| / 0.954.
+
+    For white noise of standard deviation s, successive differences have deviation s sqrt(2) and
+    a median absolute value 0.6745 s sqrt(2) = 0.954 s; the median ignores the signal's own
+    steps and transients.  At least one quantisation step of the recording, so a flat record
+    does not get an infinite weight.
+    """
+    d = np.abs(np.diff(y))
+    step = float(np.min(d[d > 0])) if np.any(d > 0) else 1.0
+    return max(float(np.median(d)) / 0.954, step)
+
+
+def _scales(meas: Measurements, weighting: str = "spread") -> dict[str, float]:
+    if weighting == "noise":
+        return {n: noise_level(v) for n, v in meas.signals.items()}
+    if weighting != "spread":
+        raise LabError("--weighting", f"got {weighting!r}; expected \"spread\" (each signal scaled by its "
+                       "standard deviation) or \"noise\" (by its measurement noise: weighted least squares).")
     return {n: float(np.std(v)) or 1.0 for n, v in meas.signals.items()}
 
 
@@ -142,13 +160,27 @@ def _fitted_signals(meas: Measurements) -> list[str]:
     return [n for n in meas.signals if not n.endswith(".command")]
 
 
-def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40) -> FitResult:
-    """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``."""
+def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40,
+        weighting: str = "spread") -> FitResult:
+    """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
+
+    ``weighting`` "spread" scales each signal's residual by the signal's standard deviation (psi
+    and mm weigh alike); "noise" by its measurement noise (:func:`noise_level`), the maximum-
+    likelihood weighting when the model is right -- a small signal the model gets structurally
+    wrong then cannot outweigh a large one it gets right.
+    """
     names = _fitted_signals(meas)
     if not names:
         raise LabError("--data", "the data hold only commands; nothing to fit to.")
-    scale = _scales(meas)
-    weight = {n: 1.0 / (scale[n] * math.sqrt(meas.signals[n].size)) for n in names}
+    scale = _scales(meas, weighting)
+    if not specs:       # nothing to fit: the lab file's model as it stands, and its residual
+        base = simulate_like(lab, meas)
+        rep = {n: residual_report(meas.time_of(n), meas.signals[n], base[n], _commands(meas), inputs_t=meas.t)
+               for n in names}
+        return FitResult({}, lab, rep, rep, 1, [])
+    # spread: every signal weighs alike whatever its sample count; noise: maximum likelihood
+    weight = {n: 1.0 / (scale[n] * (1.0 if weighting == "noise" else math.sqrt(meas.signals[n].size)))
+              for n in names}
     paths = [p for p, _, _ in specs]
     lo = np.log10([max(lo, 1e-300) for _, lo, _ in specs])
     hi = np.log10([hi for _, _, hi in specs])

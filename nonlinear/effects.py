@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from linhydro.lab import Lab
-from nonlinear.calibrate import FitResult, fit, simulate_like
+from nonlinear.calibrate import FitResult, _scales, fit, simulate_like
 from nonlinear.data import Measurements
 from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
@@ -104,8 +104,8 @@ def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY) -> list[Candidat
     return [Candidate(e, p) for e in library for p in e.places(lab)]
 
 
-def _stack(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> np.ndarray:
-    return np.concatenate([(meas.signals[n] - model[n]) / (np.std(meas.signals[n]) or 1.0) for n in names])
+def _stack(meas: Measurements, model: dict[str, np.ndarray], names: list[str], scales: dict[str, float]) -> np.ndarray:
+    return np.concatenate([(meas.signals[n] - model[n]) / scales[n] for n in names])
 
 
 def bic(rss: float, n: int, k: int) -> float:
@@ -124,18 +124,18 @@ class TraceResult:
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
-    current, meas, path, value, names = args
+    current, meas, path, value, names, scales = args
     try:
         trial = simulate_like(with_params(current, {path: value}), meas)
     except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
         return None
-    return _stack(meas, trial, names)
+    return _stack(meas, trial, names, scales)
 
 
 def _fit_job(args: tuple) -> tuple[FitResult, float]:
-    lab, meas, specs, names, n = args
-    res = fit(lab, meas, specs)
-    e2 = _stack(meas, simulate_like(res.lab, meas), names)
+    lab, meas, specs, names, n, weighting, scales = args
+    res = fit(lab, meas, specs, weighting=weighting)
+    e2 = _stack(meas, simulate_like(res.lab, meas), names, scales)
     return res, bic(float(e2 @ e2), n, len(specs))
 
 
@@ -146,10 +146,11 @@ def _init_worker() -> None:
 
 
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
-          max_rounds: int = 3, executor: Any = None) -> TraceResult:
+          max_rounds: int = 3, executor: Any = None, weighting: str = "spread") -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
-    Signatures and candidate fits run on ``executor`` (default: a process pool on all cores).
+    Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
+    ``weighting`` is :func:`nonlinear.calibrate.fit`'s (how the signals' residuals are scaled).
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -157,20 +158,21 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_init_worker)
     try:
-        return _trace(lab, meas, library, top, max_rounds, ex)
+        return _trace(lab, meas, library, top, max_rounds, ex, weighting)
     finally:
         if own:
             ex.shutdown(cancel_futures=True)
 
 
 def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, max_rounds: int,
-           ex: Any) -> TraceResult:
+           ex: Any, weighting: str) -> TraceResult:
     names = [n for n in meas.signals if not n.endswith(".command")]
+    scales = _scales(meas, weighting)
     out = TraceResult(lab=lab)
     current = lab
     fitted: list[Candidate] = []
     model = simulate_like(current, meas)
-    e = _stack(meas, model, names)
+    e = _stack(meas, model, names, scales)
     n = e.size
     k_now = 0
     bic_now = bic(float(e @ e), n, k_now)
@@ -178,8 +180,9 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             break
         cands = [c for c in candidates(current, library) if c not in fitted]
-        base_stack = _stack(meas, model, names)
-        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names) for c in cands]))
+        base_stack = _stack(meas, model, names, scales)
+        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
+                                            for c in cands]))
         scores = []
         for c, trial in zip(cands, sigs, strict=True):
             if trial is None:
@@ -191,8 +194,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         tried = []
         best: tuple[float, Candidate, FitResult] | None = None
         picks = scores[:top]
-        jobs = [(lab, meas, [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())], names, n)
-                for _, c in picks]
+        jobs = [(lab, meas, [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())], names, n,
+                 weighting, scales) for _, c in picks]
         for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
                           "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
@@ -209,8 +212,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             drops = []
             for old in fitted[:-1]:
                 keep = [p for p in fitted if p is not old]
-                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep])
-                e3 = _stack(meas, simulate_like(r2.lab, meas), names)
+                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep], weighting=weighting)
+                e3 = _stack(meas, simulate_like(r2.lab, meas), names, scales)
                 drops.append((bic(float(e3 @ e3), n, len(keep)), old, r2))
             b3, old, r2 = min(drops, key=lambda x: x[0])
             if b3 > bic_now:
@@ -220,7 +223,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             out.rounds[-1].setdefault("dropped", []).append(old.path)
         current = res.lab
         model = simulate_like(current, meas)
-        e = _stack(meas, model, names)
+        e = _stack(meas, model, names, scales)
         out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
                          "value": res.params[p.path]["value"], "ci95": res.params[p.path]["ci95"],
                          "bic": bic_now} for p in fitted]
@@ -229,7 +232,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     if not all(w["white"] for w in remaining.values()):
         from nonlinear.residuals import spectrum_peaks
 
+        rate = {s: float(1.0 / np.median(np.diff(meas.time_of(s)))) for s in names}
         out.unexplained = {s: {"whiteness": remaining[s], "peaks": spectrum_peaks(meas.signals[s] - model[s],
-                                                                                  meas.sample_rate)}
+                                                                                  rate[s])}
                            for s in names if not remaining[s]["white"]}
     return out

@@ -19,9 +19,16 @@ def lab():
 
 
 def test_every_effect_has_places(lab):
-    names = {c.effect.name for c in candidates(lab)}
+    from linhydro.lab import load_lab
+
+    rig = load_lab("zema_rig")          # a fixed pump, no loadframes
+    names = {c.effect.name for c in candidates(lab)} | {c.effect.name for c in candidates(rig)}
     assert names == {e.name for e in LIBRARY}
     assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
+    # an effect sits only where the component declares its parameter
+    assert "hpu.kp" not in {c.path for c in candidates(rig)}
+    assert "hpu.leak_coefficient" not in {c.path for c in candidates(lab)}
+    assert {"hpu.leak_coefficient", "accumulator.acc.precharge"} <= {c.path for c in candidates(rig)}
 
 
 @pytest.mark.parametrize("path, true, rel", [

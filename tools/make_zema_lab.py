@@ -4,7 +4,9 @@
 
 What is *measured* here, from cycle 1789 (130 bar) of ``linhydro/examples/zema/``: the switching
 instants of the valve V10 and of the proportional relief valve V11, and V11's pressure plateaus
-(mean of PS2 - PS3 over each settled plateau, less V11's stated override at the mean flow).  The
+(mean of PS2 - PS3 over each settled plateau, less V11's override at the mean flow), and V11's
+override: the slope of PS2 - PS3 against FS1 while the accumulators discharge through it after V10
+opens (flow falling from 17 to 8 l/min), both on 10 Hz means.  The
 rig repeats one load cycle, so the same schedule serves every cycle (the plateaus of cycles 1791,
 1921 and 1923 agree with 1789's within 0.2 bar; the script prints the spread).  Everything the
 material does not publish is an [[uncertain]] entry that `linhydro calibrate` sets.
@@ -22,7 +24,8 @@ EX = ROOT / "linhydro" / "examples"
 DATA = EX / "zema"
 CYCLE = "c1789_acc130"
 PLATEAUS = [(12, 19), (22, 29), (32, 39), (42, 49), (52, 59.5)]   # settled windows [s]
-V11_OVERRIDE_BAR, V11_RATED_LPM = 2.0, 8.0
+RATED_LPM = 8.0
+DECAY = (9.6, 10.9)     # after V10 opens: the accumulators discharge through V11, flow falling 17 -> 8 l/min
 
 
 def _read(name: str) -> pd.DataFrame:
@@ -42,6 +45,15 @@ def schedule_from(cycle: str) -> dict:
     # V10 opens: the first sample after 5 s where PS2 rises above 20 bar
     late = t > 5.0
     t_open = float(t[late][np.argmax(p2[late] > 20.0)])
+    # 10 Hz means of the pressures beside the 10 Hz flow
+    d23 = (p2 - p3)[: 10 * q.size].reshape(q.size, 10).mean(axis=1)
+    d12 = (a[f"PS1_bar_{cycle}"].to_numpy() - p2)[: 10 * q.size].reshape(q.size, 10).mean(axis=1)
+    dec = (tq >= DECAY[0]) & (tq <= DECAY[1])
+    slope23 = float(np.polyfit(q[dec], d23[dec], 1)[0])          # bar per l/min
+    lin12 = np.polyfit(q[dec], d12[dec], 1)                        # bar per l/min, bar
+    # V11 releases: the first sample after V10 opens where PS3 rises above 3 bar
+    after = t > t_open
+    t_release = float(t[after][np.argmax(p3[after] > 3.0)])
     levels, flows = [], []
     for lo, hi in PLATEAUS:
         s = (t >= lo) & (t < hi)
@@ -53,9 +65,10 @@ def schedule_from(cycle: str) -> dict:
         s = (t >= lo) & (t < hi)
         dev = np.abs(p2[s] - p3[s] - levels[k - 1]) > 1.5
         steps.append(float(t[s][np.argmax(dev)]))
-    settings = [lv - V11_OVERRIDE_BAR * fl / V11_RATED_LPM for lv, fl in zip(levels, flows, strict=True)]
-    return {"t_close": t_close, "t_open": t_open, "steps": steps, "settings": settings, "levels": levels,
-            "flows": flows}
+    settings = [lv - slope23 * fl for lv, fl in zip(levels, flows, strict=True)]
+    return {"t_close": t_close, "t_open": t_open, "t_release": t_release, "steps": steps, "settings": settings, "levels": levels,
+            "flows": flows, "v11_override": slope23 * RATED_LPM, "check_setting": float(lin12[1]),
+            "check_override": float(lin12[0]) * RATED_LPM}
 
 
 def _pairs(points: list[tuple[float, str]]) -> str:
@@ -65,11 +78,14 @@ def _pairs(points: list[tuple[float, str]]) -> str:
 def lab_text(sc: dict) -> str:
     """The lab file's text."""
     s = sc["settings"]
-    v11 = [(0.0, f'"{s[-1]:.2f} bar"'), (sc["t_close"], f'"{s[-1]:.2f} bar"'), (sc["t_close"] + 0.02, '"0 bar"'),
-           (sc["t_open"] - 0.02, '"0 bar"'), (sc["t_open"], f'"{s[0]:.2f} bar"')]
+    # V11 lets go only once V10 is shut (PS3 falls to zero at once: no surge through V11), and it is
+    # shut when V10 opens, releasing to its first plateau when PS3 rises (PS2 overshoots meanwhile)
+    v11 = [(0.0, f'"{s[-1]:.2f} bar"'), (sc["t_close"] + 0.02, f'"{s[-1]:.2f} bar"'),
+           (sc["t_close"] + 0.04, '"0 bar"'), (sc["t_open"] - 0.06, '"0 bar"'), (sc["t_open"] - 0.04, '"250 bar"'),
+           (sc["t_release"] - 0.03, '"250 bar"'), (sc["t_release"], f'"{s[0]:.2f} bar"')]
     for k, ts in enumerate(sc["steps"]):
         v11 += [(ts - 0.01, f'"{s[k]:.2f} bar"'), (ts + 0.04, f'"{s[k + 1]:.2f} bar"')]
-    v10 = [(0.0, 1), (sc["t_close"], 1), (sc["t_close"] + 0.05, 0), (sc["t_open"] - 0.02, 0),
+    v10 = [(0.0, 1), (sc["t_close"] - 0.01, 1), (sc["t_close"] + 0.02, 0), (sc["t_open"] - 0.02, 0),
            (sc["t_open"] + 0.03, 1)]
     return f'''# The ZeMA hydraulic test rig's working circuit (issue 6), written by tools/make_zema_lab.py -- edit
 # the script, not this file.  Rig and data: Helwig, Pignanelli, Schuetze, I2MTC 2015,
@@ -133,16 +149,16 @@ opening = {_pairs(v10)}
 name = "v10_check"                       # the spring-loaded restriction between PS1 and PS2
 from = "v10_out"
 to = "ps2"
-setting = "22 bar"                       # fitted
-override = "5 bar"                       # fitted
+setting = "{sc["check_setting"]:.2f} bar"                    # measured: PS1 - PS2 against FS1, {DECAY[0]}-{DECAY[1]} s, at zero flow
+override = "{sc["check_override"]:.2f} bar"                    # measured: the slope of that line, at 8 l/min
 rated_flow = "8 l/min"
 
 [[relief_valve]]
 name = "v11"                             # proportional pressure-relief valve: the load cycle
 from = "ps2"
 to = "ps3"
-override = "{V11_OVERRIDE_BAR:g} bar"                       # assumed (a stiff proportional relief)
-rated_flow = "{V11_RATED_LPM:g} l/min"
+override = "{sc["v11_override"]:.2f} bar"                    # measured: slope of PS2 - PS3 against FS1, {DECAY[0]}-{DECAY[1]} s
+rated_flow = "{RATED_LPM:g} l/min"
 setting = {_pairs(v11)}
 
 [[orifice]]
@@ -150,6 +166,7 @@ name = "return"                          # return filter / cooler path: PS3 = 2.
 from = "ps3"
 to = "tank"
 diameter = "3.5 mm"                      # fitted
+re_critical = 100                        # fitted: PS3 grows as FS1^1.2, between laminar and turbulent
 
 [[uncertain]]
 parameter = "hpu.displacement_flow"
@@ -167,26 +184,23 @@ range = "180 bar .. 200 bar"
 parameter = "relief_valve.safety.override"
 range = "0.2 bar .. 20 bar"
 [[uncertain]]
-parameter = "relief_valve.v10_check.setting"
-range = "5 bar .. 30 bar"
-[[uncertain]]
-parameter = "relief_valve.v10_check.override"
-range = "0.5 bar .. 30 bar"
-[[uncertain]]
 parameter = "orifice.return.diameter"
 range = "1 mm .. 10 mm"
+[[uncertain]]
+parameter = "orifice.return.re_critical"
+range = "1 .. 10000"
 
 [[choice]]
 parameter = "relief_valve.v11.setting"
 seed = "not published"
 chosen = "plateaus {", ".join(f"{v:.2f}" for v in s)} bar"
-reason = "measured: mean PS2 - PS3 over each settled plateau of cycle 1789 ({", ".join(f"{v:.2f}" for v in sc["levels"])} bar), less the assumed override at the plateau's mean FS1 flow"
+reason = "measured: mean PS2 - PS3 over each settled plateau of cycle 1789 ({", ".join(f"{v:.2f}" for v in sc["levels"])} bar), less V11's measured override at the plateau's mean FS1 flow"
 
 [[choice]]
 parameter = "orifice.v10.opening"
 seed = "not published"
-chosen = "shut {sc["t_close"]:.2f} s, open {sc["t_open"]:.2f} s"
-reason = "measured: PS2 of cycle 1789 falls at {sc["t_close"]:.2f} s and rises above 20 bar at {sc["t_open"]:.2f} s"
+chosen = "shut {sc["t_close"]:.2f} s, open {sc["t_open"]:.2f} s; V11 released at {sc["t_release"]:.2f} s"
+reason = "measured: PS2 of cycle 1789 falls at {sc["t_close"]:.2f} s and rises above 20 bar at {sc["t_open"]:.2f} s; PS3 stays at zero (V11 shut, PS2 overshooting to 167 bar) until {sc["t_release"]:.2f} s"
 
 [[choice]]
 parameter = "relief_valve.v10_check"
