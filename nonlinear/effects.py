@@ -139,17 +139,6 @@ def _fit_job(args: tuple) -> tuple[FitResult, float]:
     return res, bic(float(e2 @ e2), n, len(specs))
 
 
-def _explained(r: np.ndarray) -> bool:
-    """A residual the model leaves nothing in: white, and without a significant mean (a bias).
-
-    The whiteness test removes the mean first, so a constant offset (a pump delivering 3 % less,
-    all cycle long) would pass it; the mean is tested on its own against its 99 % band
-    ``2.58 s / sqrt(N)``.
-    """
-    bias_ok = abs(float(np.mean(r))) < 2.58 * float(np.std(r)) / math.sqrt(r.size)
-    return bool(whiteness(r)["white"]) and bias_ok
-
-
 def _init_worker() -> None:
     from threadpoolctl import threadpool_limits
 
@@ -188,7 +177,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     k_now = 0
     bic_now = bic(float(e @ e), n, k_now)
     for _ in range(max_rounds):
-        if all(_explained(meas.signals[s] - model[s]) for s in names):
+        if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             break
         cands = [c for c in candidates(current, library) if c not in fitted]
         base_stack = _stack(meas, model, names, scales)
