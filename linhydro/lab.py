@@ -99,13 +99,25 @@ class Lab:
         """The branches between two nodes (those ending at the tank are shunts, not tree edges)."""
         return tuple(b for b in self.two_ports if TANK not in b.ports)
 
+    @property
+    def return_nodes(self) -> set[str]:
+        """The nodes loadframes return to (the start of their return lines)."""
+        return {lf.return_node for lf in self.loadframes if lf.return_node is not None}
+
+    @property
+    def circuit_accumulators(self) -> tuple[Accumulator, ...]:
+        """Accumulators in the modelled circuit: the pressure side's, and the return side's that
+        sit on a loadframe's return node (without a return line the return side is the tank)."""
+        ret = self.return_nodes
+        return tuple(a for a in self.accumulators if a.side == "pressure" or a.ports[0] in ret)
+
     def components(self) -> Iterator[Any]:
-        """Every component on the pressure side, pump first."""
+        """Every component of the circuit, pump first."""
         yield self.pump
         yield from self.lines
         yield from self.orifices
         yield from self.reliefs
-        yield from (a for a in self.accumulators if a.side == "pressure")
+        yield from self.circuit_accumulators
         yield from self.volumes
         yield from self.loadframes
 
@@ -219,8 +231,9 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
         if c.ports[0] == TANK:
             raise LabError(f"{'accumulator' if c in accs else 'loadframe'}.{c.name}.node",
                            f"{TANK!r} is the tank; put the component on a node of the circuit.")
+    ret_nodes = {lf.return_node for lf in lfs if lf.return_node is not None}
     used = {pump.ports[0]} | {p for c in (*lines, *orifices, *reliefs, *lfs) for p in c.ports} | {
-        a.ports[0] for a in accs if a.side == "pressure"}
+        a.ports[0] for a in accs if a.side == "pressure" or a.ports[0] in ret_nodes}
     used.discard(TANK)
     if TANK in extra:
         raise LabError(f"node.{TANK}.name", f"{TANK!r} is the tank (at the tank pressure); it holds no oil volume.")
@@ -250,29 +263,55 @@ def _check_topology(lab: Lab) -> None:
         adj.setdefault(a, set()).add(c)
         adj.setdefault(c, set()).add(a)
     root = lab.pump.ports[0]
-    seen = {root}
-    stack = [root]
-    while stack:
-        n = stack.pop()
-        for m in adj.get(n, ()):
-            if m not in seen:
-                seen.add(m)
-                stack.append(m)
+
+    def reach(start: set[str]) -> set[str]:
+        found, stack = set(start), list(start)
+        while stack:
+            n = stack.pop()
+            for m in adj.get(n, ()):
+                if m not in found:
+                    found.add(m)
+                    stack.append(m)
+        return found
+
+    seen = reach({root})
+    ret_side = reach(lab.return_nodes)
+    for n in ret_side & seen:
+        raise LabError("loadframe", f"node {n!r} is on both a loadframe's return side and the pump's supply side; "
+                       "a return line must lead to the tank, not back to the supply.")
+    to_tank = {p for b in lab.two_ports if TANK in b.ports for p in b.ports if p != TANK}
+    for lf in lab.loadframes:
+        if lf.return_node is not None and not (reach({lf.return_node}) & to_tank):
+            raise LabError(f"loadframe.{lf.name}.return_node",
+                           f"node {lf.return_node!r} has no path to the tank; end its return line with "
+                           "to = \"tank\".")
     for lf in lab.loadframes:
         if lf.ports[0] not in seen:
             raise LabError(f"loadframe.{lf.name}.node",
                            f"node {lf.ports[0]!r} is not connected to the pump's node {root!r} "
                            "by any line or orifice.")
-    for comp in list(lab.accumulators) + list(lab.volumes):
-        if getattr(comp, "side", "pressure") == "pressure" and comp.ports[0] not in seen:
+    for comp in list(lab.circuit_accumulators) + list(lab.volumes):
+        if comp.ports[0] not in seen | ret_side:
             kind = "accumulator" if isinstance(comp, Accumulator) else "node"
             raise LabError(f"{kind}.{comp.name}.node",
                            f"node {comp.ports[0]!r} is not connected to the pump's node {root!r}.")
     for b in lab.two_ports:
-        if not any(p in seen for p in b.ports):
+        if not any(p in seen | ret_side for p in b.ports):
             kind = "line" if isinstance(b, Line) else "orifice" if isinstance(b, Orifice) else "relief_valve"
             raise LabError(f"{kind}.{b.name}", f"is not connected to the pump's node {root!r}.")
-    n_edges = len(lab.tree_branches)
+    n_edges = len([b for b in lab.tree_branches if b.ports[0] in seen])
+    # the return side: trees each ending at the tank by one branch
+    groups, left = [], set(ret_side)
+    while left:
+        g = reach({left.pop()})
+        groups.append(g)
+        left -= g
+    for g in groups:
+        inner = [b for b in lab.tree_branches if b.ports[0] in g]
+        shunts = [b for b in lab.two_ports if TANK in b.ports and set(b.ports) & g]
+        if len(inner) != len(g) - 1 or len(shunts) != 1:
+            raise LabError("line", f"the return lines of {', '.join(sorted(g))} form a loop or reach the tank by "
+                           f"{len(shunts)} paths; linhydro handles a return tree with one line to the tank.")
     if n_edges != len(seen) - 1:
         raise LabError("line", f"the lines and orifices form a loop ({n_edges} branches joining "
                        f"{len(seen)} nodes); linhydro handles tree networks (each node fed by one path).")

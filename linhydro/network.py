@@ -32,7 +32,7 @@ import control
 import numpy as np
 
 from linhydro import pipeline
-from linhydro.components import TANK, Line
+from linhydro.components import TANK, Line, Loadframe
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.linear import LinearPort
@@ -117,7 +117,7 @@ class Network:
         if name in self._index:
             return name
         for c, _ in self.parts:
-            if c.name == name and len(c.ports) == 1:
+            if c.name == name and (len(c.ports) == 1 or isinstance(c, Loadframe)):   # its supply node
                 return c.ports[0]
         raise LabError("", f"{name!r} is neither a node nor a loadframe of this lab; nodes are "
                        f"{', '.join(self.nodes)}.")

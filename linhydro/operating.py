@@ -37,16 +37,22 @@ class OperatingPoint:
     pressure_drop: dict[str, float]
 
 
-def tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
-    """Parent branch of every node (``branch, upstream node``) and nodes in order from the pump."""
-    root = lab.pump.ports[0]
+def tree(lab: Lab, root: str | None = None,
+         branches: tuple | list | None = None) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
+    """Parent branch of every node (``branch, node nearer the root``) and nodes in order from the root.
+
+    The root is the pump's node over the supply tree by default; ``root = "tank"`` with the
+    return side's branches walks a return tree from the tank out to the loadframes.
+    """
+    root = lab.pump.ports[0] if root is None else root
+    branches = lab.tree_branches if branches is None else branches
     parent: dict[str, tuple[Line | Orifice | ReliefValve, str]] = {}
     order = [root]
     frontier = [root]
     while frontier:
         nxt = []
         for n in frontier:
-            for b in lab.tree_branches:
+            for b in branches:
                 a, c = b.ports
                 for here, there in ((a, c), (c, a)):
                     if here == n and there not in parent and there != root:
@@ -55,6 +61,16 @@ def tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]],
                         nxt.append(there)
         frontier = nxt
     return parent, order
+
+
+def _drop(b: Line | Orifice, q: float, lab: Lab) -> float:
+    """Steady drop [Pa] of a line (Darcy) or an orifice at flow q."""
+    f = lab.fluid
+    if isinstance(b, Line):
+        return float(pipeline.darcy_pressure_drop(q, b.length, b.inner_diameter, f.density, f.kinematic_viscosity,
+                                                  b.roughness / b.inner_diameter))
+    q0 = b.operating_flow if b.operating_flow is not None else q
+    return orifice_pressure_drop(q0, b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity))
 
 
 def operating_point(lab: Lab) -> OperatingPoint:
@@ -76,21 +92,31 @@ def operating_point(lab: Lab) -> OperatingPoint:
         sign = 1.0 if b.ports[0] == up else -1.0
         flow[b.name] = sign * node_flow[n]
         node_flow[up] += node_flow[n]
-    f = lab.fluid
     pressure = {order[0]: lab.pump.set_pressure}
     drops: dict[str, float] = {}
     for n in order[1:]:
         b, up = parent[n]
-        q = node_flow[n]
-        if isinstance(b, Line):
-            dp = float(pipeline.darcy_pressure_drop(q, b.length, b.inner_diameter, f.density,
-                                                    f.kinematic_viscosity,
-                                                    b.roughness / b.inner_diameter))
-        else:
-            q0 = b.operating_flow if b.operating_flow is not None else q
-            dp = orifice_pressure_drop(q0, b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity))
+        dp = _drop(b, node_flow[n], lab)
         drops[b.name] = dp
         pressure[n] = pressure[up] - dp
+    # the return side: each loadframe's mean flow goes back to the tank through its return tree
+    if lab.return_nodes:
+        supply = set(order)
+        r_parent, r_order = tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
+        r_flow = {n: 0.0 for n in r_order}
+        for lf in lab.loadframes:
+            if lf.return_node is not None:
+                r_flow[lf.return_node] += flow[lf.name]
+        for n in reversed(r_order[1:]):
+            b, down = r_parent[n]
+            flow[b.name] = r_flow[n] if b.ports[0] == n else -r_flow[n]
+            r_flow[down] += r_flow[n]
+        r_pressure = {TANK: lab.tank_pressure}
+        for n in r_order[1:]:
+            b, down = r_parent[n]
+            drops[b.name] = _drop(b, r_flow[n], lab)
+            r_pressure[n] = r_pressure[down] + drops[b.name]
+        pressure.update({n: v for n, v in r_pressure.items() if n != TANK})
     return OperatingPoint(pressure, flow, drops)
 
 
@@ -146,6 +172,8 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
         r[idx[pump.ports[0]]] += pump.flow(p[pump.ports[0]])
         for lf in lab.loadframes:
             r[idx[lf.ports[0]]] -= draw[lf.name]
+            if lf.return_node is not None:
+                r[idx[lf.return_node]] += draw[lf.name]
         for k, b in enumerate(lab.two_ports):
             a, c = b.ports
             q = _branch_flow(b, p[a] - p[c], float(q_lines[k]) if k < len(lines) else 0.0, lab, t)

@@ -66,6 +66,7 @@ from typing import Any
 
 import numpy as np
 
+from linhydro.components import Loadframe
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.units import to_si
@@ -117,7 +118,7 @@ def _points(lab: Lab) -> set[str]:
 
 def _two_ports(lab: Lab) -> set[str]:
     """Components with two ports (lines, orifices): ``<name>.flow`` is the flow through them."""
-    return {c.name for c in lab.components() if len(c.ports) == 2}
+    return {c.name for c in lab.components() if len(c.ports) == 2 and not isinstance(c, Loadframe)}
 
 
 def _check_name(name: str, lab: Lab, where: str) -> str:

@@ -15,7 +15,8 @@ The tank, where a branch ends at it, is a node held at the tank pressure (its ra
 Equations (the seed's numbers):
 
 * node:   (sum_k V_k/beta_k + C_acc(P)) dP/dt = sum of flows in  (Eq. 2.2.7 with the accumulators'
-  gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge);
+  gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge;
+  below atmospheric pressure the oil's released air, linhydro.fluid.release_compliance);
 * branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
 * orifice: Q = a(t) K dp/(dp^2 + p_cr^2)^(1/4)                   (Eq. 2.2.1, laminar near 0; a(t) the
   opening schedule of a switching valve, 1 for a fixed orifice);
@@ -27,7 +28,8 @@ Equations (the seed's numbers):
   a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
   (linhydro.components.fixed_pump);
 * loadframe: 4-way valve lands, two chambers, rod mass, end stops, position PI with anti-wind-up,
-  optional first-order spool                                      (Eqs. 2.2.10-2.2.15).
+  optional first-order spool                                      (Eqs. 2.2.10-2.2.15); its
+  return lands discharge into its return node (a return line to the tank) if it has one.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ import numpy as np
 from linhydro.components.loadframe import opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
+from linhydro.fluid import release_compliance
 from linhydro.pipeline import darcy_drop
 
 __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
@@ -79,7 +82,7 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
          pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x, or_sched, rv_a, rv_b, rv_p, sch_t, sch_v,
-         tank_node):
+         tank_node, lf_ret, node_vair):
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -167,7 +170,8 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             us = uc
             dy[s + 5] = -y[s + 5]   # unused state when the spool is static: keep it at 0
         ps = y[lf_node[j]]
-        qa, qb, q_s, q_r = _valve(us, ps, p_tank, pa, pb, p[6], p[7], p[18])
+        pt = p_tank if lf_ret[j] < 0 else y[lf_ret[j]]     # a return line's start, or the tank
+        qa, qb, q_s, q_r = _valve(us, ps, pt, pa, pb, p[6], p[7], p[18])
         half = p[2] * 0.5
         v_min = 0.05 * area * half + p[3]
         va = p[3] + area * (half + x)
@@ -188,6 +192,8 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         dy[s] = v
         dy[s + 4] = dzi
         qin[lf_node[j]] -= q_s
+        if lf_ret[j] >= 0:
+            qin[lf_ret[j]] += q_r
         aux[1 + j] = q_s
         aux[1 + nl + j] = us
         aux[1 + 2 * nl + j] = r
@@ -203,6 +209,8 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             else:
                 cap[n] += (acc_vt[k] - acc_vmin[k]) / beta
     for n in range(nn):
+        if y[n] < 0.0:          # below atmospheric: released air (gaseous cavitation)
+            cap[n] += _release(y[n], node_vair[n], 1.0)
         dy[n] = qin[n] / cap[n]
     if tank_node >= 0:
         dy[tank_node] = 0.0
@@ -211,13 +219,50 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 # The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
 # their numba-compiled twins for the compiled one (the same source either way).
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
+_release = release_compliance
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
+
+
+def _clear_stale_cache() -> None:
+    """Drop numba's cached kernel when a physics function it inlines has changed.
+
+    numba keys its on-disk cache on this file alone; the component laws it compiles in live in
+    other modules, so a changed ``orifice_flow`` would otherwise run in a stale cached kernel.
+    A fingerprint of their source sits beside the cache; when it differs the cache goes.
+    """
+    import hashlib
+    import inspect
+    from pathlib import Path
+
+    from linhydro.components.relief import _softplus
+
+    deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance)
+    digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
+    cache = Path(__file__).resolve().parent / "__pycache__"
+    stamp = cache / "kernel_physics.sha256"
+    # the kernel, and the twins compiled against other functions (valve_flows, relief_flow)
+    comp = Path(inspect.getsourcefile(valve_flows)).resolve().parent / "__pycache__"
+    stale = [*cache.glob("kernel.*.nb[ic]"), *comp.glob("loadframe.valve_flows-*.nb[ic]"),
+             *comp.glob("relief.relief_flow-*.nb[ic]")]
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for f in stale:
+            f.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:     # a read-only install: numba falls back to compiling in memory
+        pass
+
+
 try:
     import numba
 
+    _clear_stale_cache()
+
     _JIT = numba.njit(cache=True)
     _orifice = _JIT(orifice_flow)
-    _darcy, _command = _JIT(darcy_drop), _JIT(command_value)
+    _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
                                       "relief_flow"))

@@ -12,8 +12,8 @@ Where the nonlinear model needs what the linear one does not, it says so here:
   analysis frequency) unless given;
 * a chamber never shrinks below 5 % of its half-stroke volume; the end stops are a stiff
   spring-damper (``K_STOP``, ``C_STOP``);
-* the return side is the tank pressure (return-line accumulators are not simulated yet); a
-  branch to the node ``tank`` ends there;
+* a loadframe returns to the tank pressure, or, with a ``return_node``, into its return line
+  (with the return accumulators on it); a branch to the node ``tank`` ends at the tank pressure;
 * a fixed-pump lab starts from its static operating point at t = 0
   (:func:`linhydro.operating.static_operating_point`), the schedules at their first values;
 * the valve lands' laminar transition is at ``linhydro.components.loadframe.VALVE_P_CR``.
@@ -58,6 +58,7 @@ class Plant:
     orifice_names: list[str]
     relief_names: list[str]
     tank_node: int = -1
+    return_side: tuple[int, ...] = ()
 
     @property
     def n_aux(self) -> int:
@@ -152,7 +153,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
                 vol_over_beta[names[node]] += share * a_pipe * seg_len / be
     for v in lab.volumes:
         vol_over_beta[v.ports[0]] += v.volume / fl.bulk_modulus
-    accs = [a for a in lab.accumulators if a.side == "pressure"]
+    accs = list(lab.circuit_accumulators)
     for a in accs:
         vol_over_beta[a.ports[0]] += a.port_volume / fl.bulk_modulus
     tank_node = index.get(TANK, -1)
@@ -208,10 +209,27 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
               np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
               np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]),
               *_profile_arrays(profiles), or_sched, *rv_arrays,
-              np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node))
+              np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node),
+              np.array([index[lf.return_node] if lf.return_node else -1 for lf in lab.loadframes], dtype=np.int64),
+              fl.air_release_fraction * fl.bulk_modulus * c_oil * (np.arange(len(names)) != tank_node))
     n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
+    ret = _return_side(lab)
+    ret_lines = [ln.name for ln in lab.lines if set(ln.ports) <= ret | {TANK}]
+    ret_idx = tuple(sorted({index[n] for n in ret} | {
+        index[nm] for ln in ret_lines for nm in names if nm.startswith(f"{ln}#")}))
     return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states,
-                 [lf.name for lf in lab.loadframes], [o.name for o in ors], [r.name for r in rvs], tank_node)
+                 [lf.name for lf in lab.loadframes], [o.name for o in ors], [r.name for r in rvs], tank_node, ret_idx)
+
+
+def _return_side(lab: Lab) -> set[str]:
+    """Nodes of the loadframes' return trees (not on the pump's supply tree)."""
+    from linhydro.operating import tree
+
+    supply = set(tree(lab)[1])
+    if not lab.return_nodes:
+        return set()
+    _, order = tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
+    return set(order) - {TANK}
 
 
 def initial_state(plant: Plant) -> np.ndarray:
@@ -226,6 +244,9 @@ def initial_state(plant: Plant) -> np.ndarray:
     y = np.zeros(plant.n_states)
     p_set = lab.pump.set_pressure
     y[: plant.nn] = p_set
+    y[list(plant.return_side)] = lab.tank_pressure      # return lines start at rest at the tank's pressure
+    if plant.tank_node >= 0:
+        y[plant.tank_node] = lab.tank_pressure
     y[plant.nn + plant.nb] = lab.pump.leakage / lab.pump.ki if lab.pump.ki else 0.0
     for j in range(len(lab.loadframes)):
         s = plant.lf_slice(j)
@@ -281,6 +302,8 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
     for j in range(len(lf_node)):
         s = plant.lf_slice(j)
         idx = list(range(s.start, s.stop)) + [int(lf_node[j])]
+        if plant.arrays[30][j] >= 0:
+            idx.append(int(plant.arrays[30][j]))
         for r in idx:
             for c in idx:
                 S[r, c] = True
@@ -377,10 +400,11 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     wall = _time.perf_counter() - t_start
     signals = _record(plant, rhs, sol.t, sol.y, n_aux)
     warnings = []
-    pmin = min(float(signals[f"{n}.pressure"].min()) for n in plant.named_nodes)
-    if pmin < lab.tank_pressure:
-        warnings.append(f"a node pressure fell to {pmin / 1e6:.3g} MPa, below the tank pressure: the "
-                        "model has no cavitation and its results there are not physical.")
+    pmin, where = min((float(signals[f"{n}.pressure"].min()), n) for n in plant.named_nodes)
+    if pmin < min(lab.tank_pressure, 0.0):
+        warnings.append(f"the pressure at {where} fell to {pmin / 1e5:.3g} bar gauge, below atmospheric: the oil "
+                        "released air there (gaseous cavitation, fluid.air_release_fraction); the model has no "
+                        "vapour cavitation, so treat that node's transient with care.")
     for lf in lab.loadframes:
         if np.any(np.abs(signals[f"{lf.name}.spool"]) >= 1.0 - 1e-12):
             warnings.append(f"{lf.name}: the servovalve saturated (full opening) during the run.")
@@ -401,11 +425,15 @@ def steady_state(plant: Plant, t: float = 0.0) -> np.ndarray:
     aux = np.zeros(plant.n_aux)
     y0 = initial_state(plant)
     scale = np.where(np.abs(y0) > 0, np.abs(y0), 1.0)
+    scale[: plant.nn] = plant.lab.pump.set_pressure     # return-side nodes start at 0 Pa too
 
     def f(z: np.ndarray) -> np.ndarray:
         dy = np.empty_like(z)
         rhs(t, z * scale, dy, aux, *plant.arrays)
-        return dy * scale.max() / scale   # balance the units of the residuals
+        r = dy * scale.max() / scale   # balance the units of the residuals
+        if plant.tank_node >= 0:       # the tank is held at its pressure (its rate is 0 at any value)
+            r[plant.tank_node] = (z[plant.tank_node] - y0[plant.tank_node] / scale[plant.tank_node]) * scale.max()
+        return r
 
     sol = root(f, y0 / scale, method="hybr", tol=1e-12)
     # every state's rate below 1e-6 of its size per second

@@ -19,7 +19,8 @@ def _hold(lab):
                        orifices=tuple(replace(o, operating_flow=None) for o in lab.orifices))
 
 
-@pytest.mark.parametrize("name", ["seed_baseline", "seed_rc_filter", "seed_second_order_3a"])
+@pytest.mark.parametrize("name", ["seed_baseline", "seed_rc_filter", "seed_second_order_3a",
+                                  "seed_baseline_return_lines"])
 def test_linearised_kernel_equals_linear_network(name):
     # One description, two models: at rest (every loadframe holding, all nodes at the set
     # pressure) the kernel's Jacobian must have the lumped linear network's poles, and the same
@@ -27,17 +28,20 @@ def test_linearised_kernel_equals_linear_network(name):
     # ~1e-6 relative error.  The linear operating point takes each valve's null leakage at the set
     # pressure, not at its node's (1e-4 lower), which moves an orifice's laminar-transition
     # conductance by ~1e-5: hence 1e-4 on each pole.  The only extra poles are the static spools'
-    # unused states at -1.
+    # unused states at -1 (and the tank's, where return lines end there).
     lab = _hold(load_lab(name))
     plant = build_plant(lab)
     y = steady_state(plant)
     J = jacobian(plant, y, eps=1e-9)   # 0.02 Pa steps: well inside the orifices' 20 Pa laminar zone
+    tank = plant.tank_node >= 0        # return lines end at the tank: a node held, rate 0
+    if tank:
+        J[plant.tank_node, plant.tank_node] = -1.0
     net = Network(lab, model="lumped", segments=plant.segments, supply_flow="exact")
     A = net.state_space().A
     ev_nl = np.linalg.eigvals(J)
     ev_l = np.linalg.eigvals(A)
     extra = np.abs(ev_nl + 1.0) < 1e-6
-    assert extra.sum() == len(lab.loadframes)
+    assert extra.sum() == len(lab.loadframes) + tank
     ev_nl = ev_nl[~extra]
     assert ev_nl.size == ev_l.size
     scale = np.abs(ev_l).max()

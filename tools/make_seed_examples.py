@@ -207,10 +207,49 @@ operating_flow = "8 gpm"
 """
 
 
-def write(name, title, description, body, filters=False):
+RETURN_LINES = """
+# ---- the return side: "a pressure and return flow line to both loadframes" (2.2.2.6) ----------
+# The seed gives no return-line dimensions: they mirror the pressure lines (choice below).
+
+[[line]]
+name = "return_hose"
+from = "wall_return"
+to = "tank"
+kind = "hardline"
+length = "1.5 m"
+inner_diameter = "31.8 mm"
+
+[[line]]
+name = "return_1"
+from = "lf1_return"
+to = "wall_return"
+length = "6.5 m"
+inner_diameter = "1 in"
+
+[[line]]
+name = "return_2"
+from = "lf2_return"
+to = "lf1_return"
+length = "5 m"
+inner_diameter = "1 in"
+
+[[choice]]
+parameter = "line.return_*"
+seed = "return lines named (2.2.2.6), not dimensioned"
+chosen = "1.5 m of 31.8 mm hose, 6.5 m and 5 m of 1 in line, mirroring the pressure side"
+reason = "The seed's lab runs 'a pressure and return flow line to both loadframes' along the same walls; with the valves returning into them the return accumulators (0.25 gal, 50 psi, section 3.2.1) act, which they cannot with the return at tank pressure."
+"""
+
+
+def write(name, title, description, body, filters=False, returns=False):
     tap1, tap2 = ("lf1", "lf2") if not filters else ("tap1", "tap2")
     text = HEADER.format(title=title, name=name, description=description, tap1=tap1, tap2=tap2)
-    text += LOADFRAMES.format() + body + CHOICES + (FILTER_CHOICE if filters else "")
+    lfs = LOADFRAMES.format()
+    if returns:
+        for i in (1, 2):
+            lfs = lfs.replace(f'node = "lf{i}"\n', f'node = "lf{i}"\nreturn_node = "lf{i}_return"\n', 1)
+        body += RETURN_LINES
+    text += lfs + body + CHOICES + (FILTER_CHOICE if filters else "")
     (OUT / f"{name}.toml").write_text(text)
 
 
@@ -263,6 +302,9 @@ def main() -> None:
     write("seed_baseline", "Seed baseline (thesis section 2.2.2.6)",
           "Two loadframes on one 30 gpm HPU; LF1 steps 76.2 mm at 5 s, LF2 tracks a 10 Hz 3 mm sine.",
           acc("acc_lf1", "lf1", "0.25 gal") + acc("acc_lf2", "lf2", "0.25 gal"))
+    write("seed_baseline_return_lines", "Seed baseline with its return lines (section 2.2.2.6)",
+          "The baseline with the valves returning through return lines and their 0.25 gal accumulators.",
+          acc("acc_lf1", "lf1", "0.25 gal") + acc("acc_lf2", "lf2", "0.25 gal"), returns=True)
     for tag, vol in (("0p5", "0.5"), ("1p5", "1.5"), ("2p0", "2.0")):
         write(f"seed_close_coupled_{tag}gal", f"Seed case 1: close-coupled {vol} gal (Table 3.1)",
               f"Baseline with {vol} gal close-coupled accumulators at both loadframes.",

@@ -50,6 +50,7 @@ from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
 __all__ = ["Loadframe", "valve_max_area", "valve_coefficients", "valve_flows", "valve_jacobian",
+           "valve_return_jacobian",
            "opening", "VALVE_P_CR"]
 
 #: Laminar-transition drop of the valve lands [Pa] (0.1 bar).
@@ -113,6 +114,26 @@ def valve_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: fl
     return q_pa - q_at, q_pb - q_bt, q_pa + q_pb, q_at + q_bt
 
 
+def valve_return_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
+                          delta: float) -> np.ndarray:
+    """Derivatives of (q_a, q_b, q_return, q_BT) of :func:`valve_flows` w.r.t. (u, ps, pa, pb, pt), 4x5.
+
+    For a valve that returns into a return line (its return pressure ``pt`` a node of the
+    circuit).  The last row is the B->T land alone: the return flow of a valve moving in u > 0
+    (the return side's counterpart of :func:`valve_jacobian`'s P->A row).
+    """
+    gp, gm = opening(u, delta), opening(-u, delta)
+    sp, sm = opening_slope(u, delta), -opening_slope(-u, delta)
+    f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
+    g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
+    k = k_land
+    d_pa = np.array([k * sp * f(ps - pa), k * gp * g(ps - pa), -k * gp * g(ps - pa), 0.0, 0.0])
+    d_at = np.array([k * sm * f(pa - pt), 0.0, k * gm * g(pa - pt), 0.0, -k * gm * g(pa - pt)])
+    d_pb = np.array([k * sm * f(ps - pb), k * gm * g(ps - pb), 0.0, -k * gm * g(ps - pb), 0.0])
+    d_bt = np.array([k * sp * f(pb - pt), 0.0, 0.0, k * gp * g(pb - pt), -k * gp * g(pb - pt)])
+    return np.array([d_pa - d_at, d_pb - d_bt, d_at + d_bt, d_bt])
+
+
 def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
                    delta: float) -> np.ndarray:
     """Derivatives of (q_a, q_b, q_supply, q_PA) of :func:`valve_flows` w.r.t. (u, ps, pa, pb), 4x4.
@@ -157,6 +178,7 @@ class Loadframe:
     derivative_time_constant: float
     command: Command
     operating_velocity: float | None = None
+    return_node: str | None = None
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("piston_area", "m^2", "area", "Piston (annulus) area of the double-ended actuator"),
@@ -195,13 +217,19 @@ class Loadframe:
                    base_dir: Path | None = None) -> Loadframe:
         """Build from a lab file's ``[[loadframe]]`` table (keys ``node``, ``command``, PARAMS)."""
         core = {k: v for k, v in table.items() if k not in ("command", "operating_velocity")}
-        vals = parse_params(cls.PARAMS, core, path, extra_keys=("name", "node"))
+        vals = parse_params(cls.PARAMS, core, path, extra_keys=("name", "node", "return_node"))
         node = table.get("node")
         if not isinstance(node, str) or not node:
             raise LabError(f"{path}.node", f"got {node!r}; expected the supply node it draws from.")
+        ret = table.get("return_node")
+        if ret is not None and (not isinstance(ret, str) or not ret or ret in (node, "tank")):
+            raise LabError(f"{path}.return_node", f"got {ret!r}; expected the node its valve returns to (a "
+                           "return line's start), other than its supply node; leave it out to return "
+                           "straight to the tank.")
         command = command_from_table(table.get("command"), f"{path}.command", base_dir)
         opv = cls.OPV.parse(table["operating_velocity"], path) if "operating_velocity" in table else None
-        lf = cls(name=name, ports=(node,), command=command, operating_velocity=opv, **vals)
+        ports = (node,) if ret is None else (node, ret)
+        lf = cls(name=name, ports=ports, command=command, operating_velocity=opv, return_node=ret, **vals)
         lf.check_command(path)
         return lf
 
@@ -247,8 +275,14 @@ class Loadframe:
         ps = ctx.pressure.get(self.ports[0])
         if ps is None:
             raise LabError(f"loadframe.{self.name}.node", "has no operating pressure.")
-        j = self.operating_state(ps, ctx.tank_pressure)["jac"]
+        j = self.operating_state(ps, self.return_pressure(ctx))["jac"]
         return float(j[0, 0]), float(-j[0, 2]), float(j[2, 1])
+
+    def return_pressure(self, ctx: LinearContext) -> float:
+        """The pressure its valve returns to: its return node's, or the tank's."""
+        if self.return_node is None:
+            return ctx.tank_pressure
+        return ctx.pressure.get(self.return_node, ctx.tank_pressure)
 
     @property
     def k_land(self) -> float:
@@ -303,11 +337,13 @@ class Loadframe:
     def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Linearised valve + actuator, states [x, v, pA, pB(, spool)].
 
-        Returns (A, B_u, B_ps): spool-fraction and supply-pressure input columns.
+        Returns (A, B_u, B_ps, B_pt): spool-fraction, supply- and return-pressure input columns.
         """
-        ps = ctx.pressure[self.ports[0]]
-        op = self.operating_state(ps, ctx.tank_pressure)
+        ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
+        op = self.operating_state(ps, pt)
         j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
+        jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
+                                   self.valve_null_opening)
         a, m, b = self.piston_area, self.rod_mass, self.viscous_friction
         beta = ctx.fluid.bulk_modulus
         v_half = self.dead_volume + a * self.stroke / 2.0
@@ -331,6 +367,9 @@ class Loadframe:
         bps = np.zeros(n)
         bps[2] = j[0, 1] / c
         bps[3] = j[1, 1] / c
+        bpt = np.zeros(n)
+        bpt[2] = jr[0, 4] / c
+        bpt[3] = jr[1, 4] / c
         if static:
             bu[2] = j[0, 0] / c
             bu[3] = j[1, 0] / c
@@ -340,14 +379,14 @@ class Loadframe:
             A[3, 4] = j[1, 0] / c
             A[4, 4] = -wv
             bu[4] = wv
-        return A, bu, bps
+        return A, bu, bps, bpt
 
     def plant_state_space(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
         """Open position loop plant: spool command u -> position x, supply pressure held.
 
         Returns (A, B, C, D) with one input (u) and one output (x).
         """
-        A, bu, _ = self._plant(ctx)
+        A, bu, *_ = self._plant(ctx)
         C = np.zeros((1, A.shape[0]))
         C[0, 0] = 1.0
         return A, bu[:, None], C, np.zeros((1, 1))
@@ -357,14 +396,28 @@ class Loadframe:
         return pid_state_space(self.kp, self.ki, self.kd, self.derivative_time_constant)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
-        """Closed position loop; inputs [p_s, command], outputs [q_s, flow, position, error, spool]."""
-        Ap, bu, bps = self._plant(ctx)
-        jac = self.operating_state(ctx.pressure[self.ports[0]], ctx.tank_pressure)["jac"]
+        """Closed position loop.
+
+        Ports: the supply node, and the return node if it has one (else the return is the tank,
+        held).  Inputs [p_s(, p_r), command]; outputs: the flow into it at each port
+        (``q_s``, and ``-q_r`` at the return), then ``flow``, ``position``, ``error``, ``spool``.
+        """
+        Ap, bu, bps, bpt = self._plant(ctx)
+        ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
+        op = self.operating_state(ps, pt)
+        jac = op["jac"]
+        jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
+                                   self.valve_null_opening)
         # supply flow: "directional" -- the land that feeds the chamber being filled (P->A for
         # motion in +x), the flow a moving loadframe draws, so a command at rest still draws its
         # flow from the line; "exact" -- both supply lands, the strict derivative at the operating
-        # point (at null it is zero: supply flow is even in u).
+        # point (at null it is zero: supply flow is even in u).  The return flow likewise: the
+        # B->T land, or both tank lands.
         ks_u, ks_ps, ks_pa, ks_pb = jac[3] if ctx.supply_flow == "directional" else jac[2]
+        kr_u, _, kr_pa, kr_pb, kr_pt = jr[3] if ctx.supply_flow == "directional" else jr[2]
+        ret = self.return_node is not None
+        nports = 2 if ret else 1
+        ic = nports                       # column of the command input
         ac, bc, cc, dc = self.pid()
         npl, nc = Ap.shape[0], ac.shape[0]
         n = npl + nc
@@ -373,35 +426,46 @@ class Loadframe:
         A[:npl, :npl] = Ap
         A[npl:, npl:] = ac
         A[npl:, 0] = -bc[:, 0]            # controller integrates e = r - x
-        B = np.zeros((n, 2))
+        B = np.zeros((n, nports + 1))
         B[:npl, 0] = bps
-        B[npl:, 1] = bc[:, 0]
+        if ret:
+            B[:npl, 1] = bpt
+        B[npl:, ic] = bc[:, 0]
         # spool command u_c = cc z + dc (r - x) enters the plant through bu
         A[:npl, npl:] += np.outer(bu, cc[0])
         A[:npl, 0] += -bu * dc[0, 0]
-        B[:npl, 1] += bu * dc[0, 0]
+        B[:npl, ic] += bu * dc[0, 0]
         spool_c = np.zeros(n)
-        spool_d = np.zeros(2)
+        spool_d = np.zeros(nports + 1)
         if static:
             spool_c[npl:] = cc[0]
             spool_c[0] = -dc[0, 0]
-            spool_d[1] = dc[0, 0]
+            spool_d[ic] = dc[0, 0]
         else:
             spool_c[4] = 1.0
-        C = np.zeros((5, n))
-        D = np.zeros((5, 2))
+        rows = nports + 4
+        C = np.zeros((rows, n))
+        D = np.zeros((rows, nports + 1))
         # q_s = dqs/du u + dqs/dps ps + dqs/dpa pA + dqs/dpb pB
         C[0] = ks_u * spool_c
         C[0, 2] += ks_pa
         C[0, 3] += ks_pb
         D[0] = ks_u * spool_d
         D[0, 0] += ks_ps
-        C[1], D[1] = C[0], D[0]
-        C[2, 0] = 1.0                     # position
-        C[3, 0] = -1.0                    # error = r - x
-        D[3, 1] = 1.0
-        C[4] = spool_c
-        D[4] = spool_d
+        if ret:
+            # the flow into it at the return port is -q_r
+            C[1] = -kr_u * spool_c
+            C[1, 2] -= kr_pa
+            C[1, 3] -= kr_pb
+            D[1] = -kr_u * spool_d
+            D[1, 1] -= kr_pt
+        k = nports
+        C[k], D[k] = C[0], D[0]
+        C[k + 1, 0] = 1.0                 # position
+        C[k + 2, 0] = -1.0                # error = r - x
+        D[k + 2, ic] = 1.0
+        C[k + 3] = spool_c
+        D[k + 3] = spool_d
         states = ("x", "v", "pA", "pB") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
-        return LinearPort(A, B, C, D, 1, np.zeros(1), ("command",),
+        return LinearPort(A, B, C, D, nports, np.zeros(nports), ("command",),
                           ("flow", "position", "error", "spool"), states)
