@@ -278,6 +278,8 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
               help="Fit nothing: take the lab's model as it stands (a calibrated lab) to the residual and trace.")
 @click.option("--weighting", type=click.Choice(["spread", "noise"]), default="spread", show_default=True,
               help="Scale each signal's residual by its spread, or by its measurement noise (weighted least squares).")
+@click.option("--sensors", "sensors", is_flag=True,
+              help="Let the trace also consider the transducers: a lag or a delay of each measured signal.")
 @click.option("--trace/--no-trace", "do_trace", default=True, show_default=True,
               help="After the fit, search the effect library for what the residual still carries.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
@@ -288,7 +290,7 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
               help="Also write the report calibration.html and/or calibration.pdf into the -o folder: errors "
                    "before and after, the effects found, the residuals' evidence (--report alone: both).")
 @click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
-def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weighting: str, do_trace: bool,
+def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weighting: str, sensors: bool, do_trace: bool,
               as_json: bool, out_dir: str | None, report_formats: str | None, overwrite: bool) -> None:
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
     lacks, and report the error before and after."""
@@ -333,10 +335,10 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
     states = None
     final_lab = res.lab
     if do_trace:
-        from nonlinear.effects import trace
+        from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, trace
         from reports.calibration import model_states
 
-        tr = trace(res.lab, meas, weighting=weighting)
+        tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting)
         # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
         states = model_states(the_lab, meas, res, tr)
         rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}

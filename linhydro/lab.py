@@ -23,11 +23,12 @@ from linhydro.components.base import TANK
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
+from linhydro.transducer import Transducer
 
 __all__ = ["Lab", "Analysis", "load_lab", "list_examples", "example_path"]
 
 _SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "relief_valve",
-             "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed")
+             "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed", "transducer")
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,7 @@ class Lab:
     volumes: tuple[Volume, ...]
     loadframes: tuple[Loadframe, ...]
     reliefs: tuple[ReliefValve, ...] = ()
+    transducers: tuple[Transducer, ...] = ()
     choices: tuple[Mapping[str, Any], ...] = ()
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
@@ -242,11 +244,22 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
             raise LabError(f"node.{name}.name", f"no line, orifice, accumulator or loadframe uses the node {name!r}.")
     volumes = [Volume(f"{n}_oil", (n,), analysis.node_volume + extra.get(n, 0.0)) for n in sorted(used)]
     choices = tuple(_table_list(doc, "choice"))
+    transducers = []
+    for i, t in enumerate(_table_list(doc, "transducer")):
+        tr = Transducer.from_table(t, f"transducer[{i}]")
+        point = tr.signal.rpartition(".")[0]
+        known = used | {pump.name} | {c.name for c in (*lines, *orifices, *reliefs, *lfs)}
+        if point not in known:
+            raise LabError(f"transducer[{i}].signal", f"the lab has no point {point!r}; its points are "
+                           f"{', '.join(sorted(known))}.")
+        if tr.name in {x.name for x in transducers}:
+            raise LabError(f"transducer[{i}].signal", f"{tr.signal!r} has a transducer already.")
+        transducers.append(tr)
     lab = Lab(
         name=str(meta.get("name", Path(source).stem)), description=str(meta.get("description", "")),
         fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, lines=lines,
         orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs, reliefs=reliefs,
-        choices=choices, source=source, raw=doc,
+        transducers=tuple(transducers), choices=choices, source=source, raw=doc,
     )
     _check_topology(lab)
     _check_operating(lab)

@@ -28,7 +28,7 @@ from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
 from nonlinear.residuals import residual_report
 
-__all__ = ["FitResult", "simulate_like", "driven_by", "fit", "parse_fit_spec", "noise_level"]
+__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "noise_level"]
 
 
 @dataclass
@@ -96,11 +96,23 @@ def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     """
     t_end, rate = _sim_span(meas)
     sim = simulate(driven_by(lab, meas), t_end, sample_rate=rate)
+    return {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
+
+
+def recorded(lab: Lab, sim: Any, names: Any) -> dict[str, np.ndarray]:
+    """The signals ``names`` of a simulation as the lab's transducers record them (on ``sim.t``).
+
+    A signal without a ``[[transducer]]`` is recorded as it is (:mod:`linhydro.transducer`).
+    """
+    from linhydro.transducer import apply_transducer
+
+    trs = {tr.signal: tr for tr in lab.transducers}
     out = {}
-    for name in meas.signals:
+    for name in names:
         if name not in sim.signals:
             raise LabError("--data", f"the model has no output {name!r} to compare with the data.")
-        out[name] = np.interp(meas.time_of(name), sim.t, sim.signals[name])
+        y = sim.signals[name]
+        out[name] = apply_transducer(trs[name], sim.t, y) if name in trs else y
     return out
 
 

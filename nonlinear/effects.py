@@ -15,8 +15,11 @@ simulation.  The loop (:func:`trace`):
 
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, friction, gas precharge and polytropic
-exponent, entrained air through the bulk modulus, compensator gains).  Effects that need new
-equations (Coulomb/Stribeck friction, pump flow ripple, sensor lag) are not in this library yet.
+exponent, entrained air through the bulk modulus, compensator gains, a fixed pump's leakage) and
+of the transducers that record each signal (lag, delay: :mod:`linhydro.transducer`, a
+``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  Effects that
+need new equations (Coulomb / Stribeck friction, pump flow ripple) and a sensor offset (a signed
+parameter, which the log-space fit cannot take) are not in this library yet.
 """
 
 from __future__ import annotations
@@ -28,12 +31,13 @@ from typing import Any
 import numpy as np
 
 from linhydro.lab import Lab
+from linhydro.transducer import path_name
 from nonlinear.calibrate import FitResult, _scales, fit, simulate_like
 from nonlinear.data import Measurements
 from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
 
-__all__ = ["Effect", "Candidate", "LIBRARY", "candidates", "trace", "TraceResult", "bic"]
+__all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic"]
 
 BIC_MARGIN = 10.0
 
@@ -51,8 +55,11 @@ class Effect:
     factor: float           # signature trial: the current value times this ...
     absolute: float = 0.0   # ... or this value where the lab has the parameter at zero (absent)
 
-    def places(self, lab: Lab) -> list[str]:
-        """Parameter paths where this effect can sit in ``lab`` (components that declare it)."""
+    def places(self, lab: Lab, signals: list[str] | None = None) -> list[str]:
+        """Parameter paths where this effect can sit in ``lab`` (components that declare it; a
+        transducer effect at every measured signal of ``signals``)."""
+        if self.section == "transducer":
+            return [f"transducer.{path_name(s)}.{self.param}" for s in (signals or []) if not s.endswith(".command")]
         if self.section == "loadframe":
             paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
         elif self.section == "accumulator":
@@ -80,6 +87,17 @@ LIBRARY: tuple[Effect, ...] = (
            "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
 )
 
+#: Effects of the transducers rather than the hydraulics; opt-in (``library=LIBRARY + SENSOR_EFFECTS``,
+#: ``linhydro calibrate --sensors``): in the default search a transducer lag absorbs part of a
+#: physical misfit (a wrong bulk modulus leaves a phase error a lag half explains) and the greedy
+#: forward search then goes astray on two hidden physical effects.
+SENSOR_EFFECTS: tuple[Effect, ...] = (
+    Effect("sensor lag", "first-order lag of a transducer and its filter", "transducer", "lag", 1e-4, 1.0, 2.0,
+           0.01),
+    Effect("sensor delay", "dead time of a recording (sampling, a slow bus)", "transducer", "delay", 1e-4, 0.5,
+           2.0, 0.005),
+)
+
 
 @dataclass(frozen=True)
 class Candidate:
@@ -99,9 +117,9 @@ class Candidate:
         return x * self.effect.factor if x != 0 else self.effect.absolute
 
 
-def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY) -> list[Candidate]:
-    """Every effect at every place it can sit."""
-    return [Candidate(e, p) for e in library for p in e.places(lab)]
+def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY, signals: list[str] | None = None) -> list[Candidate]:
+    """Every effect at every place it can sit (transducer effects at the measured ``signals``)."""
+    return [Candidate(e, p) for e in library for p in e.places(lab, signals)]
 
 
 def _stack(meas: Measurements, model: dict[str, np.ndarray], names: list[str], scales: dict[str, float]) -> np.ndarray:
@@ -179,7 +197,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     for _ in range(max_rounds):
         if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             break
-        cands = [c for c in candidates(current, library) if c not in fitted]
+        cands = [c for c in candidates(current, library, names) if c not in fitted]
         base_stack = _stack(meas, model, names, scales)
         sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
                                             for c in cands]))

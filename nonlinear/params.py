@@ -17,11 +17,12 @@ from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.lab import Lab, lab_from_dict
 from linhydro.params import Param
+from linhydro.transducer import QUANTITY_UNITS, Transducer
 
 __all__ = ["param_decl", "get_param", "with_params", "declared"]
 
 _TABLES = {"line": Line, "orifice": Orifice, "relief_valve": ReliefValve, "accumulator": Accumulator,
-           "loadframe": Loadframe}
+           "loadframe": Loadframe, "transducer": Transducer}
 _SINGLE = {"hpu": (Pump, FixedPump), "fluid": Fluid}
 
 
@@ -68,10 +69,12 @@ def _obj(lab: Lab, section: str, comp: str | None) -> Any:
     if section == "fluid":
         return lab.fluid
     group = {"line": lab.lines, "orifice": lab.orifices, "relief_valve": lab.reliefs,
-             "accumulator": lab.accumulators, "loadframe": lab.loadframes}[section]
+             "accumulator": lab.accumulators, "loadframe": lab.loadframes, "transducer": lab.transducers}[section]
     for c in group:
         if c.name == comp:
             return c
+    if section == "transducer" and comp:   # a signal without a transducer: an ideal one
+        return Transducer(comp, comp.replace(":", "."), 0.0, 0.0, 0.0)
     raise LabError("--fit", f"the lab has no {section} called {comp!r}.")
 
 
@@ -93,7 +96,15 @@ def with_params(lab: Lab, values: dict[str, float]) -> Lab:
             doc[section][name] = text
         else:
             rows = doc.get(section, [])
-            row = next((r for r in rows if r.get("name") == comp), None)
+            if section == "transducer":       # named by their signal; one is added where missing
+                row = next((r for r in rows if r.get("signal", "").replace(".", ":") == comp), None)
+                if row is None:
+                    row = {"signal": comp.replace(":", ".")}
+                    doc["transducer"] = rows = [*rows, row]
+                if name == "offset":
+                    text = f"{float(v)!r} {QUANTITY_UNITS[row['signal'].rpartition('.')[2]]}"
+            else:
+                row = next((r for r in rows if r.get("name") == comp), None)
             if row is None:
                 raise LabError("--fit", f"the lab has no {section} called {comp!r}.")
             row[name] = text

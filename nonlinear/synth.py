@@ -15,6 +15,7 @@ import numpy as np
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab
+from nonlinear.calibrate import recorded
 from nonlinear.data import Measurements, write_signals_csv
 from nonlinear.model import simulate
 from nonlinear.params import with_params
@@ -51,9 +52,11 @@ def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: fl
     for name in signals:
         if name not in sim.signals:
             raise LabError("--signals", f"the model has no signal {name!r}; it has {', '.join(sorted(sim.signals))}.")
+    true = recorded(truth, sim, signals)        # through the truth's transducers (a hidden lag ...)
+    for name in signals:
         qty = name.rpartition(".")[2]
         s = sensors.get(qty, Sensor(0.0, 0.0, 0.0))
-        y = sim.signals[name] + s.offset + s.noise * rng.standard_normal(sim.t.size)
+        y = true[name] + s.offset + s.noise * rng.standard_normal(sim.t.size)
         if s.step > 0:
             y = np.round(y / s.step) * s.step
         out[name] = y

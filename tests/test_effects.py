@@ -6,7 +6,7 @@ import pytest
 
 from linhydro.lab import load_lab
 from nonlinear.data import Measurements
-from nonlinear.effects import LIBRARY, candidates, trace
+from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, candidates, trace
 from nonlinear.synth import synthesize
 
 SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
@@ -22,22 +22,30 @@ def test_every_effect_has_places(lab):
     from linhydro.lab import load_lab
 
     rig = load_lab("zema_rig")          # a fixed pump, no loadframes
-    names = {c.effect.name for c in candidates(lab)} | {c.effect.name for c in candidates(rig)}
-    assert names == {e.name for e in LIBRARY}
+    full = LIBRARY + SENSOR_EFFECTS
+    names = {c.effect.name for c in candidates(lab, full, SIGNALS)} | {c.effect.name for c in candidates(rig, full)}
+    assert names == {e.name for e in full}
     assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
     # an effect sits only where the component declares its parameter
     assert "hpu.kp" not in {c.path for c in candidates(rig)}
     assert "hpu.leak_coefficient" not in {c.path for c in candidates(lab)}
     assert {"hpu.leak_coefficient", "accumulator.acc.precharge"} <= {c.path for c in candidates(rig)}
+    # a transducer's effects sit at the measured signals, not at the commands
+    paths = {c.path for c in candidates(lab, full, SIGNALS)}
+    assert {"transducer.lf2:pressure.lag", "transducer.hpu:pressure.delay"} <= paths
+    assert not any("command" in p for p in paths if p.startswith("transducer"))
 
 
 @pytest.mark.parametrize("path, true, rel", [
     ("accumulator.acc_lf2.precharge", 1400 * PSI, 0.01),     # a gas precharge below its label
     ("loadframe.lf2.valve_bandwidth", 25.0, 0.05),           # a slow spool at LF2
+    ("transducer.lf2:pressure.lag", 0.004, 0.05),            # a slow pressure transducer at LF2
+    ("transducer.hpu:pressure.delay", 0.002, 0.05),          # a delayed recording of the HPU pressure
 ])
 def test_one_hidden_effect_is_named_placed_and_sized(lab, path, true, rel):
     meas = synthesize(lab, {path: true}, SIGNALS, 2.0)
-    res = trace(lab, meas)
+    # the transducer effects are opt-in; with them the physical cases must still come out right
+    res = trace(lab, meas, library=LIBRARY + SENSOR_EFFECTS)
     assert [a["path"] for a in res.accepted] == [path]
     assert res.accepted[0]["value"] == pytest.approx(true, rel=rel)
     assert res.accepted[0]["ci95"][0] < true < res.accepted[0]["ci95"][1]
