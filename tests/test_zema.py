@@ -1,9 +1,11 @@
 """The loop on the ZeMA rig's real measurements (issue 6): calibrate on one 130 bar cycle, check
-on its repeat, and trace the 115 bar cycle's charging phase to the accumulators' gas.
+on its repeat, and let the loop find what changed in a 115 bar cycle.
 
-The bounds are the measured figures of the session that built this (see the issue notes) with a
-margin for solver and BLAS differences; they state what the model achieves on real data, so a
-change that makes it worse fails.
+The workflow a user follows: fit the [[uncertain]] parameters to a healthy cycle and let the
+loop add what the model lacks *everywhere* (there: a lower effective bulk modulus and an
+effective precharge of the lumped accumulator); then, from that calibrated lab, run the loop on
+another cycle.  The bounds are what the model achieves on real data (figures in the issue notes),
+with margins for solver differences; a change that makes it worse fails.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from linhydro.lab import load_lab
 from nonlinear.calibrate import fit, parse_fit_spec
 from nonlinear.data import read_measurements
 from nonlinear.effects import trace
+from nonlinear.params import get_param
 
 DATA = Path(str(resources.files("linhydro") / "examples" / "zema"))
 
@@ -26,11 +29,12 @@ def calibrated():
     lab = load_lab("zema_rig")
     meas = read_measurements(DATA / "c1789_acc130.data.toml", lab)
     specs = [parse_fit_spec(f"{u['parameter']}={u['range']}", lab) for u in lab.raw["uncertain"]]
-    return fit(lab, meas, specs, weighting="noise")
+    res = fit(lab, meas, specs, weighting="noise")
+    return res, trace(res.lab, meas, weighting="noise")
 
 
 def test_calibration_on_a_130_bar_cycle_improves_every_pressure(calibrated):
-    res = calibrated
+    res, _ = calibrated
     for name in ("ps1.pressure", "ps2.pressure", "ps3.pressure"):
         assert res.after[name]["fit_percent"] >= res.before[name]["fit_percent"] - 0.1, name
     assert res.after["ps1.pressure"]["fit_percent"] > 97.0
@@ -40,26 +44,25 @@ def test_calibration_on_a_130_bar_cycle_improves_every_pressure(calibrated):
     assert hi / lo < 1.1
 
 
-def test_repeat_cycle_fits_as_well_as_the_calibration_cycle(calibrated):
-    """Cycle 1791 repeats 1789: no parameter is refitted; a fit % far below 1789's would be over-fitting."""
-    lab = calibrated.lab
-    rep = fit(lab, read_measurements(DATA / "c1791_acc130.data.toml", lab), [], weighting="noise")
+def test_repeat_cycle_fits_as_well_and_the_loop_finds_nothing(calibrated):
+    """Cycle 1791 repeats 1789: nothing refitted fits within 3 points, and no effect is found."""
+    res, tr = calibrated
+    meas = read_measurements(DATA / "c1791_acc130.data.toml", tr.lab)
+    rep = fit(res.lab, meas, [], weighting="noise")
     for name, r in rep.after.items():
-        assert r["fit_percent"] > calibrated.after[name]["fit_percent"] - 3.0, name
+        assert r["fit_percent"] > res.after[name]["fit_percent"] - 3.0, name
+    assert trace(tr.lab, meas, weighting="noise").accepted == []
 
 
-def test_lower_precharge_is_traced_to_the_accumulator(calibrated):
-    """Charging phase (V10 shut, PS1 151 -> 191 bar): the loop names the gas precharge, lower at 115 bar."""
-    lab = calibrated.lab
-    found = {}
-    for cycle in ("c1789_acc130", "c1921_acc115"):
-        meas = read_measurements(DATA / f"{cycle}_charge.data.toml", lab)
-        res = trace(lab, meas, weighting="noise")
-        found[cycle] = {a["path"]: a for a in res.accepted}
-        assert "accumulator.acc.precharge" in found[cycle], cycle
-    p130 = found["c1789_acc130"]["accumulator.acc.precharge"]["value"]
-    p115 = found["c1921_acc115"]["accumulator.acc.precharge"]["value"]
-    # the same loop on both cycles: the 115 bar cycle's precharge comes out lower, by about the
-    # labelled 11.5 % (the absolute values are biased by what the model lacks; see the notes)
-    assert p115 < p130
-    assert 0.80 < p115 / p130 < 0.97
+def test_a_lower_precharge_is_traced_to_the_accumulator(calibrated):
+    """Cycle 1921 (115 bar, the lab file still saying 130): the loop names the accumulator's
+    precharge alone, lower than the calibrated one by the labels' ratio 115/130 within 3 %."""
+    _, tr = calibrated
+    meas = read_measurements(DATA / "c1921_acc115.data.toml", tr.lab)
+    found = trace(tr.lab, meas, weighting="noise").accepted
+    assert [a["path"] for a in found] == ["accumulator.acc.precharge"]
+    p_cal = get_param(tr.lab, "accumulator.acc.precharge")
+    ratio = found[0]["value"] / p_cal
+    assert ratio == pytest.approx(115 / 130, rel=0.03)
+    lo, hi = found[0]["ci95"]
+    assert lo < found[0]["value"] < hi and hi / lo < 1.1
