@@ -51,8 +51,8 @@ def parse_target(text: str, lab: Lab) -> Target:
             continue
         lf = m.group("lf")
         if lf not in [x.name for x in lab.loadframes]:
-            raise LabError("--target", f"{text!r} names the loadframe {lf!r}; the lab has "
-                           f"{', '.join(x.name for x in lab.loadframes)}.")
+            have = ", ".join(x.name for x in lab.loadframes) or "no loadframes"
+            raise LabError("--target", f"{text!r} names the loadframe {lf!r}; the lab has {have}.")
         if kind == "error":
             v = float(m.group("v"))
             if not 0 < v < 100:

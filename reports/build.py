@@ -174,6 +174,9 @@ def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[
     """
     designs = list(designs)
     fmts = _check_arguments(lab, designs, formats)
+    if not lab.loadframes:
+        raise LabError("lab", f"{lab.name!r} has no loadframes; the crosstalk report compares loadframes. For a "
+                       "rig's measured data, `linhydro calibrate ... --report -o DIR` writes its report.")
     out_dir = Path(out_dir)
     targets = _targets(out_dir, fmts, overwrite)
     if "pdf" in fmts:

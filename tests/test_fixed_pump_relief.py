@@ -131,3 +131,31 @@ def test_orifice_opening_schedule_is_bounded():
     with pytest.raises(LabError) as err:
         lab_from_dict(doc)
     assert "orifice.v.opening" in err.value.field
+
+
+@pytest.mark.parametrize("args, words", [
+    (["report", "zema_rig", "-o", "{tmp}/rep"], "has no loadframes"),
+    (["design", "zema_rig", "--target", "lf2 error < 1 %"], "the lab has no loadframes"),
+    (["check", "zema_rig"], "the baseline scenario needs"),
+])
+def test_loadframe_commands_on_a_rig_without_loadframes_say_so(tmp_path, args, words):
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "linhydro.cli", *[a.format(tmp=tmp_path) for a in args]],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 2
+    assert words in run.stderr + run.stdout
+    assert "Traceback" not in run.stderr
+
+
+def test_analyze_a_fixed_pump_rig():
+    from linhydro.analysis import analyze
+
+    res = analyze(load_lab("zema_rig"))
+    assert res["margins"] == []                  # a fixed pump has no pressure loop
+    rv = {c["name"]: c for c in res["components"] if c["type"] == "relief_valve"}
+    assert set(rv) == {"safety", "v10_check", "v11"}
+    # at t = 15 s V11 passes the pump's flow, the shut safety valve nothing
+    assert rv["v11"]["flow"] == pytest.approx(res["operating_point"]["flow"]["v10"], rel=1e-6)
+    assert rv["safety"]["flow"] < 1e-9
