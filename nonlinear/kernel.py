@@ -20,7 +20,8 @@ Equations (the seed's numbers):
 * branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
 * orifice: Q = a(t) K dp/(dp^2 + p_cr^2)^(1/4)                   (Eq. 2.2.1, laminar near 0; a(t) the
   opening schedule of a switching valve, 1 for a fixed orifice);
-* relief valve: Q = G w softplus((dp - p_set(t))/w)              (linhydro.components.relief);
+* relief valve: Q = G w [softplus((dp - p_set(t))/w) - softplus(-p_set/w)]
+                                                                  (linhydro.components.relief);
 * pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e + (clip(I) - I)/(ki T_t) with I = ki z:
   the integral term cannot wind up beyond the output range, and the RHS stays continuous
   (a smooth form of integrator clamping; Astrom & Hagglund, *PID Controllers*, 1995, 3.5);
