@@ -40,10 +40,6 @@ class Schedule:
         """(times, values) as float arrays, for the kernel."""
         return np.asarray(self.times, dtype=float), np.asarray(self.values, dtype=float)
 
-    def to_toml(self, unit: str) -> list[list[str | float]]:
-        """The table in lab-file form, values in ``unit`` (SI)."""
-        return [[f"{t!r} s", f"{v!r} {unit}".strip() if unit else v] for t, v in zip(self.times, self.values,
-                                                                                         strict=True)]
 
 
 def parse_schedule(raw: object, decl: Param, path: str) -> Schedule:

@@ -69,13 +69,13 @@ import numpy as np
 from linhydro.components import Loadframe
 from linhydro.errors import LabError
 from linhydro.lab import Lab
+from linhydro.transducer import QUANTITY_UNITS as _QUANTITY_UNITS
 from linhydro.units import to_si
 
 __all__ = ["Measurements", "read_measurements", "write_signals_csv", "QUANTITY_UNITS"]
 
 #: SI unit of each quantity a column may carry
-QUANTITY_UNITS = {"pressure": "Pa", "flow": "m^3/s", "position": "m", "command": "m", "error": "m",
-                  "velocity": "m/s"}
+QUANTITY_UNITS = _QUANTITY_UNITS      # one table: the transducers' (linhydro/transducer.py)
 #: SI units of the other signals the simulator records (written, not read back)
 _OTHER_UNITS = {"pressure_a": "Pa", "pressure_b": "Pa", "dp": "Pa", "spool": "1"}
 _HEADER = re.compile(r"^\s*(?P<name>[^\[\]]+?)\s*\[(?P<unit>[^\]]*)\]\s*$")

@@ -1,5 +1,8 @@
 """Shared fixtures: the built-in seed labs with a fixed, modest segment count (fast tests)."""
 
+import os
+import shutil
+
 import pytest
 from threadpoolctl import threadpool_limits
 
@@ -23,3 +26,16 @@ def _one_blas_thread():
     """The networks are small dense systems; several BLAS threads only spin on a busy machine."""
     with threadpool_limits(limits=1):
         yield
+
+
+@pytest.fixture
+def poppler():
+    """Path of a poppler tool (pdftoppm, pdftotext): .ci/run installs them; elsewhere a skip."""
+    def tool(name: str) -> str:
+        path = shutil.which(name)
+        if path is None:
+            if os.environ.get("CI"):
+                pytest.fail(f"{name} (poppler-utils) is not installed; .ci/run installs it")
+            pytest.skip(f"{name} (Debian poppler-utils) is not installed")
+        return path
+    return tool

@@ -9,9 +9,7 @@ from __future__ import annotations
 
 import base64
 import json
-import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -27,15 +25,6 @@ FIT = "hpu.kp"
 def run(*args: object) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "linhydro.cli", *map(str, args)], capture_output=True, text=True,
                           timeout=600)
-
-
-def _tool(name: str) -> str:
-    path = shutil.which(name)
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail(f"{name} (poppler-utils) is not installed; .ci/run installs it")
-        pytest.skip(f"{name} (Debian poppler-utils) is not installed")
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -131,8 +120,8 @@ def test_html_embeds_the_evidence_figures(calibrated: dict[str, object]) -> None
         assert needle not in low, needle
 
 
-def test_pdf_text_names_the_effect(calibrated: dict[str, object]) -> None:
-    exe = _tool("pdftotext")
+def test_pdf_text_names_the_effect(calibrated: dict[str, object], poppler) -> None:
+    exe = poppler("pdftotext")
     pdf = Path(str(calibrated["out"])) / "calibration.pdf"
     text = subprocess.run([exe, "-layout", str(pdf), "-"], check=True, capture_output=True, text=True,
                           timeout=120).stdout

@@ -8,7 +8,6 @@ checks use poppler's ``pdftoppm`` and ``pdftotext`` (Debian ``poppler-utils``, i
 from __future__ import annotations
 
 import base64
-import os
 import shutil
 import subprocess
 from html.parser import HTMLParser
@@ -115,15 +114,6 @@ def doc(html_text: str) -> _Doc:
     d.feed(html_text)
     d.close()
     return d
-
-
-def _tool(name: str) -> str:
-    path = shutil.which(name)
-    if path is None:
-        if os.environ.get("CI"):
-            pytest.fail(f"{name} (poppler-utils) is not installed; .ci/run installs it")
-        pytest.skip(f"{name} (Debian poppler-utils) is not installed")
-    return path
 
 
 # ---- the files -------------------------------------------------------------------------------
@@ -254,8 +244,8 @@ def test_cost_and_filters(doc: _Doc) -> None:
 
 
 # ---- the PDF ---------------------------------------------------------------------------------
-def test_pdf_renders_page_by_page(built: dict[str, object], tmp_path: Path) -> None:
-    exe = _tool("pdftoppm")
+def test_pdf_renders_page_by_page(built: dict[str, object], tmp_path: Path, poppler) -> None:
+    exe = poppler("pdftoppm")
     pdf = built["files"]["pdf"]  # type: ignore[index]
     subprocess.run([exe, "-r", "40", "-png", str(pdf), str(tmp_path / "page")], check=True, timeout=120)
     pages = sorted(tmp_path.glob("page-*.png"))
@@ -265,8 +255,8 @@ def test_pdf_renders_page_by_page(built: dict[str, object], tmp_path: Path) -> N
     assert all(s > MIN_PAGE_BYTES for s in sizes), sizes
 
 
-def test_pdf_text_has_every_section_heading(built: dict[str, object]) -> None:
-    exe = _tool("pdftotext")
+def test_pdf_text_has_every_section_heading(built: dict[str, object], poppler) -> None:
+    exe = poppler("pdftotext")
     pdf = built["files"]["pdf"]  # type: ignore[index]
     text = subprocess.run([exe, "-layout", str(pdf), "-"], check=True, capture_output=True, text=True,
                           timeout=120).stdout
