@@ -25,7 +25,7 @@ from linhydro.components.orifice import orifice_flow, orifice_pressure_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 
-__all__ = ["OperatingPoint", "operating_point", "static_operating_point", "tree"]
+__all__ = ["OperatingPoint", "operating_point", "static_operating_point", "tree", "return_tree"]
 
 
 @dataclass(frozen=True)
@@ -61,6 +61,14 @@ def tree(lab: Lab, root: str | None = None,
                         nxt.append(there)
         frontier = nxt
     return parent, order
+
+
+def return_tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
+    """:func:`tree` of the loadframes' return side, walked from the tank (empty without return lines)."""
+    if not lab.return_nodes:
+        return {}, [TANK]
+    supply = set(tree(lab)[1])
+    return tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
 
 
 def _drop(b: Line | Orifice, q: float, lab: Lab) -> float:
@@ -101,8 +109,7 @@ def operating_point(lab: Lab) -> OperatingPoint:
         pressure[n] = pressure[up] - dp
     # the return side: each loadframe's mean flow goes back to the tank through its return tree
     if lab.return_nodes:
-        supply = set(order)
-        r_parent, r_order = tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
+        r_parent, r_order = return_tree(lab)
         r_flow = {n: 0.0 for n in r_order}
         for lf in lab.loadframes:
             if lf.return_node is not None:

@@ -41,6 +41,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from linhydro.components.fixed_pump import fixed_pump_flow
 from linhydro.components.loadframe import opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
@@ -138,9 +139,11 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     else:
         dz = -y[iz]     # no integral action (a fixed pump): keep the unused state at 0
     dy[iz] = dz
-    q_leak = pump_p[2] * y[pn]
-    qin[pn] += qp + pump_p[6] - q_leak
-    aux[0] = qp if pump_p[6] == 0.0 else pump_p[6] - q_leak
+    # the compensator's output plus Q_d - G_leak P (a fixed pump's law; Q_d = 0 for the PID pump,
+    # whose case leakage is the same G_leak P)
+    q_fixed = _fixed_pump(y[pn], pump_p[6], pump_p[2])
+    qin[pn] += qp + q_fixed
+    aux[0] = qp if pump_p[6] == 0.0 else q_fixed
     # loadframes
     nl = lf_node.shape[0]
     for j in range(nl):
@@ -220,7 +223,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 # The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
 # their numba-compiled twins for the compiled one (the same source either way).
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
-_release = release_compliance
+_release, _fixed_pump = release_compliance, fixed_pump_flow
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 
 
@@ -237,7 +240,8 @@ def _clear_stale_cache() -> None:
 
     from linhydro.components.relief import _softplus
 
-    deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance)
+    deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
+            fixed_pump_flow)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
@@ -264,6 +268,7 @@ try:
     _JIT = numba.njit(cache=True)
     _orifice = _JIT(orifice_flow)
     _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
+    _fixed_pump = _JIT(fixed_pump_flow)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
                                       "relief_flow"))

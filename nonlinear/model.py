@@ -223,13 +223,9 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
 
 def _return_side(lab: Lab) -> set[str]:
     """Nodes of the loadframes' return trees (not on the pump's supply tree)."""
-    from linhydro.operating import tree
+    from linhydro.operating import return_tree
 
-    supply = set(tree(lab)[1])
-    if not lab.return_nodes:
-        return set()
-    _, order = tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
-    return set(order) - {TANK}
+    return set(return_tree(lab)[1]) - {TANK}
 
 
 def initial_state(plant: Plant) -> np.ndarray:
