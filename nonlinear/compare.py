@@ -2,7 +2,10 @@
 
     python -m nonlinear.compare [--rtol 1e-5]
 
-Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 2.3) and ours.
+Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 2.3), ours from the
+physically consistent ``seed_*`` example, and ours from its ``seed_simscape_*`` twin -- the same lab
+with the two settings the seed's Simscape model left open calibrated to its results (the valve's
+flow, to LF1's 78 gpm, and a pump PID without anti-wind-up; ``tools/calibrate_seed_simscape.py``).
 Pressures of a loadframe behind a filter are read on the filter's line side, where the seed's
 P_LF sits (behind the orifice the drop of LF1's step flow would read far lower); the ripple is
 read at the disturbed loadframe's own node.  The ordering of the methods is a result to read off
@@ -18,27 +21,39 @@ from linhydro.lab import load_lab
 from nonlinear.check import run_check
 from nonlinear.seed_reference import SEED_RESULTS
 
-__all__ = ["compare", "format_table", "linear_vs_nonlinear"]
+__all__ = ["compare", "format_table", "linear_vs_nonlinear", "simscape_name"]
 
 _PSI = 6894.757293168361
 
 
-def compare(rtol: float = 1e-5) -> list[dict[str, Any]]:
-    """Run every seed example; rows of (case, measure, seed, ours)."""
+def simscape_name(case: str) -> str:
+    """The ``seed_simscape_*`` twin of a ``seed_*`` example."""
+    return case.replace("seed_", "seed_simscape_", 1)
+
+
+def _measures(case: str, rtol: float) -> dict[str, float]:
+    """The seed's measures of one example, from our nonlinear run."""
+    rep, _ = run_check(load_lab(case), rtol=rtol)
+    m = rep["measures"]
+    # the seed's P_LF1 / P_LF2 sit on the hardline: behind a filter, read its line-side node
+    ex = dict(m["excursion"])
+    for lf, side in m["line_side_excursion"].items():
+        ex[lf] = side
+    return {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": ex[rep["disturber"]]["max"],
+            "min_pressure": min(e["min"] for e in ex.values()), "error_min": m["tracking_error_min_percent"],
+            "error_max": m["tracking_error_max_percent"], "settling_time": m["settling_time"],
+            "peak_pump_flow": m["peak_pump_flow"]}
+
+
+def compare(rtol: float = 1e-5, simscape: bool = True) -> list[dict[str, Any]]:
+    """Run every seed example (and its Simscape twin); rows of (case, measure, seed, ours, simscape)."""
     rows = []
     for case, seed in SEED_RESULTS.items():
-        rep, _ = run_check(load_lab(case), rtol=rtol)
-        m = rep["measures"]
-        # the seed's P_LF1 / P_LF2 sit on the hardline: behind a filter, read its line-side node
-        ex = dict(m["excursion"])
-        for lf, side in m["line_side_excursion"].items():
-            ex[lf] = side
-        ours = {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": ex[rep["disturber"]]["max"],
-                "min_pressure": min(e["min"] for e in ex.values()), "error_min": m["tracking_error_min_percent"],
-                "error_max": m["tracking_error_max_percent"], "settling_time": m["settling_time"],
-                "peak_pump_flow": m["peak_pump_flow"]}
+        ours = _measures(case, rtol)
+        sim = _measures(simscape_name(case), rtol) if simscape else {}
         for key, val in ours.items():
-            rows.append({"case": case, "measure": key, "seed": seed.get(key), "ours": val})
+            rows.append({"case": case, "measure": key, "seed": seed.get(key), "ours": val,
+                         "simscape": sim.get(key)})
     return rows
 
 
@@ -76,19 +91,20 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     conv = {"ripple_lf2": (1 / _PSI, "psi"), "peak_pressure": (1 / _PSI, "psi"),
             "min_pressure": (1 / _PSI, "psi"), "peak_pump_flow": (15850.32, "gpm"),
             "error_min": (1.0, "%"), "error_max": (1.0, "%"), "settling_time": (1.0, "s")}
-    out = [f"{'case':<28}{'measure':<16}{'seed':>12}{'ours':>12}  unit"]
+    out = [f"{'case':<28}{'measure':<16}{'seed':>10}{'ours':>10}{'Simscape':>10}  unit"]
     for r in rows:
         f, unit = conv[r["measure"]]
-        s = "-" if r["seed"] is None else f"{r['seed'] * f:.4g}"
-        o = "-" if r["ours"] is None else f"{r['ours'] * f:.4g}"
-        out.append(f"{r['case']:<28}{r['measure']:<16}{s:>12}{o:>12}  {unit}")
+        cols = ["-" if r.get(k) is None else f"{r[k] * f:.4g}" for k in ("seed", "ours", "simscape")]
+        out.append(f"{r['case']:<28}{r['measure']:<16}" + "".join(f"{c:>10}" for c in cols) + f"  {unit}")
     return "\n".join(out) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description="Our nonlinear results beside the seed's Tables 3.1-3.2.")
     ap.add_argument("--rtol", type=float, default=1e-5)
-    rows = compare(ap.parse_args().rtol)
+    ap.add_argument("--no-simscape", action="store_true", help="skip the seed_simscape_* twins")
+    args = ap.parse_args()
+    rows = compare(args.rtol, simscape=not args.no_simscape)
     print(format_table(rows), end="")
     print()
     print("Ripple at the disturbed loadframe, 20 Hz: linear prediction against the nonlinear run")

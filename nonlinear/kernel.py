@@ -24,7 +24,8 @@ Equations (the seed's numbers):
                                                                   (linhydro.components.relief);
 * pump:   Q = clip(kp e + ki z, 0, Q_max), dz/dt = e + (clip(I) - I)/(ki T_t) with I = ki z:
   the integral term cannot wind up beyond the output range, and the RHS stays continuous
-  (a smooth form of integrator clamping; Astrom & Hagglund, *PID Controllers*, 1995, 3.5);
+  (back-calculation; Astrom & Hagglund, *PID Controllers*, 1995, 3.5); T_t = inf (the lab's
+  ``anti_windup_time = 0``) lets it wind up, as Simulink's PID block does by default;
   leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
   a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
   (linhydro.components.fixed_pump);

@@ -31,7 +31,7 @@ from scipy.sparse import lil_matrix
 
 from linhydro import pipeline
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
-from linhydro.components import TANK, FixedPump
+from linhydro.components import TANK, FixedPump, Pump
 from linhydro.components.loadframe import VALVE_P_CR
 from linhydro.errors import LabError
 from linhydro.lab import Lab
@@ -109,8 +109,14 @@ def _profile_arrays(profiles: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]
 
 
 def _tracking_time(kp: float, ki: float) -> float:
-    """Anti-wind-up time constant: 10 ms, fast against every loop here."""
+    """Anti-wind-up time constant of a loadframe's position loop: 10 ms, fast against every loop here."""
     return 0.01
+
+
+def _pump_tracking_time(pump: Pump | FixedPump) -> float:
+    """The pump compensator's anti-wind-up time constant; infinite (no anti-wind-up) when it is 0."""
+    t_t = getattr(pump, "anti_windup_time", 0.01)
+    return t_t if t_t > 0.0 else math.inf
 
 
 def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float | None = None) -> Plant:
@@ -193,7 +199,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     pump = lab.pump
     fixed = isinstance(pump, FixedPump)
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
-                       _tracking_time(pump.kp, pump.ki), pump.displacement_flow if fixed else 0.0])
+                       _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0])
     rows = []
     profiles: list[np.ndarray] = []
     for lf in lab.loadframes:

@@ -241,6 +241,43 @@ reason = "The seed's lab runs 'a pressure and return flow line to both loadframe
 """
 
 
+SIMSCAPE_CHOICES = """
+# ---- seed_simscape_*: what the seed's Simscape model left open, calibrated to its results -------
+[[choice]]
+parameter = "servovalve rated flow (calibrated)"
+seed = "15 gpm at 1000 psi and 3.56e-4 m^2 (Table 2.1); LF1 draws a 78 gpm peak (section 2.3)"
+chosen = "41.9 gpm at 1000 psi"
+reason = "The seed's valve data disagree with each other and with its results: 15 gpm at 1000 psi passes about 27 gpm from 3000 psi, 3.56e-4 m^2 about 450 gpm, and the seed's LF1 drew 78 gpm. These seed_simscape_* examples reproduce the seed's model, so the rating is the one value that makes LF1's baseline peak 78 gpm (`python tools/calibrate_seed_simscape.py`). The seed_* examples keep the physical 15 gpm rating."
+
+[[choice]]
+parameter = "loadframe.kp, ki (calibrated with that valve)"
+seed = "P = 1e-2, I = 1e-5 (Table 2.4), units not given"
+chosen = "kp = 29.8 /m, ki = 0.0298 /(m s)"
+reason = "Calibrated as in the seed_* examples, on the 2 cm step of the tuning rig (`python tools/calibrate_seed_gains.py --valve-flow '41.9 gpm'`: rise 0.086 s, settling 0.150 s); kp times the valve's flow gain is what the small-signal loop sees, so kp falls as the valve grows (88 /m x 15/41.9 = 31.5 /m)."
+
+[[choice]]
+parameter = "hpu.anti_windup_time (calibrated)"
+seed = "not given; a Simscape PID block"
+chosen = "0 s: no anti-wind-up"
+reason = "Simulink's PID block has no anti-wind-up unless one is chosen, and the seed's pump behaves as if its integrator wound up: held at 30 gpm until the demand is met at 5.5 s, then at 0 gpm, rising again only at 7.25 s (section 2.3, Fig. 3.11). With it the baseline overshoot reaches the seed's 3900 psi; with the 10 ms anti-wind-up of the seed_* examples it stays near 3300 psi. A real pressure compensator has no integrator to wind up; the seed_* examples are the physical ones."
+"""
+
+#: choices of the seed_* examples that the seed_simscape_* ones replace
+_REPLACED = ("servovalve maximum area", "loadframe.kp, ki (calibrated)")
+
+
+def _simscape(text):
+    """The same lab as the seed's Simscape model had it: calibrated valve and gains, a winding-up pump."""
+    text = text.replace('kd = "0 m^3/Pa"\n', 'kd = "0 m^3/Pa"\nanti_windup_time = "0 s"                 # calibrated: '
+                        'Simscape PID, no anti-wind-up\n', 1)
+    text = text.replace('valve_rated_flow = "15 gpm"', 'valve_rated_flow = "41.9 gpm"')
+    text = text.replace('kp = "88 1/m"                            #', 'kp = "29.8 1/m"                          #')
+    text = text.replace('kp = "88 1/m"', 'kp = "29.8 1/m"').replace('ki = "0.088 1/(m*s)"', 'ki = "0.0298 1/(m*s)"')
+    blocks = text.split("\n[[choice]]\n")
+    keep = [b for b in blocks if not any(f'parameter = "{r}"' in b for r in _REPLACED)]
+    return "\n[[choice]]\n".join(keep) + SIMSCAPE_CHOICES
+
+
 def write(name, title, description, body, filters=False, returns=False):
     tap1, tap2 = ("lf1", "lf2") if not filters else ("tap1", "tap2")
     text = HEADER.format(title=title, name=name, description=description, tap1=tap1, tap2=tap2)
@@ -251,6 +288,16 @@ def write(name, title, description, body, filters=False, returns=False):
         body += RETURN_LINES
     text += lfs + body + CHOICES + (FILTER_CHOICE if filters else "")
     (OUT / f"{name}.toml").write_text(text)
+    if name in SEED_CASES:
+        sim = name.replace("seed_", "seed_simscape_", 1)
+        text = text.replace(f"`linhydro analyze {name}`", f"`linhydro analyze {sim}`")
+        text = text.replace(f'name = "{title}"', f'name = "{title}, as the seed\'s Simscape model"', 1)
+        (OUT / f"{sim}.toml").write_text(_simscape(text))
+
+
+#: the seed's seven cases; each is also written as seed_simscape_<case> (see SIMSCAPE_CHOICES)
+SEED_CASES = ("seed_baseline", "seed_close_coupled_0p5gal", "seed_close_coupled_1p5gal",
+              "seed_close_coupled_2p0gal", "seed_rc_filter", "seed_second_order_3a", "seed_second_order_3b")
 
 
 RIG = """# Seed loadframe tuning rig (thesis section 2.2.2.4.3-4, Table 2.3, Fig. 2.19)

@@ -1,8 +1,14 @@
 """Pressure-compensated pump as a PID-controlled flow source (seed section 2.2.2.1, Table 2.2).
 
-Nonlinear: ``Q_pump = clip(Kp e + Ki int(e) + Kd de/dt, 0, Q_max)`` with ``e = P_set - P_out`` and
-no integrator wind-up while clipped; a laminar case leakage ``Q_leak = G_leak P_out`` with
-``G_leak = Q_leak,rated / P_set`` (the seed's 0.5 gpm at the set pressure).
+Nonlinear: ``Q_pump = clip(Kp e + Ki int(e) + Kd de/dt, 0, Q_max)`` with ``e = P_set - P_out``; a
+laminar case leakage ``Q_leak = G_leak P_out`` with ``G_leak = Q_leak,rated / P_set`` (the seed's
+0.5 gpm at the set pressure).
+
+Anti-wind-up (back-calculation, Astrom & Hagglund, *PID Controllers*, 1995, section 3.5): while the
+output is clipped the integral term ``I = Ki z`` is pulled back into ``[0, Q_max]`` with the
+tracking time constant ``T_t`` (``anti_windup_time``), ``dz/dt = e + (clip(I) - I) / (Ki T_t)``.
+``T_t = 0`` switches it off: the integrator then winds up while the pump runs at its limit, as a
+Simulink/Simscape PID block does by default -- the seed's model (see ``seed_simscape_baseline``).
 
 Linear (unsaturated, about P_out = P_set): the pump is an output admittance at its node,
 ``q_into_pump(s) = (PID(s) + G_leak) p(s)`` -- a rising pressure makes it deliver less.
@@ -37,6 +43,7 @@ class Pump:
     ki: float
     kd: float
     derivative_time_constant: float
+    anti_windup_time: float = 0.01
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("set_pressure", "Pa", "pressure", "Compensator set (operating) pressure"),
@@ -50,6 +57,9 @@ class Pump:
               default="0 m^3/Pa", inclusive=True),
         Param("derivative_time_constant", "s", "time", "Filter time constant of the D term",
               default="1 ms"),
+        Param("anti_windup_time", "s", "time", "Tracking time constant of the integrator's anti-wind-up "
+              "(back-calculation); 0 s for none, the integrator winding up at the flow limit as in "
+              "Simulink's PID block", default="10 ms", inclusive=True),
     )
 
     @classmethod

@@ -1,0 +1,94 @@
+"""The seed's Simscape model reproduced: the two settings it left open, and what they do.
+
+``seed_simscape_*`` are the ``seed_*`` examples with the servovalve flow calibrated to the seed's
+78 gpm and a pump PID without anti-wind-up (``tools/calibrate_seed_simscape.py``).
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from linhydro.errors import LabError
+from linhydro.lab import example_path, lab_from_dict, load_lab
+from nonlinear.check import run_check
+from nonlinear.compare import simscape_name
+from nonlinear.model import build_plant, steady_state
+from nonlinear.seed_reference import SEED_RESULTS
+
+GPM = 6.309019640e-5
+PSI = 6894.757293168361
+
+
+def _rates(lab, pressure_drop, windup_z):
+    """Kernel rates with the HPU node pulled down and the integrator state set: (e, dz/dt, plant)."""
+    from nonlinear.kernel import make_kernel
+
+    plant = build_plant(lab)
+    y = steady_state(plant)
+    pn = plant.named_nodes[lab.pump.ports[0]]
+    iz = plant.nn + plant.nb
+    y[pn] -= pressure_drop
+    y[iz] = windup_z
+    dy = np.empty_like(y)
+    rhs, _ = make_kernel(True)
+    rhs(0.0, y, dy, np.zeros(plant.n_aux), *plant.arrays)
+    return lab.pump.set_pressure - y[pn], dy[iz], plant
+
+
+@pytest.mark.parametrize("t_t", [0.0, 0.01, 0.5])
+def test_the_pump_integrator_winds_up_only_without_anti_windup(t_t):
+    # Back-calculation (Astrom & Hagglund 1995, 3.5): dz/dt = e + (clip(I) - I)/(ki T_t), I = ki z.
+    # Set I to twice the flow limit, 1 MPa below the set pressure: with T_t = 0 (none) the
+    # integrator keeps integrating e; with T_t it is pulled back at (Q_max - I)/(ki T_t).
+    lab = load_lab("seed_baseline")
+    lab = lab.replace(pump=replace(lab.pump, anti_windup_time=t_t))
+    ki, qmax = lab.pump.ki, lab.pump.max_flow
+    e, dz, _ = _rates(lab, 1e6, 2 * qmax / ki)
+    expected = e if t_t == 0 else e + (qmax - 2 * qmax) / (ki * t_t)
+    assert dz == pytest.approx(expected, rel=1e-12)
+    # inside the output range the tracking term is idle whatever T_t
+    e, dz, _ = _rates(lab, 1e5, 0.5 * qmax / ki)
+    assert dz == pytest.approx(e, rel=1e-12)
+
+
+def test_anti_windup_time_is_declared_with_its_unit_and_checked():
+    doc = __import__("tomllib").loads(example_path("seed_baseline").read_text())
+    doc["hpu"]["anti_windup_time"] = "-1 ms"
+    with pytest.raises(LabError, match=r"hpu\.anti_windup_time"):
+        lab_from_dict(doc)
+    doc["hpu"]["anti_windup_time"] = "2 gpm"
+    with pytest.raises(LabError, match=r"hpu\.anti_windup_time"):
+        lab_from_dict(doc)
+    assert load_lab("seed_simscape_baseline").pump.anti_windup_time == 0.0
+    assert load_lab("seed_baseline").pump.anti_windup_time == pytest.approx(0.01)
+
+
+def test_every_seed_case_has_a_simscape_twin_differing_only_in_the_calibrated_settings():
+    for case in SEED_RESULTS:
+        a, b = load_lab(case), load_lab(simscape_name(case))
+        assert b.pump == replace(a.pump, anti_windup_time=0.0)
+        for la, lb in zip(a.loadframes, b.loadframes, strict=True):
+            assert lb.valve_rated_flow == pytest.approx(41.9 * GPM, rel=1e-3)
+            # the loop gain kp * Kq the tuning rig calibrated stays within 6 % (kp refitted: 29.8 /m)
+            assert lb.kp * lb.valve_rated_flow == pytest.approx(la.kp * la.valve_rated_flow, rel=0.06)
+            assert replace(lb, valve_rated_flow=la.valve_rated_flow, kp=la.kp, ki=la.ki) == la
+        assert (a.lines, a.accumulators, a.orifices) == (b.lines, b.accumulators, b.orifices)
+
+
+def test_the_simscape_twin_reproduces_the_seed_baseline():
+    # The seed (section 2.3): LF1 peaks at 78 gpm, the pressure swings 2300-3900 psi, LF2 errs by
+    # -4.5/+4.5 %.  The valve was calibrated on the 78 gpm (so that is met to the calibration's
+    # 0.05 gpm); the pressures are read off the seed's plots to about 50 psi, so 3 %; the errors
+    # come from a loop whose gain was fitted to a different test (the 2 cm step), so 30 %.
+    rep, _ = run_check(load_lab("seed_simscape_baseline"))
+    m = rep["measures"]
+    assert m["peak_flow"]["lf1"] == pytest.approx(78 * GPM, rel=0.01)
+    assert m["excursion"]["lf1"]["max"] == pytest.approx(3900 * PSI, rel=0.03)
+    assert min(e["min"] for e in m["excursion"].values()) == pytest.approx(2300 * PSI, rel=0.03)
+    assert m["tracking_error_min_percent"] == pytest.approx(-4.5, rel=0.3)
+    assert m["tracking_error_max_percent"] == pytest.approx(4.5, rel=0.3)
+    # the wind-up is what makes the overshoot: with the 10 ms anti-wind-up it stays below 3400 psi
+    lab = load_lab("seed_simscape_baseline")
+    rep, _ = run_check(lab.replace(pump=replace(lab.pump, anti_windup_time=0.01)))
+    assert rep["measures"]["excursion"]["lf1"]["max"] < 3400 * PSI
