@@ -8,7 +8,9 @@ compares like with like.  The physics functions it calls are the components' own
 
 State layout (see :class:`nonlinear.model.Plant`)::
 
-    y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u]
+    y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u | q_pump]
+
+``q_pump`` is the delivered flow behind the compensator's lag (unused, held at 0, without one).
 
 The tank, where a branch ends at it, is a node held at the tank pressure (its rate is zero).
 
@@ -27,10 +29,13 @@ Equations (the seed's numbers):
   (back-calculation; Astrom & Hagglund, *PID Controllers*, 1995, 3.5); T_t = inf (the lab's
   ``anti_windup_time = 0``) lets it wind up, as Simulink's PID block does by default;
   leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
+  optionally a first-order compensator response with a stroking-rate limit,
+  dq/dt = R tanh((Q - q)/(T_r R))                                 (linhydro.components.pump);
   a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
   (linhydro.components.fixed_pump);
-* loadframe: 4-way valve lands, two chambers, rod mass, end stops, position PI with anti-wind-up,
-  optional first-order spool                                      (Eqs. 2.2.10-2.2.15); its
+* loadframe: 4-way valve lands, two chambers, rod mass, seal friction (viscous, Coulomb,
+  Stribeck: linhydro.components.loadframe.friction_force), a specimen's stiffness, end stops,
+  position PI with anti-wind-up, optional first-order spool      (Eqs. 2.2.10-2.2.15); its
   return lands discharge into its return node (a return line to the tank) if it has one.
 """
 
@@ -43,7 +48,7 @@ from collections.abc import Callable
 import numpy as np
 
 from linhydro.components.fixed_pump import fixed_pump_flow
-from linhydro.components.loadframe import opening, valve_flows
+from linhydro.components.loadframe import friction_force, opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
 from linhydro.fluid import release_compliance
@@ -53,7 +58,8 @@ __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
 
 #: columns of the loadframe parameter table
 LF_FIELDS = ("area", "mass", "stroke", "v_dead", "friction", "leak", "k_land", "p_cr", "kp", "ki",
-             "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4", "null_opening", "t_track")
+             "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4", "null_opening", "t_track",
+             "coulomb", "stribeck", "v_brk", "k_spec")
 N_LF_STATES = 6
 
 
@@ -131,6 +137,15 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     e = pump_p[0] - y[pn]
     u = pump_p[3] * e + pump_p[4] * y[iz]
     qp = min(max(u, 0.0), pump_p[1])
+    iq = dy.shape[0] - 1            # the compensator's response state, last
+    if pump_p[7] > 0.0:             # the swashplate's lag, its stroking rate limited smoothly
+        dq = (qp - y[iq]) / pump_p[7]
+        if pump_p[8] > 0.0:
+            dq = pump_p[8] * math.tanh(dq / pump_p[8])
+        dy[iq] = dq
+        qp = y[iq]
+    else:
+        dy[iq] = -y[iq]             # unused: the flow follows the PID at once
     # anti-wind-up: the integral term I = ki z is pulled back into the output range [0, Q_max]
     # with time constant T_t -- continuous in the state, so the solver keeps its steps
     dz = e
@@ -193,7 +208,8 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             f_stop = -p[11] * (x - half) - p[12] * v
         elif x < -half:
             f_stop = -p[11] * (x + half) - p[12] * v
-        dy[s + 1] = (area * (pa - pb) - p[4] * v + f_stop) / p[1]
+        f_fr = _friction(v, p[4], p[20], p[21], p[22])
+        dy[s + 1] = (area * (pa - pb) - f_fr - p[23] * x + f_stop) / p[1]
         dy[s] = v
         dy[s + 4] = dzi
         qin[lf_node[j]] -= q_s
@@ -224,7 +240,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 # The physics functions the kernel calls, by global name: Python's own for the plain kernel, and
 # their numba-compiled twins for the compiled one (the same source either way).
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
-_release, _fixed_pump = release_compliance, fixed_pump_flow
+_release, _fixed_pump, _friction = release_compliance, fixed_pump_flow, friction_force
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 
 
@@ -242,7 +258,7 @@ def _clear_stale_cache() -> None:
     from linhydro.components.relief import _softplus
 
     deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
-            fixed_pump_flow)
+            fixed_pump_flow, friction_force)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
@@ -269,7 +285,7 @@ try:
     _JIT = numba.njit(cache=True)
     _orifice = _JIT(orifice_flow)
     _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
-    _fixed_pump = _JIT(fixed_pump_flow)
+    _fixed_pump, _friction = _JIT(fixed_pump_flow), _JIT(friction_force)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
                                       "relief_flow"))

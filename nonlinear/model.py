@@ -199,7 +199,8 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     pump = lab.pump
     fixed = isinstance(pump, FixedPump)
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
-                       _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0])
+                       _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0,
+                       pump.response_time, pump.max_flow_rate])
     rows = []
     profiles: list[np.ndarray] = []
     for lf in lab.loadframes:
@@ -207,7 +208,8 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
                      lf.leakage_coefficient, lf.k_land, VALVE_P_CR, lf.kp, lf.ki,
                      2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
                     + _command_row(lf.command, f"loadframe.{lf.name}.command", profiles)
-                    + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki)])
+                    + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki), lf.coulomb_friction,
+                       lf.stribeck_friction, lf.breakaway_velocity, lf.specimen_stiffness])
     lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
     arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
               np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
@@ -218,7 +220,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
               np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node),
               np.array([index[lf.return_node] if lf.return_node else -1 for lf in lab.loadframes], dtype=np.int64),
               fl.air_release_fraction * fl.bulk_modulus * c_oil * (np.arange(len(names)) != tank_node))
-    n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
+    n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows) + 1     # ... | q_pump
     ret = _return_side(lab)
     ret_lines = [ln.name for ln in lab.lines if set(ln.ports) <= ret | {TANK}]
     ret_idx = tuple(sorted({index[n] for n in ret} | {
@@ -250,6 +252,8 @@ def initial_state(plant: Plant) -> np.ndarray:
     if plant.tank_node >= 0:
         y[plant.tank_node] = lab.tank_pressure
     y[plant.nn + plant.nb] = lab.pump.leakage / lab.pump.ki if lab.pump.ki else 0.0
+    if lab.pump.response_time > 0:
+        y[-1] = lab.pump.leakage          # the compensator delivering the leakage flow
     for j in range(len(lab.loadframes)):
         s = plant.lf_slice(j)
         y[s.start + 2] = y[s.start + 3] = 0.5 * (p_set + lab.tank_pressure)
@@ -301,6 +305,8 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
         S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
     iz = nn + nb
     S[iz, pump_node] = S[iz, iz] = S[pump_node, iz] = True
+    iq = n - 1                     # the compensator's response
+    S[iq, iq] = S[iq, pump_node] = S[iq, iz] = S[pump_node, iq] = True
     for j in range(len(lf_node)):
         s = plant.lf_slice(j)
         idx = list(range(s.start, s.stop)) + [int(lf_node[j])]
@@ -385,6 +391,7 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     scale[: plant.nn] = lab.pump.set_pressure
     scale[plant.nn: plant.nn + plant.nb] = lab.pump.max_flow
     scale[plant.nn + plant.nb] = lab.pump.max_flow / max(lab.pump.ki, 1e-30)
+    scale[-1] = lab.pump.max_flow
     for j, lf in enumerate(lab.loadframes):
         s = plant.lf_slice(j)
         scale[s] = [lf.stroke, lf.stroke * 10, lab.pump.set_pressure, lab.pump.set_pressure,

@@ -19,17 +19,33 @@ def _hold(lab):
                        orifices=tuple(replace(o, operating_flow=None) for o in lab.orifices))
 
 
-@pytest.mark.parametrize("name", ["seed_baseline", "seed_rc_filter", "seed_second_order_3a",
-                                  "seed_baseline_return_lines"])
+def _with_effects(lab):
+    # every optional term of the kernel switched on: seal friction (viscous, Coulomb, Stribeck), a
+    # specimen's stiffness, a first-order spool, and the pump compensator's lag and rate limit
+    lf1, lf2 = lab.loadframes
+    lf1 = replace(lf1, coulomb_friction=300.0, stribeck_friction=200.0, breakaway_velocity=0.01,
+                  specimen_stiffness=2e6)
+    lf2 = replace(lf2, coulomb_friction=150.0, specimen_stiffness=5e5, valve_bandwidth=80.0)
+    return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05))
+
+
+_TIE_LABS = {"seed_baseline": lambda: load_lab("seed_baseline"), "seed_rc_filter": lambda: load_lab("seed_rc_filter"),
+             "seed_second_order_3a": lambda: load_lab("seed_second_order_3a"),
+             "seed_baseline_return_lines": lambda: load_lab("seed_baseline_return_lines"),
+             "seed_rc_filter+effects": lambda: _with_effects(load_lab("seed_rc_filter"))}
+
+
+@pytest.mark.parametrize("name", list(_TIE_LABS))
 def test_linearised_kernel_equals_linear_network(name):
     # One description, two models: at rest (every loadframe holding, all nodes at the set
     # pressure) the kernel's Jacobian must have the lumped linear network's poles, and the same
     # input impedance at every loadframe node.  Forward differences of 0.02 Pa steps leave
     # ~1e-6 relative error.  The linear operating point takes each valve's null leakage at the set
     # pressure, not at its node's (1e-4 lower), which moves an orifice's laminar-transition
-    # conductance by ~1e-5: hence 1e-4 on each pole.  The only extra poles are the static spools'
-    # unused states at -1 (and the tank's, where return lines end there).
-    lab = _hold(load_lab(name))
+    # conductance by ~1e-5: hence 1e-4 on each pole.  The only extra poles are the unused states at
+    # -1 of the static spools and of an instant pump compensator (and the tank's, where return
+    # lines end there).
+    lab = _hold(_TIE_LABS[name]())
     plant = build_plant(lab)
     y = steady_state(plant)
     J = jacobian(plant, y, eps=1e-9)   # 0.02 Pa steps: well inside the orifices' 20 Pa laminar zone
@@ -41,7 +57,8 @@ def test_linearised_kernel_equals_linear_network(name):
     ev_nl = np.linalg.eigvals(J)
     ev_l = np.linalg.eigvals(A)
     extra = np.abs(ev_nl + 1.0) < 1e-6
-    assert extra.sum() == len(lab.loadframes) + tank
+    unused = sum(lf.valve_bandwidth == 0 for lf in lab.loadframes) + (lab.pump.response_time == 0)
+    assert extra.sum() == unused + tank
     ev_nl = ev_nl[~extra]
     assert ev_nl.size == ev_l.size
     scale = np.abs(ev_l).max()

@@ -59,6 +59,8 @@ class FixedPump:
     ki: ClassVar[float] = 0.0
     kd: ClassVar[float] = 0.0
     leakage: ClassVar[float] = 0.0
+    response_time: ClassVar[float] = 0.0
+    max_flow_rate: ClassVar[float] = 0.0
 
     @classmethod
     def from_table(cls, table: Mapping[str, object], path: str = "hpu") -> FixedPump:

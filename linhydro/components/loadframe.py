@@ -19,7 +19,12 @@ Actuator (seed Eqs. 2.2.12-2.2.15), two chambers, each with its own compliance::
 
     (V_A / beta) dP_A/dt = Q_PA - Q_AT - A v - C_l (P_A - P_B),   V_A = V_dead + A (stroke/2 + x)
     (V_B / beta) dP_B/dt = Q_PB - Q_BT + A v + C_l (P_A - P_B),   V_B = V_dead + A (stroke/2 - x)
-    m dv/dt = A (P_A - P_B) - b v,   dx/dt = v
+    m dv/dt = A (P_A - P_B) - F_f(v) - k_s x,   dx/dt = v
+
+with the seals' friction ``F_f`` (viscous, Coulomb and Stribeck, :func:`friction_force`) and a
+specimen of stiffness ``k_s`` relaxed at mid-stroke.  The linear model takes ``F_f``'s slope at the
+operating velocity (:func:`friction_slope`): ``b`` alone away from zero speed, the steep slope of
+the smoothed Coulomb step at rest.
 
 Each land is ``Q = Q_r |u| sqrt(dp / (dP_r/2))`` (laminar-blended near dp = 0 in the
 nonlinear model, :func:`land_flows`); the linear model is the exact linearisation of these same
@@ -49,12 +54,46 @@ from linhydro.errors import LabError
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
-__all__ = ["Loadframe", "valve_max_area", "valve_coefficients", "valve_flows", "valve_jacobian",
-           "valve_return_jacobian",
-           "opening", "VALVE_P_CR"]
+__all__ = ["Loadframe", "friction_force", "friction_slope", "valve_max_area", "valve_coefficients", "valve_flows",
+           "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR"]
 
 #: Laminar-transition drop of the valve lands [Pa] (0.1 bar).
 VALVE_P_CR = 1e4
+
+
+def friction_force(v: float, b: float, f_c: float, f_s: float, v_brk: float) -> float:
+    """Seal friction [N] at piston velocity v [m/s]: viscous, Coulomb and Stribeck.
+
+    The smooth law of Simscape's *Translational Friction* block (MathWorks documentation; after
+    Armstrong-Helouvry, *Control of Machines with Friction*, 1991)::
+
+        F = sqrt(2e) F_s exp(-(v/v_St)^2) v/v_St + F_c tanh(v/v_C) + b v,
+        v_St = sqrt(2) v_brk,   v_C = v_brk / 10
+
+    ``F_c`` the Coulomb force, ``F_s`` the breakaway force's excess over it (the Stribeck hump, whose
+    peak sits at v = v_brk), ``b`` the viscous coefficient.  It is odd and smooth, so the ODE solver
+    keeps its steps through zero velocity.
+    """
+    f = b * v
+    if f_c != 0.0:
+        f += f_c * math.tanh(10.0 * v / v_brk)
+    if f_s != 0.0:
+        r = v / (math.sqrt(2.0) * v_brk)
+        f += math.sqrt(2.0 * math.e) * f_s * math.exp(-r * r) * r
+    return f
+
+
+def friction_slope(v: float, b: float, f_c: float, f_s: float, v_brk: float) -> float:
+    """dF/dv of :func:`friction_force` [N s/m], the linear model's damping at velocity v."""
+    d = b
+    if f_c != 0.0:
+        th = math.tanh(10.0 * v / v_brk)
+        d += f_c * 10.0 / v_brk * (1.0 - th * th)
+    if f_s != 0.0:
+        vs = math.sqrt(2.0) * v_brk
+        r = v / vs
+        d += math.sqrt(2.0 * math.e) * f_s / vs * math.exp(-r * r) * (1.0 - 2.0 * r * r)
+    return d
 
 
 def valve_max_area(rated_flow: float, rated_drop: float, cd: float, density: float) -> float:
@@ -179,6 +218,10 @@ class Loadframe:
     command: Command
     operating_velocity: float | None = None
     return_node: str | None = None
+    coulomb_friction: float = 0.0
+    stribeck_friction: float = 0.0
+    breakaway_velocity: float = 0.005
+    specimen_stiffness: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("piston_area", "m^2", "area", "Piston (annulus) area of the double-ended actuator"),
@@ -207,6 +250,14 @@ class Loadframe:
         Param("kd", "s/m", "dimensionless", "Position D gain", default="0 s/m", inclusive=True),
         Param("derivative_time_constant", "s", "time", "Filter time constant of the D term",
               default="1 ms"),
+        Param("coulomb_friction", "N", "dimensionless", "Coulomb (dry) friction force of the seals F_c",
+              default="0 N", inclusive=True),
+        Param("stribeck_friction", "N", "dimensionless", "Stribeck friction: the breakaway force's excess over "
+              "the Coulomb force", default="0 N", inclusive=True),
+        Param("breakaway_velocity", "m/s", "dimensionless", "Velocity of the breakaway (Stribeck) peak; the "
+              "Coulomb step is smoothed over a tenth of it", default="5 mm/s"),
+        Param("specimen_stiffness", "N/m", "dimensionless", "Stiffness of the specimen the actuator works "
+              "against, relaxed at mid-stroke", default="0 N/m", inclusive=True),
     )
     OPV: ClassVar[Param] = Param("operating_velocity", "m/s", "dimensionless",
                                  "Velocity to linearise the valve at (default: mean |v| of the "
@@ -284,6 +335,16 @@ class Loadframe:
             return ctx.tank_pressure
         return ctx.pressure.get(self.return_node, ctx.tank_pressure)
 
+    def friction(self, v: float) -> float:
+        """Seal friction force at velocity v [N] (:func:`friction_force` with this frame's parameters)."""
+        return friction_force(v, self.viscous_friction, self.coulomb_friction, self.stribeck_friction,
+                              self.breakaway_velocity)
+
+    def damping(self, v: float) -> float:
+        """The friction's slope at velocity v [N s/m] (:func:`friction_slope`)."""
+        return friction_slope(v, self.viscous_friction, self.coulomb_friction, self.stribeck_friction,
+                              self.breakaway_velocity)
+
     @property
     def k_land(self) -> float:
         """Land coefficient Q_r / sqrt(dP_r/2) [m^3/s/Pa^0.5]."""
@@ -299,7 +360,7 @@ class Loadframe:
 
         v0 = abs(self.v0())
         a = self.piston_area
-        pl0 = self.viscous_friction * v0 / a
+        pl0 = self.friction(v0) / a
         if pl0 >= ps - pt:
             raise LabError(f"loadframe.{self.name}", "the supply pressure cannot move the piston "
                            "at its operating velocity (friction exceeds the supply).")
@@ -344,7 +405,7 @@ class Loadframe:
         j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening)
-        a, m, b = self.piston_area, self.rod_mass, self.viscous_friction
+        a, m, b = self.piston_area, self.rod_mass, self.damping(abs(self.v0()))
         beta = ctx.fluid.bulk_modulus
         v_half = self.dead_volume + a * self.stroke / 2.0
         c = v_half / beta
@@ -353,6 +414,7 @@ class Loadframe:
         n = 4 if static else 5
         A = np.zeros((n, n))
         A[0, 1] = 1.0
+        A[1, 0] = -self.specimen_stiffness / m
         A[1, 1] = -b / m
         A[1, 2] = a / m
         A[1, 3] = -a / m

@@ -10,8 +10,18 @@ tracking time constant ``T_t`` (``anti_windup_time``), ``dz/dt = e + (clip(I) - 
 ``T_t = 0`` switches it off: the integrator then winds up while the pump runs at its limit, as a
 Simulink/Simscape PID block does by default -- the seed's model (see ``seed_simscape_baseline``).
 
+Compensator dynamics (optional): the delivered flow ``q`` follows the PID's clipped command ``q_c``
+through the swashplate's first-order lag ``T_r`` (``response_time``), its stroking rate limited to
+``R = Q_max / T_s`` (``stroke_time``, the time to swing from zero to full flow)::
+
+    dq/dt = R tanh((q_c - q) / (T_r R))        (-> (q_c - q) / T_r for small steps)
+
+the smooth rate limiter of a first-order lag.  Pump catalogues quote such on-stroke times
+(typically 30-100 ms; e.g. Manring, *Hydraulic Control Systems*, 2005, ch. 8 on the
+pressure-compensated pump).  ``T_r = 0`` (the default, the seed's flow source) delivers ``q_c`` at once.
+
 Linear (unsaturated, about P_out = P_set): the pump is an output admittance at its node,
-``q_into_pump(s) = (PID(s) + G_leak) p(s)`` -- a rising pressure makes it deliver less.
+``q_into_pump(s) = (PID(s) / (T_r s + 1) + G_leak) p(s)`` -- a rising pressure makes it deliver less.
 """
 
 from __future__ import annotations
@@ -44,6 +54,8 @@ class Pump:
     kd: float
     derivative_time_constant: float
     anti_windup_time: float = 0.01
+    response_time: float = 0.0
+    stroke_time: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("set_pressure", "Pa", "pressure", "Compensator set (operating) pressure"),
@@ -60,6 +72,10 @@ class Pump:
         Param("anti_windup_time", "s", "time", "Tracking time constant of the integrator's anti-wind-up "
               "(back-calculation); 0 s for none, the integrator winding up at the flow limit as in "
               "Simulink's PID block", default="10 ms", inclusive=True),
+        Param("response_time", "s", "time", "Time constant of the compensator's first-order response (the "
+              "swashplate's lag); 0 s: the flow follows the PID at once", default="0 s", inclusive=True),
+        Param("stroke_time", "s", "time", "Fastest swing from zero to full flow (stroking-rate limit "
+              "Q_max / stroke_time); 0 s: no limit", default="0 s", inclusive=True),
     )
 
     @classmethod
@@ -71,6 +87,9 @@ class Pump:
             raise LabError(f"{path}.node", f"got {node!r}; expected the name of the outlet node.")
         if vals["kp"] == 0 and vals["ki"] == 0:
             raise LabError(f"{path}.kp", "kp and ki are both zero; the pump would not regulate pressure.")
+        if vals["stroke_time"] > 0 and vals["response_time"] == 0:
+            raise LabError(f"{path}.stroke_time", "a stroking-rate limit acts on the compensator's response: give "
+                           "hpu.response_time (> 0 s) too.")
         return cls(name=str(table.get("name", "hpu")), ports=(node,), **vals)
 
     @property
@@ -82,12 +101,29 @@ class Pump:
         """(A, B, C, D) of the compensator from pressure error to flow."""
         return pid_state_space(self.kp, self.ki, self.kd, self.derivative_time_constant)
 
+    @property
+    def max_flow_rate(self) -> float:
+        """Stroking-rate limit R = Q_max / stroke_time [m^3/s^2]; 0 for none."""
+        return self.max_flow / self.stroke_time if self.stroke_time > 0 else 0.0
+
     def linear(self, ctx: LinearContext) -> LinearPort:
-        """Admittance PID(s) + G_leak at the outlet; exogenous output ``flow`` (pump delivery)."""
+        """Admittance PID(s)/(T_r s + 1) + G_leak at the outlet; exogenous output ``flow`` (delivery)."""
         a, b, c, d = self.pid()
         n = a.shape[0]
-        B = b  # input: p (port)
-        C = np.vstack([c, -c])
-        D = np.array([[d[0, 0] + self.leak_conductance], [-d[0, 0]]])
         names = ("integral", "derivative")[:n]
-        return LinearPort(a, B, C, D, 1, np.zeros(1), (), ("flow",), names)
+        g = self.leak_conductance
+        if self.response_time == 0:
+            C = np.vstack([c, -c])
+            D = np.array([[d[0, 0] + g], [-d[0, 0]]])
+            return LinearPort(a, b, C, D, 1, np.zeros(1), (), ("flow",), names)
+        # the lag's state w: T_r dw/dt = (c x + d p) - w; flow into the pump w + G p, delivery -w
+        tr = self.response_time
+        A = np.zeros((n + 1, n + 1))
+        A[:n, :n] = a
+        A[n, :n] = c[0] / tr
+        A[n, n] = -1.0 / tr
+        B = np.vstack([b, [[d[0, 0] / tr]]])
+        C = np.zeros((2, n + 1))
+        C[0, n], C[1, n] = 1.0, -1.0
+        D = np.array([[g], [0.0]])
+        return LinearPort(A, B, C, D, 1, np.zeros(1), (), ("flow",), (*names, "response"))

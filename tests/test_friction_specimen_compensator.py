@@ -1,0 +1,112 @@
+"""Seal friction (Coulomb, Stribeck), a specimen's stiffness and the pump compensator's response:
+closed forms, the kernel against the component laws, and what each does in a run."""
+
+import math
+import tomllib
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from linhydro.commands import Hold
+from linhydro.components.base import LinearContext
+from linhydro.components.loadframe import friction_force, friction_slope
+from linhydro.errors import LabError
+from linhydro.lab import example_path, lab_from_dict, load_lab
+from nonlinear.kernel import make_kernel
+from nonlinear.model import build_plant, simulate, steady_state
+
+B, FC, FS, VB = 2000.0, 800.0, 500.0, 0.01
+
+
+def test_friction_closed_forms():
+    # the Stribeck term sqrt(2e) F_s exp(-r^2) r, r = v / (sqrt 2 v_brk), peaks at r = 1/sqrt 2,
+    # i.e. at v = v_brk, where it is exactly F_s; the Coulomb step tanh(10 v / v_brk) is 1 - 4e-9
+    # there.  Far above v_brk the hump is gone: F -> F_c + b v.
+    assert friction_force(VB, B, FC, FS, VB) == pytest.approx(FS + FC * math.tanh(10.0) + B * VB, rel=1e-12)
+    v = np.linspace(0.2 * VB, 3 * VB, 2001)
+    hump = np.array([friction_force(x, 0.0, 0.0, FS, VB) for x in v])
+    assert v[np.argmax(hump)] == pytest.approx(VB, rel=2e-3)
+    assert friction_force(0.3, B, FC, FS, VB) == pytest.approx(FC + B * 0.3, rel=1e-9)
+    for x in (-0.2, -VB, -1e-4, 1e-4, VB, 0.2):          # odd: friction opposes motion either way
+        assert friction_force(-x, B, FC, FS, VB) == pytest.approx(-friction_force(x, B, FC, FS, VB), rel=1e-14)
+    assert friction_force(0.0, B, FC, FS, VB) == 0.0
+
+
+@pytest.mark.parametrize("v", [0.0, 3e-4, 0.004, VB, 0.03, 0.2])
+def test_friction_slope_is_the_derivative(v):
+    h = 1e-7 * VB
+    num = (friction_force(v + h, B, FC, FS, VB) - friction_force(v - h, B, FC, FS, VB)) / (2 * h)
+    assert friction_slope(v, B, FC, FS, VB) == pytest.approx(num, rel=1e-6)
+
+
+def _lab_with(**lf2):
+    lab = load_lab("seed_baseline")
+    lfs = (replace(lab.loadframes[0], command=Hold()), replace(lab.loadframes[1], command=Hold(), **lf2))
+    return lab.replace(loadframes=lfs)
+
+
+def test_kernel_force_balance_is_the_component_law():
+    # m dv/dt = A (p_A - p_B) - F_f(v) - k_s x at an arbitrary state of LF2
+    lab = _lab_with(coulomb_friction=FC, stribeck_friction=FS, breakaway_velocity=VB, specimen_stiffness=3e6)
+    plant = build_plant(lab)
+    y = steady_state(plant)
+    s = plant.lf_slice(1).start
+    y[s], y[s + 1], y[s + 2], y[s + 3] = 0.004, 0.006, 9e6, 7e6
+    dy = np.empty_like(y)
+    rhs, _ = make_kernel(True)
+    rhs(0.0, y, dy, np.zeros(plant.n_aux), *plant.arrays)
+    lf = lab.loadframes[1]
+    force = lf.piston_area * 2e6 - friction_force(0.006, lf.viscous_friction, FC, FS, VB) - 3e6 * 0.004
+    assert dy[s + 1] == pytest.approx(force / lf.rod_mass, rel=1e-12)
+
+
+def test_a_specimen_holds_the_pressure_difference_its_deflection_needs():
+    # The rig steps 2 cm against a 2e6 N/m specimen; the position loop's integrator holds it there,
+    # so at rest A (p_A - p_B) = k_s x (friction is zero at rest): 40 kN, 7.8 MPa across the piston.
+    lab = load_lab("seed_tuning_rig")
+    lf = replace(lab.loadframes[0], specimen_stiffness=2e6)
+    res = simulate(lab.replace(loadframes=(lf,)), 6.0, rtol=1e-7)
+    s = res.plant.lf_slice(0).start
+    x, pa, pb = res.states[s, -1], res.states[s + 2, -1], res.states[s + 3, -1]
+    assert x == pytest.approx(0.02, rel=2e-3)
+    assert lf.piston_area * (pa - pb) == pytest.approx(2e6 * x, rel=1e-3)
+
+
+def test_the_compensator_lag_in_the_linear_model_is_pid_over_a_first_order_lag():
+    lab = load_lab("seed_baseline")
+    pump = replace(lab.pump, response_time=0.03)
+    port = pump.linear(LinearContext.__new__(LinearContext))
+    for f in (0.3, 3.0, 30.0):
+        s = 2j * math.pi * f
+        A, B, C, D = port.A, port.B, port.C, port.D
+        y = C[0] @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B[:, 0]) + D[0, 0]
+        pid = pump.kp + pump.ki / s
+        assert y == pytest.approx(pid / (0.03 * s + 1) + pump.leak_conductance, rel=1e-10)
+
+
+def test_the_stroking_rate_limit_bounds_the_pump_flow_slope():
+    # The rig's 2 cm step drops the pressure far enough to drive the compensator at its limit:
+    # the delivered flow may rise no faster than R = Q_max / stroke_time, and it reaches that rate.
+    lab = load_lab("seed_tuning_rig")
+    pump = replace(lab.pump, response_time=0.02, stroke_time=0.1)
+    res = simulate(lab.replace(pump=pump), 1.6, rtol=1e-7, sample_rate=20000)
+    q = res.states[-1]
+    slope = np.diff(q) / np.diff(res.t)
+    r = pump.max_flow / 0.1
+    assert slope.max() <= r * (1 + 1e-3)
+    assert slope.max() >= 0.9 * r
+
+
+def test_a_rate_limit_without_a_response_time_is_refused():
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    doc["hpu"]["stroke_time"] = "50 ms"
+    with pytest.raises(LabError, match=r"hpu\.stroke_time"):
+        lab_from_dict(doc)
+    doc["hpu"]["response_time"] = "-5 ms"
+    with pytest.raises(LabError, match=r"hpu\.response_time"):
+        lab_from_dict(doc)
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    doc["loadframe"][1]["coulomb_friction"] = "2 psi"
+    with pytest.raises(LabError, match=r"loadframe\[1\]\.coulomb_friction|lf2\.coulomb_friction"):
+        lab_from_dict(doc)
