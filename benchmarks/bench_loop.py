@@ -14,7 +14,7 @@ import argparse
 import time
 
 from linhydro.lab import load_lab
-from nonlinear.effects import candidates, trace
+from nonlinear.effects import LIBRARY, candidates, trace
 from nonlinear.synth import synthesize
 
 SIGNALS = ["hpu.pressure", "lf1.pressure", "lf2.pressure", "lf1.position", "lf2.position", "lf1.command",
@@ -33,7 +33,8 @@ def main() -> None:
     t2 = time.perf_counter()
     print(f"data: {a.seconds:g} s at {meas.sample_rate:g} Hz, {len(SIGNALS)} signals "
           f"({t1 - t0:.1f} s to synthesise)")
-    print(f"library: {len(candidates(lab))} placed candidates")
+    print(f"library: {len(candidates(lab, LIBRARY, SIGNALS))} placed candidates (sensor offsets at the "
+          f"{sum(not s.endswith('.command') for s in SIGNALS)} measured signals included)")
     for r in res.accepted:
         lo, hi = r["ci95"]
         print(f"accepted: {r['effect']} at {r['path']} = {r['value']:.5g} (95 % {lo:.4g} .. {hi:.4g})")

@@ -396,10 +396,15 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
                        f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
         eff = rep.get("effects")
         if eff is not None:
+            from nonlinear.effects import BIC_MARGIN
+
             if eff["accepted"]:
                 for a in eff["accepted"]:
                     click.echo(f"  effect found: {a['effect']} at {a['path']} = {a['value']:.4g} "
                                f"(95 % {a['ci95'][0]:.3g} .. {a['ci95'][1]:.3g})")
+                    for alt in a.get("alternatives", []):
+                        click.echo(f"    as well explained (BIC within {BIC_MARGIN:g}): {alt['effect']} at "
+                                   f"{alt['path']} = {alt['value']:.4g}; the data cannot tell them apart")
             else:
                 click.echo("  no effect from the library earns its place (BIC).")
             for n, r in rep["signals"].items():

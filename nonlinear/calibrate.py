@@ -15,6 +15,7 @@ parameter whose interval spans more than a factor 10, or a near-singular J^T J (
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,6 +24,7 @@ from scipy.optimize import least_squares
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab
+from linhydro.transducer import QUANTITY_UNITS
 from nonlinear.data import Measurements
 from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
@@ -117,12 +119,20 @@ def recorded(lab: Lab, sim: Any, names: Any) -> dict[str, np.ndarray]:
 
 
 def parse_fit_spec(spec: str, lab: Lab) -> tuple[str, float, float]:
-    """``path`` or ``path=lo..hi`` (SI numbers or quantities) -> (path, lower, upper) in SI."""
+    """``path`` or ``path=lo..hi`` (SI numbers or quantities) -> (path, lower, upper) in SI.
+
+    A sensor offset (``transducer.<signal>.offset``) takes no range: it is signed and fitted in
+    closed form (:func:`fit`).
+    """
     from linhydro.units import to_si
 
     path, _, rng = spec.partition("=")
     path = path.strip()
     decl = param_decl(path)
+    if offset_signal(path) is not None:      # signed and linear: projected out, no range needed
+        if rng:
+            raise LabError("--fit", f"{spec!r}: a sensor offset is fitted in closed form; give no range.")
+        return path, -math.inf, math.inf
     x0 = get_param(lab, path)
     if rng:
         lo_s, _, hi_s = rng.partition("..")
@@ -168,13 +178,25 @@ def _scales(meas: Measurements, weighting: str = "spread") -> dict[str, float]:
     return {n: float(np.std(v)) or 1.0 for n, v in meas.signals.items()}
 
 
+def offset_signal(path: str) -> str | None:
+    """The signal a ``transducer.<signal>.offset`` path shifts (``None`` for any other path)."""
+    parts = path.split(".")
+    if len(parts) == 3 and parts[0] == "transducer" and parts[2] == "offset":
+        return parts[1].replace(":", ".")
+    return None
+
+
 def _fitted_signals(meas: Measurements) -> list[str]:
     return [n for n in meas.signals if not n.endswith(".command")]
 
 
 def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40,
-        weighting: str = "spread") -> FitResult:
+        weighting: str = "spread", start: Mapping[str, float] | None = None) -> FitResult:
     """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
+
+    The search starts from ``start[path]`` where given, else from the lab's value (clipped into the
+    bounds: a parameter the lab has at zero -- an absent effect -- would otherwise start at its
+    lower bound, where its signature is too small for the search to move it).
 
     ``weighting`` "spread" scales each signal's residual by the signal's standard deviation (psi
     and mm weigh alike); "noise" by its measurement noise (:func:`noise_level`), the maximum-
@@ -193,12 +215,29 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     # spread: every signal weighs alike whatever its sample count; noise: maximum likelihood
     weight = {n: 1.0 / (scale[n] * (1.0 if weighting == "noise" else math.sqrt(meas.signals[n].size)))
               for n in names}
-    paths = [p for p, _, _ in specs]
-    lo = np.log10([max(lo, 1e-300) for _, lo, _ in specs])
-    hi = np.log10([hi for _, _, hi in specs])
-    x0 = np.clip(np.log10([max(get_param(lab, p), 1e-300) for p in paths]), lo + 1e-9, hi - 1e-9)
+    # a sensor offset enters the residual linearly: it is projected out (its best value for any
+    # other parameters is the mean misfit of its signal -- variable projection, Golub & Pereyra
+    # 1973), so the log-space search runs over the other parameters only
+    offsets = {p: offset_signal(p) for p, _, _ in specs if offset_signal(p) is not None}
+    for p, sig in offsets.items():
+        if sig not in names:
+            raise LabError("--fit", f"{p!r}: the data have no signal {sig!r} to fit its offset to.")
+    nl = [sp for sp in specs if sp[0] not in offsets]
+    paths = [p for p, _, _ in nl]
+    lo = np.log10([max(lo, 1e-300) for _, lo, _ in nl])
+    hi = np.log10([hi for _, _, hi in nl])
+    given = start or {}
+    x0 = np.clip(np.log10([max(given.get(p, get_param(lab, p)), 1e-300) for p in paths]), lo + 1e-9, hi - 1e-9)
     count = [0]
     failures: list[str] = []
+
+    def project(model: dict[str, np.ndarray]) -> dict[str, float]:
+        """Shift each offset signal by its mean misfit; the shifts [SI]."""
+        shift = {}
+        for p, sig in offsets.items():
+            shift[p] = float(np.mean(meas.signals[sig] - model[sig]))
+            model[sig] = model[sig] + shift[p]
+        return shift
 
     def resid(x: np.ndarray) -> np.ndarray:
         count[0] += 1
@@ -207,20 +246,27 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
             failures.append(str(exc))
             return np.full(sum(meas.signals[n].size for n in names), 1e3)
+        project(model)
         return np.concatenate([(model[n] - meas.signals[n]) * weight[n] for n in names])
 
     base_model = simulate_like(lab, meas)
     inputs = _commands(meas)
     before = {n: residual_report(meas.time_of(n), meas.signals[n], base_model[n], inputs, inputs_t=meas.t)
               for n in names}
-    sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf",
-                        xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
-    best = with_params(lab, dict(zip(paths, 10.0**sol.x, strict=True)))
+    if paths:
+        sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf",
+                            xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
+        x_best, J, cost = sol.x, sol.jac, float(sol.cost)
+    else:
+        x_best, J = np.zeros(0), np.zeros((1, 0))
+        cost = 0.5 * float(np.sum(resid(x_best) ** 2))
+    values = dict(zip(paths, 10.0**x_best, strict=True))
+    shift = project(simulate_like(with_params(lab, values), meas))
+    best = with_params(lab, {**values, **{p: get_param(lab, p) + d for p, d in shift.items()}})
     model = simulate_like(best, meas)
     after = {n: residual_report(meas.time_of(n), meas.signals[n], model[n], inputs, inputs_t=meas.t) for n in names}
-    J = sol.jac
     m, k = J.shape
-    s2 = 2 * sol.cost / max(m - k, 1)
+    s2 = 2 * cost / max(m - k - len(offsets), 1)
     jtj = J.T @ J
     warnings = [f"{n} is on a time base of its own, not the main one; it does not drive the simulation (the "
                 f"lab's command does)." for n in meas.signals if n.endswith(".command") and n in meas.times]
@@ -232,15 +278,23 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     params = {}
     for i, p in enumerate(paths):
         sd = math.sqrt(cov[i, i]) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf
-        lo95, hi95 = 10 ** (sol.x[i] - 1.96 * sd), 10 ** (sol.x[i] + 1.96 * sd)
-        params[p] = {"value": float(10 ** sol.x[i]), "ci95": [float(lo95), float(hi95)],
+        lo95, hi95 = 10 ** (x_best[i] - 1.96 * sd), 10 ** (x_best[i] + 1.96 * sd)
+        params[p] = {"value": float(10 ** x_best[i]), "ci95": [float(lo95), float(hi95)],
                      "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
-                     "at_bound": bool(abs(sol.x[i] - lo[i]) < 1e-6 or abs(sol.x[i] - hi[i]) < 1e-6)}
+                     "at_bound": bool(abs(x_best[i] - lo[i]) < 1e-6 or abs(x_best[i] - hi[i]) < 1e-6)}
         if not math.isfinite(sd) or hi95 / lo95 > 10:
             warnings.append(f"{p} is not identifiable from these data (95 % interval "
                             f"{lo95:.3g} .. {hi95:.3g} {param_decl(p).unit}).")
         if params[p]["at_bound"]:
             warnings.append(f"{p} ended at the edge of its range; widen it.")
+    for p, sig in offsets.items():
+        # the mean of N residual samples: sd = std / sqrt(N), exact for white residuals and too
+        # narrow for correlated ones (the whiteness test says which)
+        r = meas.signals[sig] - model[sig]
+        value = get_param(best, p)
+        sd = float(np.std(r)) / math.sqrt(r.size)
+        params[p] = {"value": value, "ci95": [value - 1.96 * sd, value + 1.96 * sd], "initial": get_param(lab, p),
+                     "unit": param_decl(p).unit or QUANTITY_UNITS[sig.rpartition(".")[2]], "at_bound": False}
     if failures:
         warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
     if cond > 1e10:

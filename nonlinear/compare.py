@@ -21,7 +21,7 @@ from linhydro.lab import load_lab
 from nonlinear.check import run_check
 from nonlinear.seed_reference import SEED_RESULTS
 
-__all__ = ["compare", "format_table", "linear_vs_nonlinear", "simscape_name"]
+__all__ = ["compare", "format_table", "linear_vs_nonlinear", "seed_measures", "simscape_name"]
 
 _PSI = 6894.757293168361
 
@@ -31,7 +31,7 @@ def simscape_name(case: str) -> str:
     return case.replace("seed_", "seed_simscape_", 1)
 
 
-def _measures(case: str, rtol: float) -> dict[str, float]:
+def seed_measures(case: str, rtol: float) -> dict[str, float]:
     """The seed's measures of one example, from our nonlinear run."""
     rep, _ = run_check(load_lab(case), rtol=rtol)
     m = rep["measures"]
@@ -49,8 +49,8 @@ def compare(rtol: float = 1e-5, simscape: bool = True) -> list[dict[str, Any]]:
     """Run every seed example (and its Simscape twin); rows of (case, measure, seed, ours, simscape)."""
     rows = []
     for case, seed in SEED_RESULTS.items():
-        ours = _measures(case, rtol)
-        sim = _measures(simscape_name(case), rtol) if simscape else {}
+        ours = seed_measures(case, rtol)
+        sim = seed_measures(simscape_name(case), rtol) if simscape else {}
         for key, val in ours.items():
             rows.append({"case": case, "measure": key, "seed": seed.get(key), "ours": val,
                          "simscape": sim.get(key)})

@@ -10,16 +10,23 @@ simulation.  The loop (:func:`trace`):
    (cosine of the angle between the scaled residual and the scaled sensitivity);
 2. fit the best few (:func:`nonlinear.calibrate.fit`);
 3. accept the one that lowers the Bayesian information criterion
-   ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``;
+   ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
+   come within ``BIC_MARGIN`` of it are recorded as its *alternatives* (the data cannot tell
+   them apart: a gas precharge and a polytropic exponent, say, or Coulomb and viscous friction
+   against a sine);
 4. add it to the lab and repeat, until the residuals are white or no candidate earns its place.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, friction, gas precharge and polytropic
-exponent, entrained air through the bulk modulus, compensator gains, a fixed pump's leakage) and
+exponent, entrained air through the bulk modulus, a line's wall compliance, compensator gains, a
+fixed pump's leakage) and
 of the transducers that record each signal (lag, delay: :mod:`linhydro.transducer`, a
-``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  Effects that
-need new equations (Coulomb / Stribeck friction, pump flow ripple) and a sensor offset (a signed
-parameter, which the log-space fit cannot take) are not in this library yet.
+``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  The seals'
+Coulomb and Stribeck friction, a specimen's stiffness and the pump compensator's lag and
+stroking-rate limit are kernel terms of both models (:func:`linhydro.components.loadframe.friction_force`,
+:class:`linhydro.components.pump.Pump`).  A sensor offset is signed: :func:`nonlinear.calibrate.fit`
+projects it out of the least squares.  Not in this library yet: pump flow ripple and
+frequency-dependent line friction.
 """
 
 from __future__ import annotations
@@ -54,6 +61,8 @@ class Effect:
     upper: float
     factor: float           # signature trial: the current value times this ...
     absolute: float = 0.0   # ... or this value where the lab has the parameter at zero (absent)
+    requires: str = ""      # a parameter of the same component that must be non-zero for it to act
+    additive: bool = False  # the trial is the current value plus ``absolute`` (a signed parameter)
 
     def places(self, lab: Lab, signals: list[str] | None = None) -> list[str]:
         """Parameter paths where this effect can sit in ``lab`` (components that declare it; a
@@ -62,11 +71,16 @@ class Effect:
             return [f"transducer.{path_name(s)}.{self.param}" for s in (signals or []) if not s.endswith(".command")]
         if self.section == "loadframe":
             paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
+        elif self.section == "line":
+            paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines]
         elif self.section == "accumulator":
             paths = [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
         else:
             paths = [f"{self.section}.{self.param}"]
-        return [p for p in paths if declared(lab, p)]
+        paths = [p for p in paths if declared(lab, p)]
+        if self.requires:
+            paths = [p for p in paths if get_param(lab, f"{p.rsplit('.', 1)[0]}.{self.requires}") > 0]
+        return paths
 
 
 LIBRARY: tuple[Effect, ...] = (
@@ -77,14 +91,30 @@ LIBRARY: tuple[Effect, ...] = (
     Effect("valve lap", "null opening of the lands (underlap / worn edges)", "loadframe", "valve_null_opening",
            1e-4, 0.1, 4.0, 0.02),
     Effect("actuator friction", "viscous friction of the seals", "loadframe", "viscous_friction", 10.0, 1e5, 2.0),
+    Effect("Coulomb friction", "dry (Coulomb) friction of the seals", "loadframe", "coulomb_friction", 1.0, 2e4,
+           2.0, 200.0),
+    Effect("Stribeck friction", "breakaway friction above the Coulomb level at low speed (Stribeck)", "loadframe",
+           "stribeck_friction", 1.0, 2e4, 2.0, 200.0),
+    Effect("specimen stiffness", "a stiff specimen (or fixture) the actuator works against", "loadframe",
+           "specimen_stiffness", 1e3, 1e9, 3.0, 1e6),
     Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
            1e5, 3e7, 1.3),
     Effect("gas thermal behaviour", "polytropic exponent of the accumulator gas", "accumulator",
            "polytropic_exponent", 1.0, 1.7, 1.15),
     Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
+    Effect("hose wall compliance", "a line's wall more compliant than the lab file says (a hose, a soft "
+           "fitting): its effective wall bulk modulus", "line", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
+    Effect("compensator lag", "the pump compensator's first-order response (swashplate lag)", "hpu",
+           "response_time", 1e-4, 0.5, 2.0, 0.02),
+    Effect("compensator rate limit", "the pump's stroking-rate limit (time from zero to full flow); placed once "
+           "the compensator has a lag", "hpu", "stroke_time", 1e-3, 5.0, 0.5, 0.1, requires="response_time"),
     Effect("pump leakage", "internal leakage of a fixed-displacement pump (flow lost in proportion to pressure)",
            "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
+    # signed, fitted in closed form (nonlinear.calibrate.fit projects it out); the trial shift of
+    # 1 SI unit only sets the signature's direction, a constant, which the cosine ranks by itself
+    Effect("sensor offset", "a constant offset of a transducer (zero error)", "transducer", "offset", -math.inf,
+           math.inf, 1.0, 1.0, additive=True),
 )
 
 #: Effects of the transducers rather than the hydraulics; opt-in (``library=LIBRARY + SENSOR_EFFECTS``,
@@ -114,7 +144,16 @@ class Candidate:
         """The value the signature is taken at: current x times the effect's factor, or its
         absolute trial value where the lab has the parameter at zero."""
         x = get_param(lab, self.path)
-        return x * self.effect.factor if x != 0 else self.effect.absolute
+        if self.effect.additive:
+            return x + self.effect.absolute
+        return x * self.effect.factor if x != 0 and math.isfinite(x) else self.effect.absolute
+
+    def start(self, lab: Lab) -> float:
+        """Where a fit of it starts: its value in ``lab``, or the trial value where the effect is
+        absent there (a zero, or a rigid wall's infinite modulus), whose signature the search
+        can see."""
+        x = get_param(lab, self.path)
+        return x if x != 0 and math.isfinite(x) else self.trial(lab)
 
 
 def candidates(lab: Lab, library: tuple[Effect, ...] = LIBRARY, signals: list[str] | None = None) -> list[Candidate]:
@@ -150,9 +189,25 @@ def _signature_job(args: tuple) -> np.ndarray | None:
     return _stack(meas, trial, names, scales)
 
 
+def _offset_signature(base_stack: np.ndarray, meas: Measurements, names: list[str], scales: dict[str, float],
+                      c: Candidate) -> np.ndarray:
+    """The scaled residual stack after shifting the candidate offset's signal by one unit (its trial)."""
+    from nonlinear.calibrate import offset_signal
+
+    sig = offset_signal(c.path)
+    out = base_stack.copy()
+    i = 0
+    for n in names:
+        size = meas.signals[n].size
+        if n == sig:
+            out[i:i + size] -= c.effect.absolute / scales[n]
+        i += size
+    return out
+
+
 def _fit_job(args: tuple) -> tuple[FitResult, float]:
-    lab, meas, specs, names, n, weighting, scales = args
-    res = fit(lab, meas, specs, weighting=weighting)
+    lab, meas, specs, names, n, weighting, scales, start = args
+    res = fit(lab, meas, specs, weighting=weighting, start=start)
     e2 = _stack(meas, simulate_like(res.lab, meas), names, scales)
     return res, bic(float(e2 @ e2), n, len(specs))
 
@@ -164,7 +219,7 @@ def _init_worker() -> None:
 
 
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
-          max_rounds: int = 3, executor: Any = None, weighting: str = "spread") -> TraceResult:
+          max_rounds: int = 6, executor: Any = None, weighting: str = "spread") -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
@@ -189,6 +244,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     out = TraceResult(lab=lab)
     current = lab
     fitted: list[Candidate] = []
+    alternatives: dict[str, list[dict[str, Any]]] = {}
     model = simulate_like(current, meas)
     e = _stack(meas, model, names, scales)
     n = e.size
@@ -199,8 +255,12 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             break
         cands = [c for c in candidates(current, library, names) if c not in fitted]
         base_stack = _stack(meas, model, names, scales)
-        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
-                                            for c in cands]))
+        # a sensor offset's signature is known without a run: its signal shifted by a constant
+        sims = [c for c in cands if not c.effect.additive]
+        sim_sigs = dict(zip(sims, ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
+                                                          for c in sims]), strict=True))
+        sigs = [sim_sigs[c] if c in sim_sigs else _offset_signature(base_stack, meas, names, scales, c)
+                for c in cands]
         scores = []
         for c, trial in zip(cands, sigs, strict=True):
             if trial is None:
@@ -212,8 +272,12 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         tried = []
         best: tuple[float, Candidate, FitResult] | None = None
         picks = scores[:top]
+        # each fit starts where the search stands: the accepted effects at their fitted values, the
+        # candidate at its value, or at its trial value where the lab has it absent (zero)
+        now = {p.path: get_param(current, p.path) for p in fitted}
         jobs = [(lab, meas, [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())], names, n,
-                 weighting, scales) for _, c in picks]
+                 weighting, scales, {**now, c.path: c.start(current)})
+                for _, c in picks]
         for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
                           "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
@@ -222,6 +286,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
         if best is None or best[0] > bic_now - BIC_MARGIN:
             break
+        # candidates that also earn their place and come within BIC_MARGIN of the best explain the
+        # data as well: the data cannot tell them apart, and the report says so
+        alike = [t for t in tried if t["path"] != best[1].path and t["bic"] < min(best[0] + BIC_MARGIN,
+                                                                                 bic_now - BIC_MARGIN)]
+        alternatives[best[1].path] = [{k: t[k] for k in ("effect", "path", "value", "ci95", "bic")} for t in alike]
         bic_now, c, res = best
         fitted.append(c)
         # backward step: an effect accepted earlier that the new one makes redundant is dropped
@@ -230,7 +299,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             drops = []
             for old in fitted[:-1]:
                 keep = [p for p in fitted if p is not old]
-                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep], weighting=weighting)
+                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep], weighting=weighting,
+                         start={p.path: get_param(res.lab, p.path) for p in keep})
                 e3 = _stack(meas, simulate_like(r2.lab, meas), names, scales)
                 drops.append((bic(float(e3 @ e3), n, len(keep)), old, r2))
             b3, old, r2 = min(drops, key=lambda x: x[0])
@@ -244,7 +314,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         e = _stack(meas, model, names, scales)
         out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
                          "value": res.params[p.path]["value"], "ci95": res.params[p.path]["ci95"],
-                         "bic": bic_now} for p in fitted]
+                         "bic": bic_now, "alternatives": alternatives.get(p.path, [])} for p in fitted]
     out.lab = current
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
     if not all(w["white"] for w in remaining.values()):

@@ -1,13 +1,15 @@
 """The loop on data with effects nobody declared: it must name them, place them and size them,
 accept nothing when nothing is there, and say what it cannot explain."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from linhydro.lab import load_lab
 from nonlinear.data import Measurements
 from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, candidates, trace
-from nonlinear.synth import synthesize
+from nonlinear.synth import DEFAULT_SENSORS, synthesize
 
 SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
 PSI = 6894.757
@@ -18,12 +20,35 @@ def lab():
     return load_lab("seed_baseline")
 
 
-def test_every_effect_has_places(lab):
-    from linhydro.lab import load_lab
+def _physical(res):
+    """The accepted effects other than sensor offsets, after checking every accepted offset.
 
+    The synthetic sensors carry offsets (0.1 bar on pressures, 5 um on positions); an offset the
+    loop accepts must be one of them, its 95 % interval (+-1.96 sigma/sqrt N, about 1 kPa here)
+    widened by the 1 kPa a small misfit of the physical effects can leave in a signal's mean.
+    """
+    out = []
+    for a in res.accepted:
+        if a["path"].endswith(".offset"):
+            qty = a["path"].split(".")[1].rpartition(":")[2]
+            true = DEFAULT_SENSORS[qty].offset
+            assert true != 0, a
+            slack = 1e3 if qty == "pressure" else 1e-6
+            assert a["ci95"][0] - slack < true < a["ci95"][1] + slack, a
+        else:
+            out.append(a)
+    return out
+
+
+def test_every_effect_has_places(lab):
     rig = load_lab("zema_rig")          # a fixed pump, no loadframes
+    lagging = lab.replace(pump=replace(lab.pump, response_time=0.02))
     full = LIBRARY + SENSOR_EFFECTS
     names = {c.effect.name for c in candidates(lab, full, SIGNALS)} | {c.effect.name for c in candidates(rig, full)}
+    # a stroking-rate limit acts on the compensator's response: placed only where there is one
+    assert "hpu.stroke_time" not in {c.path for c in candidates(lab)}
+    assert "hpu.stroke_time" in {c.path for c in candidates(lagging)}
+    names |= {c.effect.name for c in candidates(lagging)}
     assert names == {e.name for e in full}
     assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
     # an effect sits only where the component declares its parameter
@@ -41,14 +66,21 @@ def test_every_effect_has_places(lab):
     ("loadframe.lf2.valve_bandwidth", 25.0, 0.05),           # a slow spool at LF2
     ("transducer.lf2:pressure.lag", 0.004, 0.05),            # a slow pressure transducer at LF2
     ("transducer.hpu:pressure.delay", 0.002, 0.05),          # a delayed recording of the HPU pressure
+    ("hpu.response_time", 0.03, 0.02),                       # a pump compensator 30 ms slow
+    ("loadframe.lf2.specimen_stiffness", 2e7, 0.02),         # a stiff specimen in LF2
+    # dry seal friction at LF2: 2.5 kN, 2.5 % of the frame's force; against the 3 mm, 10 Hz sine its
+    # first harmonic is that of a viscous 47 kN s/m, so only the higher harmonics tell them apart:
+    # BIC prefers it by about 12, and the fit through its steep smoothed step lands within 10 %
+    ("loadframe.lf2.coulomb_friction", 2500.0, 0.1),
 ])
 def test_one_hidden_effect_is_named_placed_and_sized(lab, path, true, rel):
     meas = synthesize(lab, {path: true}, SIGNALS, 2.0)
     # the transducer effects are opt-in; with them the physical cases must still come out right
     res = trace(lab, meas, library=LIBRARY + SENSOR_EFFECTS)
-    assert [a["path"] for a in res.accepted] == [path]
-    assert res.accepted[0]["value"] == pytest.approx(true, rel=rel)
-    assert res.accepted[0]["ci95"][0] < true < res.accepted[0]["ci95"][1]
+    found = _physical(res)
+    assert [a["path"] for a in found] == [path]
+    assert found[0]["value"] == pytest.approx(true, rel=rel)
+    assert found[0]["ci95"][0] < true < found[0]["ci95"][1]
 
 
 def test_no_hidden_effect_accepts_nothing(lab):
@@ -59,20 +91,22 @@ def test_no_hidden_effect_accepts_nothing(lab):
 def test_two_hidden_effects_are_both_found(lab):
     hidden = {"accumulator.acc_lf2.precharge": 1400 * PSI, "loadframe.lf2.valve_bandwidth": 25.0}
     res = trace(lab, synthesize(lab, hidden, SIGNALS, 2.0))
-    found = {a["path"]: a["value"] for a in res.accepted}
+    found = {a["path"]: a["value"] for a in _physical(res)}
     assert set(found) == set(hidden)
     for p, v in hidden.items():
         assert found[p] == pytest.approx(v, rel=0.02)
 
 
 def test_an_effect_outside_the_library_is_reported_unexplained(lab):
-    # a 57 Hz pump flow ripple (not in the library) added to the pressure records
+    # a 57 Hz pressure oscillation from no source the model has (the library's pump has no flow
+    # ripple) added to the pressure records: the loop may take the sensors' true offsets, but no
+    # physical effect, and it reports the oscillation as unexplained
     m = synthesize(lab, {}, SIGNALS, 2.0)
     sig = dict(m.signals)
     for name, amp in (("hpu.pressure", 5e4), ("lf2.pressure", 4e4)):
         sig[name] = sig[name] + amp * np.sin(2 * np.pi * 57.0 * m.t)
-    res = trace(lab, Measurements(m.t, sig, "with pump ripple"))
-    assert res.accepted == []
+    res = trace(lab, Measurements(m.t, sig, "with a 57 Hz oscillation"))
+    assert _physical(res) == []
     assert res.unexplained and "hpu.pressure" in res.unexplained
     peak = res.unexplained["hpu.pressure"]["peaks"][0]
     assert peak["frequency_hz"] == pytest.approx(57.0, abs=1.0)

@@ -92,3 +92,16 @@ def test_the_simscape_twin_reproduces_the_seed_baseline():
     lab = load_lab("seed_simscape_baseline")
     rep, _ = run_check(lab.replace(pump=replace(lab.pump, anti_windup_time=0.01)))
     assert rep["measures"]["excursion"]["lf1"]["max"] < 3400 * PSI
+
+
+@pytest.mark.parametrize("case", list(SEED_RESULTS))
+def test_every_simscape_twin_puts_the_pressure_extremes_where_the_seed_has_them(case):
+    # Tables 3.1-3.2 / section 2.3 give the extremes to 5-10 psi, read off the seed's plots; the
+    # twins' worst is 2.7 % (0.5 gal's minimum), so 4 % leaves room for solver differences but not
+    # for the 8-18 % of the baseline and 0.5 gal cases without the calibration.
+    from nonlinear.compare import seed_measures
+
+    ours = seed_measures(simscape_name(case), 1e-5)
+    seed = SEED_RESULTS[case]
+    assert ours["peak_pressure"] == pytest.approx(seed["peak_pressure"], rel=0.04)
+    assert ours["min_pressure"] == pytest.approx(seed["min_pressure"], rel=0.04)

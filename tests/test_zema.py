@@ -55,14 +55,23 @@ def test_repeat_cycle_fits_as_well_and_the_loop_finds_nothing(calibrated):
 
 
 def test_a_lower_precharge_is_traced_to_the_accumulator(calibrated):
-    """Cycle 1921 (115 bar, the lab file still saying 130): the loop names the accumulator's
-    precharge alone, lower than the calibrated one by the labels' ratio 115/130 within 3 %."""
+    """Cycle 1921 (115 bar, the lab file still saying 130): the loop names the accumulator's gas
+    alone, and its precharge comes out lower than the calibrated one by the labels' ratio 115/130
+    within 3 %.
+
+    Above its precharge an accumulator's pressure rise fixes only V_T p0^(1/n) over the narrow
+    band it works in, so a lower precharge and a higher polytropic exponent explain the cycle
+    alike (their BICs within a few units, either may win on solver noise): the loop accepts one
+    and reports the other as an equally good alternative."""
     _, tr = calibrated
     meas = read_measurements(DATA / "c1921_acc115.data.toml", tr.lab)
     found = trace(tr.lab, meas, weighting="noise").accepted
-    assert [a["path"] for a in found] == ["accumulator.acc.precharge"]
+    gas = {"accumulator.acc.precharge", "accumulator.acc.polytropic_exponent"}
+    assert len(found) == 1 and found[0]["path"] in gas
+    options = {a["path"]: a for a in [found[0], *found[0]["alternatives"]]}
+    assert set(options) <= gas | {"fluid.bulk_modulus"}
+    pre = options["accumulator.acc.precharge"]
     p_cal = get_param(tr.lab, "accumulator.acc.precharge")
-    ratio = found[0]["value"] / p_cal
-    assert ratio == pytest.approx(115 / 130, rel=0.03)
-    lo, hi = found[0]["ci95"]
-    assert lo < found[0]["value"] < hi and hi / lo < 1.1
+    assert pre["value"] / p_cal == pytest.approx(115 / 130, rel=0.03)
+    lo, hi = pre["ci95"]
+    assert lo < pre["value"] < hi and hi / lo < 1.1
