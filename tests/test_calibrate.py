@@ -61,13 +61,23 @@ def test_planted_precharge_is_recovered():
 
 def test_weakly_identifiable_friction_is_reported_as_such():
     # Friction barely shows in pressures and position here: the fit's interval is wide, and it
-    # must still contain the truth (an honest interval, not a confident wrong answer).
+    # must still contain the truth (an honest interval, not a confident wrong answer).  The
+    # synthetic sensors carry offsets (0.1 bar, 5 um), so they are fitted too: without them this
+    # weak parameter soaks up the offsets' misfit (it came out at 11 kN s/m, 95 % 7.3-17.5).
+    from nonlinear.synth import DEFAULT_SENSORS
+
     lab = load_lab("seed_baseline")
     path = "loadframe.lf2.viscous_friction"
     meas = synthesize(lab, {path: 6000.0}, SIGNALS, 2.0)
-    p = fit(lab, meas, [parse_fit_spec(path, lab)]).params[path]
+    offsets = [f"transducer.{s.replace('.', ':')}.offset" for s in SIGNALS[:3]]
+    res = fit(lab, meas, [parse_fit_spec(q, lab) for q in [path, *offsets]])
+    p = res.params[path]
     assert p["ci95"][0] < 6000.0 < p["ci95"][1]
     assert p["ci95"][1] / p["ci95"][0] > 2
+    # the offsets, fitted in closed form, come back within their intervals
+    for q in offsets:
+        true = DEFAULT_SENSORS[q.split(".")[1].rpartition(":")[2]].offset
+        assert res.params[q]["ci95"][0] < true < res.params[q]["ci95"][1], q
 
 
 def test_fit_specs():
