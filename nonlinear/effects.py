@@ -16,6 +16,10 @@ simulation.  The loop (:func:`trace`):
    against a sine);
 4. add it to the lab and repeat, until the residuals are white or no candidate earns its place.
 
+Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
+closed form, so every offset that earns its place is taken before each round's ranking (and
+recorded as a round of its own), without using up the rounds the physical effects need.
+
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, friction, gas precharge and polytropic
 exponent, entrained air through the bulk modulus, a line's wall compliance, compensator gains, a
@@ -39,7 +43,7 @@ import numpy as np
 
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
-from nonlinear.calibrate import FitResult, _scales, fit, simulate_like
+from nonlinear.calibrate import FitResult, _scales, fit, offset_signal, simulate_like
 from nonlinear.data import Measurements
 from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
@@ -71,8 +75,8 @@ class Effect:
             return [f"transducer.{path_name(s)}.{self.param}" for s in (signals or []) if not s.endswith(".command")]
         if self.section == "loadframe":
             paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
-        elif self.section == "line":
-            paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines]
+        elif self.section == "line":       # a hose's wall is uncertain; a hardline's steel wall is not
+            paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines if ln.kind == "hose"]
         elif self.section == "accumulator":
             paths = [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
         else:
@@ -102,8 +106,8 @@ LIBRARY: tuple[Effect, ...] = (
     Effect("gas thermal behaviour", "polytropic exponent of the accumulator gas", "accumulator",
            "polytropic_exponent", 1.0, 1.7, 1.15),
     Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
-    Effect("hose wall compliance", "a line's wall more compliant than the lab file says (a hose, a soft "
-           "fitting): its effective wall bulk modulus", "line", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
+    Effect("hose wall compliance", "a hose's wall more compliant than the lab file says: its effective wall "
+           "bulk modulus", "line", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
     Effect("compensator lag", "the pump compensator's first-order response (swashplate lag)", "hpu",
            "response_time", 1e-4, 0.5, 2.0, 0.02),
@@ -189,22 +193,6 @@ def _signature_job(args: tuple) -> np.ndarray | None:
     return _stack(meas, trial, names, scales)
 
 
-def _offset_signature(base_stack: np.ndarray, meas: Measurements, names: list[str], scales: dict[str, float],
-                      c: Candidate) -> np.ndarray:
-    """The scaled residual stack after shifting the candidate offset's signal by one unit (its trial)."""
-    from nonlinear.calibrate import offset_signal
-
-    sig = offset_signal(c.path)
-    out = base_stack.copy()
-    i = 0
-    for n in names:
-        size = meas.signals[n].size
-        if n == sig:
-            out[i:i + size] -= c.effect.absolute / scales[n]
-        i += size
-    return out
-
-
 def _fit_job(args: tuple) -> tuple[FitResult, float]:
     lab, meas, specs, names, n, weighting, scales, start = args
     res = fit(lab, meas, specs, weighting=weighting, start=start)
@@ -219,7 +207,7 @@ def _init_worker() -> None:
 
 
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
-          max_rounds: int = 6, executor: Any = None, weighting: str = "spread") -> TraceResult:
+          max_rounds: int = 4, executor: Any = None, weighting: str = "spread") -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
@@ -250,17 +238,51 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     n = e.size
     k_now = 0
     bic_now = bic(float(e @ e), n, k_now)
+    info: dict[str, dict[str, Any]] = {}      # value and interval of each accepted effect
+    offsets = [c for c in candidates(lab, library, names) if c.effect.additive]
+
+    def offset_step() -> None:
+        # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
+        # known in closed form (the RSS falls by N mean^2), so every offset that earns its place
+        # on BIC is taken at once, before the physical effects are ranked (and again each round).
+        nonlocal current, model, e, bic_now
+        while True:
+            gains = []
+            for c in offsets:
+                if c in fitted:
+                    continue
+                sig = offset_signal(c.path)
+                r = (meas.signals[sig] - model[sig]) / scales[sig]
+                gains.append((r.size * float(np.mean(r)) ** 2, c, sig, r))
+            if not gains:
+                return
+            gain, c, sig, r = max(gains, key=lambda g: g[0])
+            b = bic(float(e @ e) - gain, n, len(fitted) + 1)
+            if b > bic_now - BIC_MARGIN:
+                return
+            shift = float(np.mean(meas.signals[sig] - model[sig]))
+            value = get_param(current, c.path) + shift
+            sd = float(np.std(meas.signals[sig] - model[sig])) / math.sqrt(r.size)
+            ci = [value - 1.96 * sd, value + 1.96 * sd]
+            # a round of its own in the record, fitted in closed form (no signature ranking)
+            out.rounds.append({"bic_before": bic_now, "ranked": [], "closed_form": True,
+                               "fitted": [{"effect": c.effect.name, "path": c.path, "score": None, "bic": b,
+                                           "value": value, "ci95": ci}]})
+            current = with_params(current, {c.path: value})
+            model = {**model, sig: model[sig] + shift}
+            e = _stack(meas, model, names, scales)
+            bic_now = b
+            fitted.append(c)
+            info[c.path] = {"value": value, "ci95": ci}
+
     for _ in range(max_rounds):
         if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             break
-        cands = [c for c in candidates(current, library, names) if c not in fitted]
+        offset_step()
+        cands = [c for c in candidates(current, library, names) if c not in fitted and not c.effect.additive]
         base_stack = _stack(meas, model, names, scales)
-        # a sensor offset's signature is known without a run: its signal shifted by a constant
-        sims = [c for c in cands if not c.effect.additive]
-        sim_sigs = dict(zip(sims, ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
-                                                          for c in sims]), strict=True))
-        sigs = [sim_sigs[c] if c in sim_sigs else _offset_signature(base_stack, meas, names, scales, c)
-                for c in cands]
+        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
+                                            for c in cands]))
         scores = []
         for c, trial in zip(cands, sigs, strict=True):
             if trial is None:
@@ -298,11 +320,15 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         while len(fitted) > 1:
             drops = []
             for old in fitted[:-1]:
+                if old.effect.additive:        # offsets are re-judged in closed form each round
+                    continue
                 keep = [p for p in fitted if p is not old]
                 r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep], weighting=weighting,
                          start={p.path: get_param(res.lab, p.path) for p in keep})
                 e3 = _stack(meas, simulate_like(r2.lab, meas), names, scales)
                 drops.append((bic(float(e3 @ e3), n, len(keep)), old, r2))
+            if not drops:
+                break
             b3, old, r2 = min(drops, key=lambda x: x[0])
             if b3 > bic_now:
                 break
@@ -312,9 +338,13 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         current = res.lab
         model = simulate_like(current, meas)
         e = _stack(meas, model, names, scales)
-        out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
-                         "value": res.params[p.path]["value"], "ci95": res.params[p.path]["ci95"],
-                         "bic": bic_now, "alternatives": alternatives.get(p.path, [])} for p in fitted]
+        info.update({p: {"value": v["value"], "ci95": v["ci95"]} for p, v in res.params.items()})
+    else:
+        if not all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
+            offset_step()
+    out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
+                     "value": info[p.path]["value"], "ci95": info[p.path]["ci95"],
+                     "bic": bic_now, "alternatives": alternatives.get(p.path, [])} for p in fitted]
     out.lab = current
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
     if not all(w["white"] for w in remaining.values()):

@@ -54,9 +54,23 @@ def _split(path: str) -> tuple[str, str | None, str]:
                    "(e.g. loadframe.lf2.viscous_friction) or hpu.<param> / fluid.<param>.")
 
 
+#: display kind of a sensor offset, by the quantity its signal carries
+_OFFSET_KINDS = {"pressure": "pressure", "flow": "flow", "position": "length", "command": "length", "error": "length"}
+
+
 def param_decl(path: str) -> Param:
-    """The declaration (unit, meaning, bounds) of the parameter at ``path``."""
-    section, _, name = _split(path)
+    """The declaration (unit, meaning, bounds) of the parameter at ``path``.
+
+    A transducer's offset is declared in "the signal's SI unit"; here it gets that unit (and the
+    signal's display kind), so reports show ``0.1 bar`` rather than a bare number.
+    """
+    section, comp, name = _split(path)
+    if section == "transducer" and name == "offset" and comp:
+        qty = comp.rpartition(":")[2]
+        if qty in QUANTITY_UNITS:
+            base = Transducer.OFFSET
+            return Param(base.name, QUANTITY_UNITS[qty], _OFFSET_KINDS.get(qty, "dimensionless"),
+                         base.description, minimum=None)
     decls = _decls(_TABLES.get(section) or _SINGLE[section])
     if name not in decls:
         raise LabError("--fit", f"{path!r}: a {section} has no parameter {name!r}; it has {', '.join(sorted(decls))}.")

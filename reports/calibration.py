@@ -295,6 +295,12 @@ def _summary_section(lab: Lab, meas: Measurements, fit_result: FitResult, trace_
                           for a in trace_result.accepted)
         sec.blocks.append(Paragraph(f"The residual was traced to {len(trace_result.accepted)} effect"
                                     f"{'s' if len(trace_result.accepted) != 1 else ''} the lab file lacks: {found}."))
+        for a in trace_result.accepted:
+            if a.get("alternatives"):
+                alts = "; ".join(f"{b['effect']} at {b['path']} = {_param_value(b['value'], param_decl(b['path']))}"
+                                 for b in a["alternatives"])
+                sec.blocks.append(Paragraph(f"The data explain {a['effect']} at {a['path']} as well (BIC within "
+                                            f"{BIC_MARGIN:g}) by: {alts}. They cannot tell these apart."))
     else:
         sec.blocks.append(Paragraph("No effect of the library earned its place (BIC): the fitted lab is the "
                                     "final model."))

@@ -43,12 +43,19 @@ def _physical(res):
 def test_every_effect_has_places(lab):
     rig = load_lab("zema_rig")          # a fixed pump, no loadframes
     lagging = lab.replace(pump=replace(lab.pump, response_time=0.02))
+    hosed = lab.replace(lines=tuple(replace(ln, kind="hose", wall_bulk_modulus=1e9) if ln.name == "pump_hose" else ln
+                                    for ln in lab.lines))
     full = LIBRARY + SENSOR_EFFECTS
     names = {c.effect.name for c in candidates(lab, full, SIGNALS)} | {c.effect.name for c in candidates(rig, full)}
     # a stroking-rate limit acts on the compensator's response: placed only where there is one
     assert "hpu.stroke_time" not in {c.path for c in candidates(lab)}
     assert "hpu.stroke_time" in {c.path for c in candidates(lagging)}
     names |= {c.effect.name for c in candidates(lagging)}
+    # a wall's compliance is sought in hoses only
+    assert [c.path for c in candidates(hosed) if c.effect.name == "hose wall compliance"] == [
+        "line.pump_hose.wall_bulk_modulus"]
+    assert not any(c.effect.name == "hose wall compliance" for c in candidates(lab))
+    names |= {c.effect.name for c in candidates(hosed)}
     assert names == {e.name for e in full}
     assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
     # an effect sits only where the component declares its parameter
@@ -110,3 +117,24 @@ def test_an_effect_outside_the_library_is_reported_unexplained(lab):
     assert res.unexplained and "hpu.pressure" in res.unexplained
     peak = res.unexplained["hpu.pressure"]["peaks"][0]
     assert peak["frequency_hz"] == pytest.approx(57.0, abs=1.0)
+
+
+def test_a_soft_hose_is_found_in_the_hose():
+    # The pump hose made a hose in the lab file (wall 1 GPa); the data's is 0.2 GPa (a soft or aged
+    # hose, five times its oil compliance): the loop names that hose's wall, sizes it within 2 %, and
+    # takes the synthetic sensors' offsets beside it.
+    import tomllib
+
+    from linhydro.lab import example_path, lab_from_dict
+
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    for ln in doc["line"]:
+        if ln["name"] == "pump_hose":
+            ln["kind"], ln["wall_bulk_modulus"] = "hose", "1 GPa"
+    lab = lab_from_dict(doc, source="seed_baseline with a hose")
+    path = "line.pump_hose.wall_bulk_modulus"
+    res = trace(lab, synthesize(lab, {path: 2e8}, SIGNALS, 2.0))
+    found = _physical(res)
+    assert [a["path"] for a in found] == [path]
+    assert found[0]["value"] == pytest.approx(2e8, rel=0.02)
+    assert found[0]["ci95"][0] < 2e8 < found[0]["ci95"][1]
