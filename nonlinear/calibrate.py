@@ -198,6 +198,11 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     bounds: a parameter the lab has at zero -- an absent effect -- would otherwise start at its
     lower bound, where its signature is too small for the search to move it).
 
+    A sensor offset (``transducer.<signal>.offset``, bounds ignored) is signed and enters the
+    residual linearly: for any value of the other parameters its best value is its signal's mean
+    misfit, so it is projected out (variable projection) and the log-space search runs over the
+    rest; its interval is +-1.96 std/sqrt(N) of that signal's residual (exact for a white one).
+
     ``weighting`` "spread" scales each signal's residual by the signal's standard deviation (psi
     and mm weigh alike); "noise" by its measurement noise (:func:`noise_level`), the maximum-
     likelihood weighting when the model is right -- a small signal the model gets structurally

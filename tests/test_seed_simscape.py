@@ -4,6 +4,7 @@
 78 gpm and a pump PID without anti-wind-up (``tools/calibrate_seed_simscape.py``).
 """
 
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -53,7 +54,7 @@ def test_the_pump_integrator_winds_up_only_without_anti_windup(t_t):
 
 
 def test_anti_windup_time_is_declared_with_its_unit_and_checked():
-    doc = __import__("tomllib").loads(example_path("seed_baseline").read_text())
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
     doc["hpu"]["anti_windup_time"] = "-1 ms"
     with pytest.raises(LabError, match=r"hpu\.anti_windup_time"):
         lab_from_dict(doc)

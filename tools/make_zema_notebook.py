@@ -63,12 +63,23 @@ would run it:"""),
 code("""m115 = read_measurements(DATA / "c1921_acc115.data.toml", lab)
 tr115 = trace(cal, m115, weighting="noise")
 p_cal = get_param(cal, "accumulator.acc.precharge")
-for a in tr115.accepted:
-    print(a["effect"], a["path"], f"{a['value']/1e5:.1f} bar (95 % {a['ci95'][0]/1e5:.1f} .. {a['ci95'][1]/1e5:.1f})")
-    if a["path"] == "accumulator.acc.precharge":
+
+
+def show(a, how):
+    if a["path"].endswith("precharge"):
+        print(f"{how}: {a['effect']} {a['path']} {a['value']/1e5:.1f} bar "
+              f"(95 % {a['ci95'][0]/1e5:.1f} .. {a['ci95'][1]/1e5:.1f})")
         r = a["value"] / p_cal
-        print(f"against the calibrated {p_cal/1e5:.1f} bar: ratio {r:.3f} (labels 115/130 = {115/130:.3f}), "
+        print(f"   against the calibrated {p_cal/1e5:.1f} bar: ratio {r:.3f} (labels 115/130 = {115/130:.3f}), "
               f"i.e. {130 * r:.1f} bar on the label's scale")
+    else:
+        print(f"{how}: {a['effect']} {a['path']} {a['value']:.4g} (95 % {a['ci95'][0]:.4g} .. {a['ci95'][1]:.4g})")
+
+
+for a in tr115.accepted:
+    show(a, "accepted")
+    for b in a["alternatives"]:       # as good on BIC: the data cannot tell them apart
+        show(b, "   or equally")
 before = simulate_like(cal, m115)
 after = simulate_like(tr115.lab, m115)
 t = m115.time_of("ps1.pressure")
@@ -83,12 +94,16 @@ ax[1].plot(t, (m115.signals["ps1.pressure"] - before["ps1.pressure"]) / 1e5, "C1
 ax[1].plot(t, (m115.signals["ps1.pressure"] - after["ps1.pressure"]) / 1e5, "C2", lw=0.8)
 ax[1].set_ylabel("residual [bar]")
 ax[1].set_xlabel("t [s]")"""),
-md("""Why 76 bar and not 115: the calibration on the 130 bar cycle already moved the lumped
+md("""The loop names the accumulator's gas.  Its precharge and its polytropic exponent explain this
+cycle alike (their BICs a few units apart): above its precharge the gas fixes only V_T p0^(1/n) over
+the narrow band it works in, so the loop accepts one and reports the other as an equal alternative.
+
+Why 77 bar and not 115: the calibration on the 130 bar cycle already moved the lumped
 accumulator's precharge to about 85 bar (with a lower bulk modulus): one accumulator at one node
 stands for the rig's several, the valves are static, and above its precharge an accumulator's
 rise fixes only V_T p0^(1/n), so volume and precharge trade against each other.  What the loop
-measures is the *change* from the calibrated state, and that comes within 2 % of the labels'
-ratio; on the label's scale the estimate is about 117 bar.  See the issue-6 note."""),
+measures is the *change* from the calibrated state, and that comes within about 2 % of the labels'
+ratio; on the label's scale the estimate is about 118 bar.  See the issue-6 and issue-5 notes."""),
 ]
 nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
 nbf.write(nb, "notebooks/03_zema_rig.ipynb")
