@@ -12,8 +12,8 @@ simulation.  The loop (:func:`trace`):
 3. accept the one that lowers the Bayesian information criterion
    ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
    come within ``BIC_MARGIN`` of it are recorded as its *alternatives* (the data cannot tell
-   them apart: a gas precharge and a polytropic exponent, say, or Coulomb and viscous friction
-   against a sine);
+   them apart: a gas precharge and a polytropic exponent, say, or, on weaker data, Coulomb and
+   viscous friction against a sine);
 4. add it to the lab and repeat, until the residuals are white or no candidate earns its place.
 
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
@@ -115,8 +115,8 @@ LIBRARY: tuple[Effect, ...] = (
            "the compensator has a lag", "hpu", "stroke_time", 1e-3, 5.0, 0.5, 0.1, requires="response_time"),
     Effect("pump leakage", "internal leakage of a fixed-displacement pump (flow lost in proportion to pressure)",
            "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
-    # signed, fitted in closed form (nonlinear.calibrate.fit projects it out); the trial shift of
-    # 1 SI unit only sets the signature's direction, a constant, which the cosine ranks by itself
+    # signed and linear: not ranked or searched but taken in closed form (trace's offset step;
+    # nonlinear.calibrate.fit projects it out), so its bounds and trial values are unused
     Effect("sensor offset", "a constant offset of a transducer (zero error)", "transducer", "offset", -math.inf,
            math.inf, 1.0, 1.0, additive=True),
 )
