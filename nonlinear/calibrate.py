@@ -30,7 +30,8 @@ from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
 from nonlinear.residuals import residual_report
 
-__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "noise_level"]
+__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "noise_level",
+           "offset_estimate", "offset_signal"]
 
 
 @dataclass
@@ -178,6 +179,16 @@ def _scales(meas: Measurements, weighting: str = "spread") -> dict[str, float]:
     return {n: float(np.std(v)) or 1.0 for n, v in meas.signals.items()}
 
 
+def offset_estimate(measured: np.ndarray, modelled: np.ndarray) -> tuple[float, float]:
+    """A sensor offset's least-squares value, the mean misfit, and its standard error [SI].
+
+    The standard error std / sqrt(N) is exact for a white residual and too narrow for a correlated
+    one (the whiteness test says which).
+    """
+    r = measured - modelled
+    return float(np.mean(r)), float(np.std(r)) / math.sqrt(r.size)
+
+
 def offset_signal(path: str) -> str | None:
     """The signal a ``transducer.<signal>.offset`` path shifts (``None`` for any other path)."""
     parts = path.split(".")
@@ -240,7 +251,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         """Shift each offset signal by its mean misfit; the shifts [SI]."""
         shift = {}
         for p, sig in offsets.items():
-            shift[p] = float(np.mean(meas.signals[sig] - model[sig]))
+            shift[p] = offset_estimate(meas.signals[sig], model[sig])[0]
             model[sig] = model[sig] + shift[p]
         return shift
 
@@ -293,11 +304,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         if params[p]["at_bound"]:
             warnings.append(f"{p} ended at the edge of its range; widen it.")
     for p, sig in offsets.items():
-        # the mean of N residual samples: sd = std / sqrt(N), exact for white residuals and too
-        # narrow for correlated ones (the whiteness test says which)
-        r = meas.signals[sig] - model[sig]
         value = get_param(best, p)
-        sd = float(np.std(r)) / math.sqrt(r.size)
+        sd = offset_estimate(meas.signals[sig], model[sig])[1]
         params[p] = {"value": value, "ci95": [value - 1.96 * sd, value + 1.96 * sd], "initial": get_param(lab, p),
                      "unit": param_decl(p).unit or QUANTITY_UNITS[sig.rpartition(".")[2]], "at_bound": False}
     if failures:

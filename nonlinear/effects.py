@@ -43,7 +43,7 @@ import numpy as np
 
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
-from nonlinear.calibrate import FitResult, _scales, fit, offset_signal, simulate_like
+from nonlinear.calibrate import FitResult, _scales, fit, offset_estimate, offset_signal, simulate_like
 from nonlinear.data import Measurements
 from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
@@ -260,9 +260,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             b = bic(float(e @ e) - gain, n, len(fitted) + 1)
             if b > bic_now - BIC_MARGIN:
                 return
-            shift = float(np.mean(meas.signals[sig] - model[sig]))
+            shift, sd = offset_estimate(meas.signals[sig], model[sig])
             value = get_param(current, c.path) + shift
-            sd = float(np.std(meas.signals[sig] - model[sig])) / math.sqrt(r.size)
             ci = [value - 1.96 * sd, value + 1.96 * sd]
             # a round of its own in the record, fitted in closed form (no signature ranking)
             out.rounds.append({"bic_before": bic_now, "ranked": [], "closed_form": True,

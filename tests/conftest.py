@@ -39,3 +39,21 @@ def poppler():
             pytest.skip(f"{name} (Debian poppler-utils) is not installed")
         return path
     return tool
+
+
+@pytest.fixture
+def refuses():
+    """``refuses(edit, field)``: the seed baseline's lab file with ``edit(doc)`` applied must be refused
+    with an error that names ``field`` (a regex)."""
+    import tomllib
+
+    from linhydro.errors import LabError
+    from linhydro.lab import example_path, lab_from_dict
+
+    def check(edit, field: str) -> None:
+        doc = tomllib.loads(example_path("seed_baseline").read_text())
+        edit(doc)
+        with pytest.raises(LabError, match=field):
+            lab_from_dict(doc)
+
+    return check

@@ -2,7 +2,6 @@
 closed forms, the kernel against the component laws, and what each does in a run."""
 
 import math
-import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -11,8 +10,7 @@ import pytest
 from linhydro.commands import Hold
 from linhydro.components.base import LinearContext
 from linhydro.components.loadframe import friction_force, friction_slope
-from linhydro.errors import LabError
-from linhydro.lab import example_path, lab_from_dict, load_lab
+from linhydro.lab import load_lab
 from nonlinear.kernel import make_kernel
 from nonlinear.model import build_plant, simulate, steady_state
 
@@ -98,15 +96,8 @@ def test_the_stroking_rate_limit_bounds_the_pump_flow_slope():
     assert slope.max() >= 0.9 * r
 
 
-def test_a_rate_limit_without_a_response_time_is_refused():
-    doc = tomllib.loads(example_path("seed_baseline").read_text())
-    doc["hpu"]["stroke_time"] = "50 ms"
-    with pytest.raises(LabError, match=r"hpu\.stroke_time"):
-        lab_from_dict(doc)
-    doc["hpu"]["response_time"] = "-5 ms"
-    with pytest.raises(LabError, match=r"hpu\.response_time"):
-        lab_from_dict(doc)
-    doc = tomllib.loads(example_path("seed_baseline").read_text())
-    doc["loadframe"][1]["coulomb_friction"] = "2 psi"
-    with pytest.raises(LabError, match=r"loadframe\[1\]\.coulomb_friction|lf2\.coulomb_friction"):
-        lab_from_dict(doc)
+def test_a_rate_limit_without_a_response_time_is_refused(refuses):
+    refuses(lambda d: d["hpu"].__setitem__("stroke_time", "50 ms"), r"hpu\.stroke_time")
+    refuses(lambda d: d["hpu"].update(stroke_time="50 ms", response_time="-5 ms"), r"hpu\.response_time")
+    refuses(lambda d: d["loadframe"][1].__setitem__("coulomb_friction", "2 psi"),
+            r"loadframe\[1\]\.coulomb_friction|lf2\.coulomb_friction")

@@ -4,14 +4,12 @@
 78 gpm and a pump PID without anti-wind-up (``tools/calibrate_seed_simscape.py``).
 """
 
-import tomllib
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from linhydro.errors import LabError
-from linhydro.lab import example_path, lab_from_dict, load_lab
+from linhydro.lab import load_lab
 from nonlinear.check import run_check
 from nonlinear.compare import simscape_name
 from nonlinear.model import build_plant, steady_state
@@ -53,14 +51,9 @@ def test_the_pump_integrator_winds_up_only_without_anti_windup(t_t):
     assert dz == pytest.approx(e, rel=1e-12)
 
 
-def test_anti_windup_time_is_declared_with_its_unit_and_checked():
-    doc = tomllib.loads(example_path("seed_baseline").read_text())
-    doc["hpu"]["anti_windup_time"] = "-1 ms"
-    with pytest.raises(LabError, match=r"hpu\.anti_windup_time"):
-        lab_from_dict(doc)
-    doc["hpu"]["anti_windup_time"] = "2 gpm"
-    with pytest.raises(LabError, match=r"hpu\.anti_windup_time"):
-        lab_from_dict(doc)
+def test_anti_windup_time_is_declared_with_its_unit_and_checked(refuses):
+    for bad in ("-1 ms", "2 gpm"):
+        refuses(lambda d, v=bad: d["hpu"].__setitem__("anti_windup_time", v), r"hpu\.anti_windup_time")
     assert load_lab("seed_simscape_baseline").pump.anti_windup_time == 0.0
     assert load_lab("seed_baseline").pump.anti_windup_time == pytest.approx(0.01)
 
