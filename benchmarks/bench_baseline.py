@@ -1,11 +1,16 @@
 """Speed of the nonlinear checker on the seed baseline (issue 3's benchmark).
 
-Prints, for the compiled kernel with LSODA and for a plain solve_ivp BDF over the same kernel run
-as plain Python/NumPy: wall time per simulated second, RHS evaluations and Jacobians; the
-one-time compilation; and how far the measures at the working tolerance sit from a reference
-run at rtol 1e-8.
+Prints, for the default integrator (Radau IIA compiled end to end with the kernel,
+``nonlinear.radau``), for SciPy's LSODA over the same compiled kernel (the default until
+session 4), and for a plain ``solve_ivp`` BDF over the same kernel run as plain Python/NumPy:
+wall time, per simulated second, steps, RHS evaluations and Jacobians; the one-time compilation
+or cache load; and how far the measures at the working tolerance sit from a reference run at
+rtol 1e-8.
 
-    python benchmarks/bench_baseline.py [--seconds 10] [--plain-seconds 10] [--rtol 1e-5]
+The baseline's step comes at 5 s, so "5 s of the baseline" is timed as the 5 s around it
+(4-9 s: a run to 9 s less a run to 4 s) as well as the first 5 s (the sine alone).
+
+    python benchmarks/bench_baseline.py [--seconds 10] [--plain-seconds 10] [--rtol 1e-5] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -15,10 +20,16 @@ import time
 
 from linhydro.lab import load_lab
 from nonlinear.check import run_check
-from nonlinear.model import simulate
+from nonlinear.model import COMPILED_RADAU, simulate
 
 KEYS = ("ripple_amplitude", "peak_pressure", "min_pressure", "tracking_error_min_percent",
-        "tracking_error_max_percent", "peak_pump_flow")
+        "tracking_error_max_percent", "peak_pump_flow", "settling_time")
+
+
+def _best(lab, t_end: float, rtol: float, method: str, repeat: int):
+    """The fastest of ``repeat`` runs (the machine's timings scatter; the minimum is the cost)."""
+    runs = [simulate(lab, t_end, rtol=rtol, method=method) for _ in range(repeat)]
+    return min(runs, key=lambda r: r.wall_time)
 
 
 def main() -> None:
@@ -26,31 +37,37 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--plain-seconds", type=float, default=10.0)
     ap.add_argument("--rtol", type=float, default=1e-5)
+    ap.add_argument("--repeat", type=int, default=3, help="runs per figure; the fastest is printed")
     a = ap.parse_args()
     lab = load_lab("seed_baseline")
     t0 = time.perf_counter()
     simulate(lab, 0.01)
     print(f"first call (numba compile or cache load + 0.01 s run): {time.perf_counter() - t0:.2f} s")
-    r = simulate(lab, a.seconds, rtol=a.rtol)
-    print(f"compiled kernel, LSODA, rtol {a.rtol:g}: {r.wall_time:.3f} s for {a.seconds:g} s simulated "
-          f"= {r.wall_time / a.seconds:.3f} s per simulated second; {r.nfev} RHS, {r.njev} Jacobians")
-    r5 = simulate(lab, 5.0, rtol=a.rtol)
-    print(f"  5 s of the baseline: {r5.wall_time:.3f} s wall (seed's Simscape: 45.26 s at rtol 1e-5)")
+    for method, label in ((COMPILED_RADAU, "compiled kernel + compiled Radau IIA (default)"),
+                          ("LSODA", "compiled kernel + SciPy LSODA")):
+        r = _best(lab, a.seconds, a.rtol, method, a.repeat)
+        print(f"{label}, rtol {a.rtol:g}: {r.wall_time:.3f} s for {a.seconds:g} s simulated "
+              f"= {r.wall_time / a.seconds:.4f} s per simulated second; {r.nfev} RHS, {r.njev} Jacobians"
+              + (f", {r.nsteps} steps" if r.nsteps else ""))
+        w9, w4 = (_best(lab, t, a.rtol, method, a.repeat).wall_time for t in (9.0, 4.0))
+        w5 = _best(lab, 5.0, a.rtol, method, a.repeat).wall_time
+        print(f"  5 s of the baseline: {w9 - w4:.3f} s wall for 4-9 s (the step at 5 s), {w5:.3f} s for 0-5 s "
+              "(the sine alone); the seed's Simscape: 45.26 s at rtol 1e-5")
     if a.plain_seconds > 0:
         rp = simulate(lab, a.plain_seconds, rtol=a.rtol, method="BDF", compiled=False, max_wall=3600)
         print(f"plain Python/NumPy kernel, solve_ivp BDF, rtol {a.rtol:g}: {rp.wall_time:.2f} s for "
               f"{a.plain_seconds:g} s = {rp.wall_time / a.plain_seconds:.3f} s per simulated second; "
               f"{rp.nfev} RHS, {rp.njev} Jacobians")
-    ref, _ = run_check(lab, rtol=1e-8)
+    ref, _ = run_check(lab, rtol=1e-8, method="LSODA")
     got, _ = run_check(lab, rtol=a.rtol)
     worst = 0.0
     for k in KEYS:
         x, y = got["measures"][k], ref["measures"][k]
         rel = abs(x - y) / abs(y)
         worst = max(worst, rel)
-        print(f"  {k:<28} rtol {a.rtol:g}: {x:.6g}   rtol 1e-8: {y:.6g}   rel. diff {100 * rel:.3f} %")
-    print(f"worst measure difference against rtol 1e-8: {100 * worst:.3f} % (target < 0.5 %)")
-    print(f"reference run at rtol 1e-8: {ref['solver']['wall_time_s']:.2f} s wall")
+        print(f"  {k:<28} rtol {a.rtol:g}: {x:.6g}   LSODA rtol 1e-8: {y:.6g}   rel. diff {100 * rel:.3f} %")
+    print(f"worst measure difference against the rtol 1e-8 reference: {100 * worst:.3f} % (target < 0.5 %)")
+    print(f"reference run (LSODA, rtol 1e-8): {ref['solver']['wall_time_s']:.2f} s wall")
 
 
 if __name__ == "__main__":

@@ -90,6 +90,14 @@ def _sim_span(meas: Measurements) -> tuple[float, float]:
     return t_end, min(rate, 4000.0)
 
 
+#: The integrator's relative tolerance in a fit.  ``least_squares`` differentiates the outputs
+#: with a step of 1e-3 of each parameter, so the integration error must be small against what
+#: that step changes, or the Jacobian (and the intervals) are integration noise.  Measured on the
+#: weak viscous-friction fit of tests/test_calibrate.py (truth 6000 N s/m): rtol 1e-5 gave 2980
+#: (95 % 2170-4100, the truth outside), 1e-6 8205 (3120-21580), 1e-8 8112 (3060-21540).
+FIT_RTOL = 1e-6
+
+
 def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     """The lab's model outputs at the measurement times, for the measured signals.
 
@@ -98,7 +106,7 @@ def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     comes from the lab.
     """
     t_end, rate = _sim_span(meas)
-    sim = simulate(driven_by(lab, meas), t_end, sample_rate=rate)
+    sim = simulate(driven_by(lab, meas), t_end, rtol=FIT_RTOL, sample_rate=rate)
     return {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
 
 

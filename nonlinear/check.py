@@ -20,7 +20,7 @@ from linhydro.filters import find_filters
 from linhydro.lab import Lab
 from nonlinear.data import write_signals_csv
 from nonlinear.measures import Traces, crosstalk_measures, excursion, rise_time, settling_time
-from nonlinear.model import SimResult, simulate
+from nonlinear.model import COMPILED_RADAU, SimResult, simulate
 
 __all__ = ["baseline_roles", "run_check", "run_step", "write_traces", "valve_warnings"]
 
@@ -46,13 +46,17 @@ def baseline_roles(lab: Lab) -> tuple[str, str, float, float]:
 
 
 def run_check(lab: Lab, t_end: float | None = None, rtol: float = 1e-5, target_error: float = 1.0,
-              compiled: bool = True, sample_rate: float = 2000.0) -> tuple[dict[str, Any], SimResult]:
-    """Simulate the baseline scenario of ``lab`` and return (report dict, simulation)."""
+              compiled: bool = True, sample_rate: float = 2000.0,
+              method: str = COMPILED_RADAU) -> tuple[dict[str, Any], SimResult]:
+    """Simulate the baseline scenario of ``lab`` and return (report dict, simulation).
+
+    ``method`` is the integrator (:func:`nonlinear.model.simulate`).
+    """
     dist, sine_lf, t_step, f_sine = baseline_roles(lab)
     t_end = t_end if t_end is not None else t_step + 5.0
     if t_end <= t_step + 1.0:
         raise LabError("--t-end", f"{t_end:g} s leaves less than 1 s after the step at {t_step:g} s.")
-    sim = simulate(lab, t_end, rtol=rtol, compiled=compiled, sample_rate=sample_rate)
+    sim = simulate(lab, t_end, rtol=rtol, compiled=compiled, sample_rate=sample_rate, method=method)
     tr = Traces(sim.t, sim.signals)
     p_set = lab.pump.set_pressure
     m = crosstalk_measures(tr, disturbed=sine_lf, disturber=dist, hpu=lab.pump.name, step_time=t_step,
@@ -71,7 +75,8 @@ def run_check(lab: Lab, t_end: float | None = None, rtol: float = 1e-5, target_e
         "step_time": t_step, "sine_frequency": f_sine, "t_end": t_end, "rtol": rtol,
         "target": {"max_abs_error_percent": target_error}, "pass": bool(err < target_error),
         "measures": m,
-        "solver": {"method": "LSODA", "nfev": sim.nfev, "njev": sim.njev, "wall_time_s": sim.wall_time,
+        "solver": {"method": sim.method, "nfev": sim.nfev, "njev": sim.njev, "steps": sim.nsteps,
+                   "wall_time_s": sim.wall_time,
                    "compiled": sim.compiled, "segments": sim.plant.segments},
         "warnings": valve_warnings(lab) + sim.warnings,
     }
@@ -107,7 +112,7 @@ def run_step(lab: Lab, t_end: float | None = None, rtol: float = 1e-5) -> tuple[
     rep = {"lab": lab.name, "scenario": "step", "loadframe": lf.name, "step_time": t0, "amplitude": x1,
            "rise_time": rise_time(tr, sig, t0, x1), "settling_time": settling_time(tr, sig, t0, x1),
            "seed": SEED_STEP, "peak_flow": float(abs(sim.signals[f"{lf.name}.flow"]).max()),
-           "solver": {"method": "LSODA", "nfev": sim.nfev, "wall_time_s": sim.wall_time},
+           "solver": {"method": sim.method, "nfev": sim.nfev, "wall_time_s": sim.wall_time},
            "warnings": sim.warnings, "pass": True}
     return rep, sim
 

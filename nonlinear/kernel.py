@@ -53,8 +53,9 @@ from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
 from linhydro.fluid import release_compliance
 from linhydro.pipeline import darcy_drop
+from nonlinear.radau import make_advance
 
-__all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value"]
+__all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value", "ADVANCE"]
 
 #: columns of the loadframe parameter table
 LF_FIELDS = ("area", "mass", "stroke", "v_dead", "friction", "leak", "k_land", "p_cr", "kp", "ki",
@@ -258,14 +259,15 @@ def _clear_stale_cache() -> None:
     from linhydro.components.relief import _softplus
 
     deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
-            fixed_pump_flow, friction_force)
+            fixed_pump_flow, friction_force, _rhs)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
-    # the kernel, and the twins compiled against other functions (valve_flows, relief_flow)
+    # the kernel, the twins compiled against other functions (valve_flows, relief_flow), and the
+    # integrator compiled against the kernel (nonlinear.radau, whose cache numba keys on radau.py)
     comp = Path(inspect.getsourcefile(valve_flows)).resolve().parent / "__pycache__"
     stale = [*cache.glob("kernel.*.nb[ic]"), *comp.glob("loadframe.valve_flows-*.nb[ic]"),
-             *comp.glob("relief.relief_flow-*.nb[ic]")]
+             *comp.glob("relief.relief_flow-*.nb[ic]"), *cache.glob("radau.*.nb[ic]")]
     try:
         if stamp.is_file() and stamp.read_text() == digest:
             return
@@ -294,8 +296,11 @@ try:
     _valve = _JIT(types.FunctionType(valve_flows.__code__, {**valve_flows.__globals__, "opening": _JIT(opening),
                                                             "orifice_flow": _orifice}, "valve_flows"))
     _COMPILED = _JIT(_rhs)
+    #: the Radau IIA integrator compiled against the kernel (nonlinear.radau), cached on disk
+    ADVANCE = make_advance(_COMPILED, cache=True)
 except ImportError:  # pragma: no cover - numba is a dependency
     _COMPILED = None
+    ADVANCE = None
 
 
 def make_kernel(compiled: bool = True) -> tuple[Callable[..., None], bool]:

@@ -36,10 +36,14 @@ from linhydro.components.loadframe import VALVE_P_CR
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.schedule import Schedule
+from nonlinear import kernel as _kernel
 from nonlinear.kernel import LF_FIELDS, N_LF_STATES, make_kernel
+from nonlinear.radau import RadauWork
 
 __all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state", "steady_state"]
 
+#: the default integrator: Radau IIA compiled with the kernel (nonlinear.radau)
+COMPILED_RADAU = "numba-Radau"
 K_STOP = 1e8                # N/m
 C_STOP = 1e5                # N s/m
 
@@ -326,7 +330,7 @@ class SimResult:
     signals: dict[str, np.ndarray]
     nfev: int
     njev: int
-    nsteps: int
+    nsteps: int                     # accepted steps (0: unknown, SciPy's solve_ivp)
     wall_time: float
     compiled: bool
     success: bool
@@ -334,10 +338,11 @@ class SimResult:
     warnings: list[str]
     states: np.ndarray
     plant: Plant
+    method: str = COMPILED_RADAU    # the integrator that ran (SciPy's name where SciPy's ran)
 
 
 def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-3,
-             method: str = "LSODA", compiled: bool = True, sample_rate: float = 2000.0,
+             method: str = COMPILED_RADAU, compiled: bool = True, sample_rate: float = 2000.0,
              segments: dict[str, int] | None = None, max_wall: float = 600.0) -> SimResult:
     """Integrate the lab's nonlinear model from rest for ``t_end`` seconds.
 
@@ -354,10 +359,13 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
         ode23t: 1 psi... scaled): pressures ``rtol*atol_scale*P_set``, flows ``... * Q_max``,
         positions ``... * stroke``.
     method : str
-        A ``scipy.integrate.solve_ivp`` method; LSODA is the default (measured fastest on the
-        seed baseline, ``benchmarks/bench_baseline.py``).
+        ``"numba-Radau"`` (the default): Radau IIA compiled end to end with the kernel
+        (:mod:`nonlinear.radau`, SciPy's algorithm step for step); or any
+        ``scipy.integrate.solve_ivp`` method over the kernel (``benchmarks/bench_baseline.py``
+        measures them).
     compiled : bool
-        Use the numba-compiled kernel (False: the same kernel in plain Python/NumPy).
+        Use the numba-compiled kernel (False: the same kernel in plain Python/NumPy, integrated
+        by SciPy; ``"numba-Radau"`` then means SciPy's own Radau).
     sample_rate : float
         Output sample rate [Hz].
     segments : dict, optional
@@ -399,13 +407,20 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     atol = rtol * atol_scale * scale
     t_eval = np.append(np.arange(0.0, t_end, 1.0 / sample_rate), t_end)
     t_eval = t_eval[np.concatenate([np.diff(t_eval) > 1e-12, [True]])]
-    kw = {"jac_sparsity": jacobian_sparsity(plant)} if method in ("BDF", "Radau") else {}
-    try:
-        sol = solve_ivp(f, (0.0, t_end), y0, method=method, rtol=rtol, atol=atol, t_eval=t_eval,
-                        first_step=1e-6, **kw)
-    except _TooSlow:
-        raise LabError("simulation", f"stopped after {max_wall:.0f} s of wall time before reaching "
-                       f"t = {t_end:g} s; loosen rtol or shorten the run.") from None
+    too_slow = LabError("simulation", f"stopped after {max_wall:.0f} s of wall time before reaching "
+                        f"t = {t_end:g} s; loosen rtol or shorten the run.")
+    if method == COMPILED_RADAU and is_compiled:
+        sol = _radau(_kernel.ADVANCE, rhs, arrays, aux, y0, t_end, t_eval, rtol, atol, scale, t_start, max_wall,
+                     jacobian_sparsity(plant))
+        if sol is None:
+            raise too_slow
+    else:
+        kw = {"jac_sparsity": jacobian_sparsity(plant)} if method in ("BDF", "Radau", COMPILED_RADAU) else {}
+        try:
+            sol = solve_ivp(f, (0.0, t_end), y0, method="Radau" if method == COMPILED_RADAU else method,
+                            rtol=rtol, atol=atol, t_eval=t_eval, first_step=1e-6, **kw)
+        except _TooSlow:
+            raise too_slow from None
     wall = _time.perf_counter() - t_start
     signals = _record(plant, rhs, sol.t, sol.y, n_aux)
     warnings = []
@@ -422,8 +437,43 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     if not sol.success:
         raise LabError("simulation", f"the integrator failed at t = {sol.t[-1] if sol.t.size else 0:g} s: "
                        f"{sol.message}")
-    return SimResult(sol.t, signals, sol.nfev, sol.njev, len(sol.t), wall, is_compiled,
-                     bool(sol.success), str(sol.message), warnings, sol.y, plant)
+    ours = isinstance(sol, _Solution)
+    nsteps = sol.nsteps if ours else 0      # 0: unknown (solve_ivp does not report its steps)
+    used = COMPILED_RADAU if ours else ("Radau" if method == COMPILED_RADAU else method)
+    return SimResult(sol.t, signals, sol.nfev, sol.njev, nsteps, wall, is_compiled,
+                     bool(sol.success), str(sol.message), warnings, sol.y, plant, used)
+
+
+@dataclass
+class _Solution:
+    """What :func:`simulate` reads of a solution (the fields of SciPy's OdeResult it uses)."""
+
+    t: np.ndarray
+    y: np.ndarray
+    nfev: int
+    njev: int
+    nsteps: int
+    success: bool
+    message: str
+
+
+def _radau(advance, rhs, arrays: tuple, aux: np.ndarray, y0: np.ndarray, t_end: float, t_eval: np.ndarray,
+           rtol: float, atol: np.ndarray, typ: np.ndarray, t_start: float, max_wall: float,
+           sparsity: lil_matrix) -> _Solution | None:
+    """Integrate with the compiled Radau (:mod:`nonlinear.radau`), in slices of 2000 steps so the
+    wall-clock limit is checked; None when it is reached.  Slicing changes no step."""
+    work = RadauWork.start(rhs, 0.0, y0, 1e-6, aux, arrays, sparsity)
+    out = np.zeros((t_eval.size, y0.size))
+    while True:
+        status = work.advance(advance, t_end, 2000, rtol, atol, typ, t_eval, out, aux, arrays)
+        if status != 1:
+            break
+        if _time.perf_counter() - t_start > max_wall:
+            return None
+    n_done = work.n_out
+    message = {0: "The solver successfully reached the end of the integration interval.",
+               -1: "Required step size is less than spacing between numbers."}[status]
+    return _Solution(t_eval[:n_done], out[:n_done].T, work.nfev, work.njev, work.nsteps, status == 0, message)
 
 
 def steady_state(plant: Plant, t: float = 0.0) -> np.ndarray:

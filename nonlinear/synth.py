@@ -15,7 +15,7 @@ import numpy as np
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab
-from nonlinear.calibrate import recorded
+from nonlinear.calibrate import FIT_RTOL, recorded
 from nonlinear.data import Measurements, write_signals_csv
 from nonlinear.model import simulate
 from nonlinear.params import with_params
@@ -43,9 +43,12 @@ DEFAULT_SENSORS = {
 
 def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: float, rate: float = 500.0,
                sensors: dict[str, Sensor] | None = None, seed: int = 0) -> Measurements:
-    """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured."""
+    """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured.
+
+    The truth is integrated at the fit's tolerance (:data:`nonlinear.calibrate.FIT_RTOL`).
+    """
     truth = with_params(lab, hidden) if hidden else lab
-    sim = simulate(truth, t_end, sample_rate=rate)
+    sim = simulate(truth, t_end, rtol=FIT_RTOL, sample_rate=rate)
     rng = np.random.default_rng(seed)
     sensors = {**DEFAULT_SENSORS, **(sensors or {})}
     out = {}

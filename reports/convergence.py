@@ -80,7 +80,8 @@ def convergence_section(base: Case) -> Section:
         rows.append((_label(key), _show(va, kind), _show(vb, kind), diff))
     walls = (base.check["solver"]["wall_time_s"], loose["solver"]["wall_time_s"])
     sec.blocks.append(Paragraph(
-        f"The time-domain results above are integrated with LSODA at rtol {fine_rtol:g}. Run again at rtol "
+        f"The time-domain results above are integrated with {base.check['solver']['method']} at rtol "
+        f"{fine_rtol:g}. Run again at rtol "
         f"{LOOSE_RTOL:g}, the base lab's measures move by at most {100 * worst:.3g} %"
         + (" -- the results do not depend on the solver tolerance at the precision reported."
            if worst < 0.01 else "; read them to that precision.")
