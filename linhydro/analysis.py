@@ -214,8 +214,9 @@ def format_text(res: dict[str, Any]) -> str:
                      f"{dual(g['demand_to_pressure'], 'resistance', 3)}")
         for r in ct["ripple"]:
             amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
-            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz (it tracks "
-                     f"{100 * r['tracking_ratio']:.0f} % of its command; "
+            how = ("the pump's flow ripple" if r["tracking_ratio"] is None
+                   else f"it tracks {100 * r['tracking_ratio']:.0f} % of its command")
+            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz ({how}; "
                      f"flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
     L.append("")
     L.append("Resonances")

@@ -1,15 +1,16 @@
 """Fit a lab's parameters to measured data with the nonlinear checker (issue 5, step 1-2).
 
 Bounded least squares (``scipy.optimize.least_squares``, trust-region reflective) over the named
-parameters, each fitted as log10 of its SI value (positive physical parameters, scale-free),
-simulating the lab with :func:`nonlinear.model.simulate` for every evaluation.  The residual
-vector stacks every measured, non-command signal, each scaled by its own spread and by
-1/sqrt(its sample count) so that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh
-alike.  Each signal is compared on its own time base (:meth:`Measurements.time_of`); the model
-runs once, to the latest measured time, at the highest sample rate of any signal (at most 4 kHz).
+parameters, each positive one fitted as log10 of its SI value (scale-free), a signed one (a
+ripple's phase: its range reaches below zero) as it is, simulating the lab with
+:func:`nonlinear.model.simulate` for every evaluation.  The residual vector stacks every
+measured, non-command signal, each scaled by its own spread and by 1/sqrt(its sample count) so
+that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh alike.  Each signal is
+compared on its own time base (:meth:`Measurements.time_of`); the model runs once, to the latest
+measured time, at the highest sample rate of any signal (at most 4 kHz).
 95 % confidence intervals come from the Jacobian at the optimum (cov = s^2 (J^T J)^-1); a
-parameter whose interval spans more than a factor 10, or a near-singular J^T J (condition
-> 1e10), is reported as not identifiable from these data.
+parameter whose interval spans more than a factor 10 (a signed one: more than pi), or a
+near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
 """
 
 from __future__ import annotations
@@ -248,10 +249,21 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
             raise LabError("--fit", f"{p!r}: the data have no signal {sig!r} to fit its offset to.")
     nl = [sp for sp in specs if sp[0] not in offsets]
     paths = [p for p, _, _ in nl]
-    lo = np.log10([max(lo, 1e-300) for _, lo, _ in nl])
-    hi = np.log10([hi for _, _, hi in nl])
+    # positive parameters are searched in log10 (their ranges span decades); a signed one (a
+    # lower bound <= 0: a phase) as it is
+    logs = np.array([lo > 0 for _, lo, _ in nl], dtype=bool)
+
+    def to_x(v: np.ndarray) -> np.ndarray:
+        v = np.asarray(v, dtype=float)
+        return np.where(logs, np.log10(np.maximum(v, 1e-300)), v)
+
+    def from_x(x: np.ndarray) -> np.ndarray:
+        return np.where(logs, 10.0 ** np.where(logs, x, 0.0), x)
+
+    lo = to_x([lo for _, lo, _ in nl])
+    hi = to_x([hi for _, _, hi in nl])
     given = start or {}
-    x0 = np.clip(np.log10([max(given.get(p, get_param(lab, p)), 1e-300) for p in paths]), lo + 1e-9, hi - 1e-9)
+    x0 = np.clip(to_x([given.get(p, get_param(lab, p)) for p in paths]), lo + 1e-9, hi - 1e-9)
     count = [0]
     failures: list[str] = []
 
@@ -266,7 +278,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     def resid(x: np.ndarray) -> np.ndarray:
         count[0] += 1
         try:
-            model = simulate_like(with_params(lab, dict(zip(paths, 10.0**x, strict=True))), meas)
+            model = simulate_like(with_params(lab, dict(zip(paths, from_x(x).tolist(), strict=True))), meas)
         except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
             failures.append(str(exc))
             return np.full(sum(meas.signals[n].size for n in names), 1e3)
@@ -284,7 +296,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     else:
         x_best, J = np.zeros(0), np.zeros((1, 0))
         cost = 0.5 * float(np.sum(resid(x_best) ** 2))
-    values = dict(zip(paths, 10.0**x_best, strict=True))
+    values = dict(zip(paths, from_x(x_best).tolist(), strict=True))
     shift = project(simulate_like(with_params(lab, values), meas))
     best = with_params(lab, {**values, **{p: get_param(lab, p) + d for p, d in shift.items()}})
     model = simulate_like(best, meas)
@@ -302,11 +314,13 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     params = {}
     for i, p in enumerate(paths):
         sd = math.sqrt(cov[i, i]) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf
-        lo95, hi95 = 10 ** (x_best[i] - 1.96 * sd), 10 ** (x_best[i] + 1.96 * sd)
-        params[p] = {"value": float(10 ** x_best[i]), "ci95": [float(lo95), float(hi95)],
+        xi = float(x_best[i])
+        lo95, hi95 = ((10 ** (xi - 1.96 * sd), 10 ** (xi + 1.96 * sd)) if logs[i]
+                      else (xi - 1.96 * sd, xi + 1.96 * sd))
+        params[p] = {"value": float(from_x(x_best)[i]), "ci95": [float(lo95), float(hi95)],
                      "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
                      "at_bound": bool(abs(x_best[i] - lo[i]) < 1e-6 or abs(x_best[i] - hi[i]) < 1e-6)}
-        if not math.isfinite(sd) or hi95 / lo95 > 10:
+        if not math.isfinite(sd) or (hi95 / lo95 > 10 if logs[i] else hi95 - lo95 > math.pi):
             warnings.append(f"{p} is not identifiable from these data (95 % interval "
                             f"{lo95:.3g} .. {hi95:.3g} {param_decl(p).unit}).")
         if params[p]["at_bound"]:

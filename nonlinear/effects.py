@@ -29,8 +29,12 @@ of the transducers that record each signal (lag, delay: :mod:`linhydro.transduce
 Coulomb and Stribeck friction, a specimen's stiffness and the pump compensator's lag and
 stroking-rate limit are kernel terms of both models (:func:`linhydro.components.loadframe.friction_force`,
 :class:`linhydro.components.pump.Pump`).  A sensor offset is signed: :func:`nonlinear.calibrate.fit`
-projects it out of the least squares.  Not in this library yet: pump flow ripple and
-frequency-dependent line friction.
+projects it out of the least squares.  A pump's flow ripple (:mod:`linhydro.components.ripple`)
+is placed where the lab declares its frequency (``[hpu] ripple_frequency``: pistons times shaft
+speed, which the lab's engineer knows) and fitted with its phase: it is ranked by the residual's
+projection on the signatures at two phases a quarter period apart (the small ripple's response is
+linear in its sine and cosine parts), and its fit starts from that projection's amplitude and
+phase.  Not in this library yet: frequency-dependent line friction.
 """
 
 from __future__ import annotations
@@ -67,6 +71,8 @@ class Effect:
     absolute: float = 0.0   # ... or this value where the lab has the parameter at zero (absent)
     requires: str = ""      # a parameter of the same component that must be non-zero for it to act
     additive: bool = False  # the trial is the current value plus ``absolute`` (a signed parameter)
+    companion: str = ""     # a phase of the same component fitted with it (a periodic source)
+    companion_bounds: tuple[float, float] = (-4 * math.pi, 4 * math.pi)
 
     def places(self, lab: Lab, signals: list[str] | None = None) -> list[str]:
         """Parameter paths where this effect can sit in ``lab`` (components that declare it; a
@@ -113,6 +119,9 @@ LIBRARY: tuple[Effect, ...] = (
            "response_time", 1e-4, 0.5, 2.0, 0.02),
     Effect("compensator rate limit", "the pump's stroking-rate limit (time from zero to full flow); placed once "
            "the compensator has a lag", "hpu", "stroke_time", 1e-3, 5.0, 0.5, 0.1, requires="response_time"),
+    Effect("pump flow ripple", "the pistons' flow ripple at the pump's declared ripple frequency (its amplitude "
+           "as a share of the delivery, fitted with its phase)", "hpu", "flow_ripple", 1e-4, 0.5, 2.0, 0.01,
+           requires="ripple_frequency", companion="ripple_phase"),
     Effect("pump leakage", "internal leakage of a fixed-displacement pump (flow lost in proportion to pressure)",
            "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
     # signed and linear: not ranked or searched but taken in closed form (trace's offset step;
@@ -152,6 +161,18 @@ class Candidate:
             return x + self.effect.absolute
         return x * self.effect.factor if x != 0 and math.isfinite(x) else self.effect.absolute
 
+    @property
+    def companion_path(self) -> str:
+        """The companion parameter's path ("" for none)."""
+        return f"{self.path.rsplit('.', 1)[0]}.{self.effect.companion}" if self.effect.companion else ""
+
+    def specs(self) -> list[tuple[str, float, float]]:
+        """What a fit of it adjusts: (path, lower, upper), its companion's too."""
+        out = [(self.path, *self.bounds())]
+        if self.companion_path:
+            out.append((self.companion_path, *self.effect.companion_bounds))
+        return out
+
     def start(self, lab: Lab) -> float:
         """Where a fit of it starts: its value in ``lab``, or the trial value where the effect is
         absent there (a zero, or a rigid wall's infinite modulus), whose signature the search
@@ -185,9 +206,9 @@ class TraceResult:
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
-    current, meas, path, value, names, scales = args
+    current, meas, values, names, scales = args
     try:
-        trial = simulate_like(with_params(current, {path: value}), meas)
+        trial = simulate_like(with_params(current, values), meas)
     except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
         return None
     return _stack(meas, trial, names, scales)
@@ -280,28 +301,54 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         offset_step()
         cands = [c for c in candidates(current, library, names) if c not in fitted and not c.effect.additive]
         base_stack = _stack(meas, model, names, scales)
-        sigs = list(ex.map(_signature_job, [(current, meas, c.path, c.trial(current), names, scales)
-                                            for c in cands]))
+        # one signature per candidate; a periodic source's also a quarter period on (its phase +
+        # pi/2), so that it ranks by the residual's projection on both whatever its true phase
+        jobs_sig, owner = [], []
+        for i, c in enumerate(cands):
+            jobs_sig.append((current, meas, {c.path: c.trial(current)}, names, scales))
+            owner.append(i)
+            if c.companion_path:
+                phase = get_param(current, c.companion_path) + math.pi / 2
+                jobs_sig.append((current, meas, {c.path: c.trial(current), c.companion_path: phase}, names, scales))
+                owner.append(i)
+        sigs: list[list[np.ndarray | None]] = [[] for _ in cands]
+        for i, trial in zip(owner, ex.map(_signature_job, jobs_sig), strict=True):
+            sigs[i].append(trial)
         scores = []
-        for c, trial in zip(cands, sigs, strict=True):
-            if trial is None:
+        starts: dict[str, dict[str, float]] = {}
+        for c, trials in zip(cands, sigs, strict=True):
+            if any(t is None for t in trials):
                 continue
-            s = base_stack - trial                       # change in the scaled outputs
-            den = float(np.linalg.norm(s) * np.linalg.norm(e))
-            scores.append((abs(float(s @ e)) / den if den > 0 else 0.0, c))
+            S = np.column_stack([base_stack - t for t in trials])   # change in the scaled outputs
+            if len(trials) == 1:
+                s = S[:, 0]
+                den = float(np.linalg.norm(s) * np.linalg.norm(e))
+                scores.append((abs(float(s @ e)) / den if den > 0 else 0.0, c))
+                continue
+            coef, *_ = np.linalg.lstsq(S, e, rcond=None)
+            ne = float(np.linalg.norm(e))
+            scores.append((float(np.linalg.norm(S @ coef)) / ne if ne > 0 else 0.0, c))
+            # e ~ (a/a0)(cos t s_0 + sin t s_90): the fit starts at that amplitude and phase
+            a0, phase0 = c.trial(current), get_param(current, c.companion_path)
+            lo, hi = c.bounds()
+            starts[c.path] = {c.path: min(max(a0 * math.hypot(*coef), lo), hi),
+                              c.companion_path: math.remainder(phase0 + math.atan2(coef[1], coef[0]), 2 * math.pi)}
         scores.sort(key=lambda x: -x[0])
         tried = []
         best: tuple[float, Candidate, FitResult] | None = None
         picks = scores[:top]
         # each fit starts where the search stands: the accepted effects at their fitted values, the
-        # candidate at its value, or at its trial value where the lab has it absent (zero)
-        now = {p.path: get_param(current, p.path) for p in fitted}
-        jobs = [(lab, meas, [(p.path, *p.bounds()) for p in fitted] + [(c.path, *c.bounds())], names, n,
-                 weighting, scales, {**now, c.path: c.start(current)})
+        # candidate at its value, or at its trial value where the lab has it absent (zero); a
+        # periodic source at its projection's amplitude and phase
+        now = {path: get_param(current, path) for p in fitted for path, *_ in p.specs()}
+        jobs = [(lab, meas, [sp for p in fitted for sp in p.specs()] + c.specs(), names, n,
+                 weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})})
                 for _, c in picks]
         for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
                           "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
+            if c.companion_path:
+                tried[-1]["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
             if best is None or b2 < best[0]:
                 best = (b2, c, res)
         out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
@@ -322,10 +369,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 if old.effect.additive:        # offsets are re-judged in closed form each round
                     continue
                 keep = [p for p in fitted if p is not old]
-                r2 = fit(lab, meas, [(p.path, *p.bounds()) for p in keep], weighting=weighting,
-                         start={p.path: get_param(res.lab, p.path) for p in keep})
+                specs = [sp for p in keep for sp in p.specs()]
+                r2 = fit(lab, meas, specs, weighting=weighting,
+                         start={path: get_param(res.lab, path) for path, *_ in specs})
                 e3 = _stack(meas, simulate_like(r2.lab, meas), names, scales)
-                drops.append((bic(float(e3 @ e3), n, len(keep)), old, r2))
+                drops.append((bic(float(e3 @ e3), n, len(specs)), old, r2))
             if not drops:
                 break
             b3, old, r2 = min(drops, key=lambda x: x[0])
@@ -343,7 +391,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             offset_step()
     out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
                      "value": info[p.path]["value"], "ci95": info[p.path]["ci95"],
-                     "bic": bic_now, "alternatives": alternatives.get(p.path, [])} for p in fitted]
+                     "bic": bic_now, "alternatives": alternatives.get(p.path, []),
+                     **({"companion": {"path": p.companion_path, **info[p.companion_path]}}
+                        if p.companion_path else {})}
+                    for p in fitted]
     out.lab = current
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
     if not all(w["white"] for w in remaining.values()):

@@ -32,7 +32,8 @@ Equations (the seed's numbers):
   optionally a first-order compensator response with a stroking-rate limit,
   dq/dt = R tanh((Q - q)/(T_r R))                                 (linhydro.components.pump);
   a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
-  (linhydro.components.fixed_pump);
+  (linhydro.components.fixed_pump); either delivery times 1 + a sin(2 pi f t + phi), the pistons'
+  flow ripple (linhydro.components.ripple);
 * loadframe: 4-way valve lands, two chambers, rod mass, seal friction (viscous, Coulomb,
   Stribeck: linhydro.components.loadframe.friction_force), a specimen's stiffness, end stops,
   position PI with anti-wind-up, optional first-order spool      (Eqs. 2.2.10-2.2.15); its
@@ -51,6 +52,7 @@ from linhydro.components.fixed_pump import fixed_pump_flow
 from linhydro.components.loadframe import friction_force, opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
+from linhydro.components.ripple import ripple_factor
 from linhydro.fluid import release_compliance
 from linhydro.pipeline import darcy_drop
 from nonlinear.radau import make_advance
@@ -158,7 +160,10 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     dy[iz] = dz
     # the compensator's output plus Q_d - G_leak P (a fixed pump's law; Q_d = 0 for the PID pump,
     # whose case leakage is the same G_leak P)
-    q_fixed = _fixed_pump(y[pn], pump_p[6], pump_p[2])
+    # the pistons' flow ripple multiplies the delivery (not the leakage)
+    rf = _ripple(t, pump_p[9], pump_p[10], pump_p[11])
+    qp *= rf
+    q_fixed = _fixed_pump(y[pn], pump_p[6] * rf, pump_p[2])
     qin[pn] += qp + q_fixed
     aux[0] = qp if pump_p[6] == 0.0 else q_fixed
     # loadframes
@@ -242,6 +247,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 # their numba-compiled twins for the compiled one (the same source either way).
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
 _release, _fixed_pump, _friction = release_compliance, fixed_pump_flow, friction_force
+_ripple = ripple_factor
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 
 
@@ -259,7 +265,7 @@ def _clear_stale_cache() -> None:
     from linhydro.components.relief import _softplus
 
     deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
-            fixed_pump_flow, friction_force, _rhs)
+            fixed_pump_flow, friction_force, ripple_factor, _rhs)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
@@ -288,6 +294,7 @@ try:
     _orifice = _JIT(orifice_flow)
     _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
     _fixed_pump, _friction = _JIT(fixed_pump_flow), _JIT(friction_force)
+    _ripple = _JIT(ripple_factor)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
                                       "relief_flow"))

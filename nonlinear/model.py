@@ -124,9 +124,13 @@ def _pump_tracking_time(pump: Pump | FixedPump) -> float:
 
 
 def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float | None = None) -> Plant:
-    """Arrays of ``lab`` for the kernel (see module docstring for the modelling choices)."""
+    """Arrays of ``lab`` for the kernel (see module docstring for the modelling choices).
+
+    The lines are segmented for ``f_max``: the analysis frequency, or a declared pump ripple's
+    frequency where that is higher (the ripple must travel the lines as they carry it).
+    """
     fl = lab.fluid
-    f_max = f_max or lab.analysis.max_frequency
+    f_max = f_max or max(lab.analysis.max_frequency, lab.pump.ripple_frequency)
     if lab.pump.kd != 0.0:
         raise LabError("hpu.kd", "a derivative gain is not simulated by the nonlinear checker yet; set kd = 0.")
     names = lab.nodes()
@@ -204,7 +208,8 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     fixed = isinstance(pump, FixedPump)
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
                        _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0,
-                       pump.response_time, pump.max_flow_rate])
+                       pump.response_time, pump.max_flow_rate, pump.flow_ripple, pump.ripple_frequency,
+                       pump.ripple_phase])
     rows = []
     profiles: list[np.ndarray] = []
     for lf in lab.loadframes:

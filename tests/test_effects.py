@@ -56,6 +56,9 @@ def test_every_effect_has_places(lab):
         "line.pump_hose.wall_bulk_modulus"]
     assert not any(c.effect.name == "hose wall compliance" for c in candidates(lab))
     names |= {c.effect.name for c in candidates(hosed)}
+    # a pump's flow ripple is sought only where the lab gives its frequency
+    assert "hpu.flow_ripple" not in {c.path for c in candidates(lab)}
+    names |= {c.effect.name for c in candidates(_rippling_lab())}
     assert names == {e.name for e in full}
     assert "loadframe.lf2.valve_bandwidth" in {c.path for c in candidates(lab)}
     # an effect sits only where the component declares its parameter
@@ -104,10 +107,40 @@ def test_two_hidden_effects_are_both_found(lab):
         assert found[p] == pytest.approx(v, rel=0.02)
 
 
+def _rippling_lab():
+    """The seed baseline with its pump's ripple frequency declared (9 pistons at 900 rpm: 270 Hz)."""
+    import tomllib
+
+    from linhydro.lab import example_path, lab_from_dict
+
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    doc["hpu"]["ripple_frequency"] = "270 Hz"
+    return lab_from_dict(doc, source="seed_baseline with a 270 Hz pump ripple frequency")
+
+
+def test_a_pump_ripple_is_found_with_its_amplitude_and_phase():
+    # The lab file knows its pump's ripple frequency (pistons x shaft speed), not its amplitude;
+    # the data carry a 5 % ripple at a phase of -0.8 rad, 4 s sampled at 1 kHz.  Only the HPU
+    # pressure sees it (about 9 kPa there, under 17 kPa of noise): over N = 4000 samples its
+    # amplitude and phase are known to sigma = noise / (A sqrt(N/2)) = 4 % and 0.04 rad.  The loop
+    # names the pump's ripple and sizes both within 3.5 sigma.
+    lab = _rippling_lab()
+    hidden = {"hpu.flow_ripple": 0.05, "hpu.ripple_phase": -0.8}
+    meas = synthesize(lab, hidden, SIGNALS, 4.0, rate=1000.0)
+    res = trace(lab, meas)
+    found = _physical(res)
+    assert [a["path"] for a in found] == ["hpu.flow_ripple"]
+    assert found[0]["value"] == pytest.approx(0.05, rel=0.15)
+    assert found[0]["companion"]["path"] == "hpu.ripple_phase"
+    assert found[0]["companion"]["value"] == pytest.approx(-0.8, abs=0.15)
+    assert res.unexplained is None
+
+
 def test_an_effect_outside_the_library_is_reported_unexplained(lab):
-    # a 57 Hz pressure oscillation from no source the model has (the library's pump has no flow
-    # ripple) added to the pressure records: the loop may take the sensors' true offsets, but no
-    # physical effect, and it reports the oscillation as unexplained
+    # a 57 Hz pressure oscillation from no source the model has (the lab declares no pump ripple
+    # frequency, so the library's pump ripple is not placed) added to the pressure records: the
+    # loop may take the sensors' true offsets, but no physical effect, and it reports the
+    # oscillation as unexplained
     m = synthesize(lab, {}, SIGNALS, 2.0)
     sig = dict(m.signals)
     for name, amp in (("hpu.pressure", 5e4), ("lf2.pressure", 4e4)):

@@ -22,6 +22,7 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro.components.base import LinearContext
+from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
@@ -43,6 +44,9 @@ class FixedPump:
     displacement_flow: float
     leak_coefficient: float
     operating_pressure: float
+    flow_ripple: float = 0.0
+    ripple_frequency: float = 0.0
+    ripple_phase: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("displacement_flow", "m^3/s", "flow", "Geometric delivery: displacement times shaft speed"),
@@ -52,6 +56,7 @@ class FixedPump:
         Param("operating_pressure", "Pa", "pressure",
               "Typical outlet pressure: the pressure scale of the simulation and the first guess of "
               "the steady state (the pressure itself is set by the circuit)"),
+        *RIPPLE_PARAMS,
     )
 
     # the interface the PID pump offers, for code that reads any pump
@@ -66,6 +71,7 @@ class FixedPump:
     def from_table(cls, table: Mapping[str, object], path: str = "hpu") -> FixedPump:
         """Build from the lab file's ``[hpu]`` table with ``kind = "fixed"``."""
         vals = parse_params(cls.PARAMS, table, path, extra_keys=("node", "name", "kind"))
+        check_ripple(vals, path)
         node = table.get("node", "hpu")
         if not isinstance(node, str) or not node:
             raise LabError(f"{path}.node", f"got {node!r}; expected the name of the outlet node.")

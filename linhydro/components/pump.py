@@ -33,6 +33,7 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro.components.base import LinearContext
+from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
@@ -56,6 +57,9 @@ class Pump:
     anti_windup_time: float = 0.01
     response_time: float = 0.0
     stroke_time: float = 0.0
+    flow_ripple: float = 0.0
+    ripple_frequency: float = 0.0
+    ripple_phase: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("set_pressure", "Pa", "pressure", "Compensator set (operating) pressure"),
@@ -76,6 +80,7 @@ class Pump:
               "swashplate's lag); 0 s: the flow follows the PID at once", default="0 s", inclusive=True),
         Param("stroke_time", "s", "time", "Fastest swing from zero to full flow (stroking-rate limit "
               "Q_max / stroke_time); 0 s: no limit", default="0 s", inclusive=True),
+        *RIPPLE_PARAMS,
     )
 
     @classmethod
@@ -90,6 +95,7 @@ class Pump:
         if vals["stroke_time"] > 0 and vals["response_time"] == 0:
             raise LabError(f"{path}.stroke_time", "a stroking-rate limit acts on the compensator's response: give "
                            "hpu.response_time (> 0 s) too.")
+        check_ripple(vals, path)
         return cls(name=str(table.get("name", "hpu")), ports=(node,), **vals)
 
     @property
