@@ -52,6 +52,11 @@ __all__ = [
     "closed_end_response",
     "lumped_line_abcd",
     "segments_for_error",
+    "series_impedance_unsteady",
+    "unsteady_friction_drop",
+    "unsteady_friction_rates",
+    "TRIKHA_M",
+    "TRIKHA_N",
 ]
 
 #: |x| below which the viscous factor is evaluated by its power series instead of Bessel functions.
@@ -265,6 +270,63 @@ def darcy_drop(q: float, length: float, d: float, rho: float, nu: float, rel_rou
         else:
             fre = re / (-1.8 * math.log10(6.9 / re + (rel_roughness / 3.7) ** 1.11)) ** 2
     return fre * rho * nu * length * q / (2.0 * a * d * d)
+
+
+#: Trikha's (1975) fit of Zielke's (1968) laminar weighting function,
+#: ``W(tau) = sum_i m_i exp(-n_i tau)`` with ``tau = nu t / r^2`` (A. K. Trikha, "An efficient
+#: method for simulating frequency-dependent friction in transient liquid flow", *J. Fluids Eng.*
+#: 97, 1975; W. Zielke, "Frequency-dependent friction in transient pipe flow", *J. Basic Eng.*
+#: 90, 1968).  ``sum m_i / n_i = 1/12``, so the low-frequency inertance is the laminar
+#: profile's 4/3 of ``rho / A``.
+TRIKHA_M = (40.0, 8.1, 1.0)
+TRIKHA_N = (8000.0, 200.0, 26.4)
+
+
+def unsteady_friction_drop(y_sum: float, weight: float, length: float, d: float, rho: float, nu: float) -> float:
+    r"""Unsteady (frequency-dependent) part of a segment's friction drop [Pa].
+
+    Zielke's laminar wall shear ``tau_w = (4 mu/r) V + (2 mu/r) int W(t - u) dV/du du`` gives the
+    pressure gradient ``(8 mu / r^2) V`` (Hagen-Poiseuille, :func:`darcy_drop`'s laminar limit)
+    plus ``(4 mu / r^2) sum_i y_i``, where the three states ``y_i`` (in flow units: ``A`` times
+    the velocity integrals) obey :func:`unsteady_friction_rates`.  Over a segment of length l:
+
+    .. math:: \Delta p_u = w \, \frac{4 \mu}{r^2} \frac{l}{A} \sum_i y_i
+
+    ``weight`` w scales it: 1 is the laminar theory, 0 steady friction only.  Laminar flow
+    (Re < 2000); at higher Re it is an approximation (Vardy & Brown give the turbulent form).
+    """
+    r = 0.5 * d
+    return weight * 4.0 * rho * nu * length * y_sum / (r * r * (math.pi * r * r))
+
+
+def unsteady_friction_rates(y1: float, y2: float, y3: float, dq_dt: float, d: float,
+                            nu: float) -> tuple[float, float, float]:
+    """Rates of the three unsteady-friction states [m^3/s^2]: ``dy_i/dt = -n_i (nu/r^2) y_i + m_i dQ/dt``."""
+    a = nu / (0.25 * d * d)
+    return (-TRIKHA_N[0] * a * y1 + TRIKHA_M[0] * dq_dt, -TRIKHA_N[1] * a * y2 + TRIKHA_M[1] * dq_dt,
+            -TRIKHA_N[2] * a * y3 + TRIKHA_M[2] * dq_dt)
+
+
+def series_impedance_unsteady(s: ArrayLike, d: float, rho: float, nu: float,
+                              weight: float = 1.0) -> NDArray[np.complex128]:
+    r"""Series impedance per unit length of the lumped model with unsteady friction [Pa s/m^4].
+
+    .. math::
+
+        Z(s) = \frac{\rho s}{A} + \frac{8 \mu}{r^2 A}\left(1 + \frac{w}{2}
+               \sum_i \frac{m_i s}{s + n_i \nu / r^2}\right)
+
+    (:func:`unsteady_friction_drop` in the Laplace domain); w = 0 is steady Hagen-Poiseuille
+    friction with plug-flow inertance.  It follows :func:`series_impedance_dissipative`, the
+    exact laminar line, within a few per cent (``tests/test_unsteady_friction.py``).
+    """
+    s_arr = np.atleast_1d(_as_s(s))
+    r = d / 2.0
+    a_pipe = math.pi * r * r
+    mu = rho * nu
+    tail = sum(m * s_arr / (s_arr + n * nu / (r * r)) for m, n in zip(TRIKHA_M, TRIKHA_N, strict=True))
+    z = rho * s_arr / a_pipe + 8.0 * mu / (r * r * a_pipe) * (1.0 + 0.5 * weight * tail)
+    return z.reshape(np.shape(s))
 
 
 def segments_for_frequency(length: float, c: float, f: float, fraction: float = 0.15) -> int:
@@ -528,7 +590,7 @@ def abcd_to_admittance(t: ArrayLike) -> NDArray[np.complex128]:
 
 
 def lumped_line(
-    length: float, d: float, rho: float, nu: float, beta_e: float, n_segments: int
+    length: float, d: float, rho: float, nu: float, beta_e: float, n_segments: int, unsteady: float = 0.0
 ) -> LinearPort:
     r"""Segmented R-L-C line, seed Eqs. 2.2.4-2.2.7 linearised at zero mean flow.
 
@@ -544,7 +606,9 @@ def lumped_line(
 
     with ``p_0``, ``p_n`` the port pressures (inputs).  States ``q0..q{n-1}`` (branch flows,
     node k -> node k+1) then ``p1..p{n-1}``; outputs ``q0`` and ``-q{n-1}`` (flows from the
-    port nodes into the line).
+    port nodes into the line).  With ``unsteady`` = w > 0 each segment also carries the three
+    unsteady-friction states of :func:`unsteady_friction_drop` (``y{k}_{i}``, after the
+    pressures): ``I q_k' = ... - c w sum_i y_ki``, ``y_ki' = -n_i (nu/r^2) y_ki + m_i q_k'``.
 
     Parameters
     ----------
@@ -558,6 +622,8 @@ def lumped_line(
         Effective bulk modulus [Pa].
     n_segments : int
         Number of segments, >= 1 (see :func:`segments_for_frequency`, :func:`segments_for_error`).
+    unsteady : float
+        Weight of the unsteady (frequency-dependent) friction, 0 for steady friction only.
     """
     n = int(n_segments)
     if n < 1 or n != n_segments:
@@ -566,7 +632,8 @@ def lumped_line(
     r_seg = hagen_poiseuille_resistance(seg, d, rho * nu)
     i_seg = inertance(seg, d, rho)
     c_seg = line_capacitance(seg, d, beta_e)
-    nx = 2 * n - 1
+    nu_f = 3 * n if unsteady > 0 else 0
+    nx = 2 * n - 1 + nu_f
     a_m = np.zeros((nx, nx))
     b_m = np.zeros((nx, 2))
     for k in range(n):
@@ -582,10 +649,26 @@ def lumped_line(
     for j in range(1, n):
         a_m[n + j - 1, j - 1] = 1.0 / c_seg
         a_m[n + j - 1, j] = -1.0 / c_seg
+    if nu_f:
+        # the drop c w sum_i y_ki in each segment's momentum equation, and y_ki' = -n_i (nu/r^2)
+        # y_ki + m_i q_k' (q_k' being row k of the system as it stands with these terms in it)
+        c_u = unsteady_friction_drop(1.0, unsteady, seg, d, rho, nu)
+        a_nu = nu / (0.25 * d * d)
+        base = 2 * n - 1
+        for k in range(n):
+            for i in range(3):
+                a_m[k, base + 3 * k + i] = -c_u / i_seg
+        for k in range(n):
+            for i in range(3):
+                row = base + 3 * k + i
+                a_m[row, :] = TRIKHA_M[i] * a_m[k, :]
+                b_m[row, :] = TRIKHA_M[i] * b_m[k, :]
+                a_m[row, row] -= TRIKHA_N[i] * a_nu
     c_m = np.zeros((2, nx))
     c_m[0, 0] = 1.0
     c_m[1, n - 1] = -1.0
-    states = tuple(f"q{k}" for k in range(n)) + tuple(f"p{j}" for j in range(1, n))
+    states = (tuple(f"q{k}" for k in range(n)) + tuple(f"p{j}" for j in range(1, n))
+              + tuple(f"y{k}_{i}" for k in range(n) for i in range(3) if nu_f))
     return LinearPort(
         A=a_m,
         B=b_m,

@@ -14,7 +14,9 @@ simulation.  The loop (:func:`trace`):
    come within ``BIC_MARGIN`` of it are recorded as its *alternatives* (the data cannot tell
    them apart: a gas precharge and a polytropic exponent, say, or, on weaker data, Coulomb and
    viscous friction against a sine);
-4. add it to the lab and repeat, until the residuals are white or no candidate earns its place.
+4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
+   replaced by the runners-up of its own round (swap step: a close pair can be chosen wrongly);
+5. refit the lab with them and repeat, until the residuals are white or no candidate earns its place.
 
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
 closed form, so every offset that earns its place is taken before each round's ranking (and
@@ -34,7 +36,8 @@ is placed where the lab declares its frequency (``[hpu] ripple_frequency``: pist
 speed, which the lab's engineer knows) and fitted with its phase: it is ranked by the residual's
 projection on the signatures at two phases a quarter period apart (the small ripple's response is
 linear in its sine and cosine parts), and its fit starts from that projection's amplitude and
-phase.  Not in this library yet: frequency-dependent line friction.
+phase.  A line's frequency-dependent friction (:func:`linhydro.pipeline.unsteady_friction_drop`)
+is a weight on Zielke's laminar unsteady friction, sought in every line.
 """
 
 from __future__ import annotations
@@ -63,7 +66,7 @@ class Effect:
 
     name: str
     description: str
-    section: str            # "loadframe", "accumulator", "hpu", "fluid"
+    section: str            # "loadframe", "accumulator", "hpu", "fluid", "line", "hose", "transducer"
     param: str
     lower: float
     upper: float
@@ -81,8 +84,10 @@ class Effect:
             return [f"transducer.{path_name(s)}.{self.param}" for s in (signals or []) if not s.endswith(".command")]
         if self.section == "loadframe":
             paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
-        elif self.section == "line":       # a hose's wall is uncertain; a hardline's steel wall is not
+        elif self.section == "hose":       # a hose's wall is uncertain; a hardline's steel wall is not
             paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines if ln.kind == "hose"]
+        elif self.section == "line":
+            paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines]
         elif self.section == "accumulator":
             paths = [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
         else:
@@ -113,7 +118,10 @@ LIBRARY: tuple[Effect, ...] = (
            "polytropic_exponent", 1.0, 1.7, 1.15),
     Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
     Effect("hose wall compliance", "a hose's wall more compliant than the lab file says: its effective wall "
-           "bulk modulus", "line", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
+           "bulk modulus", "hose", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
+    Effect("frequency-dependent line friction", "a line's unsteady (frequency-dependent) wall friction, "
+           "Zielke's laminar weighting function (Trikha's form): its weight, 1 = the laminar theory", "line",
+           "unsteady_friction", 0.01, 3.0, 2.0, 1.0),
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
     Effect("compensator lag", "the pump compensator's first-order response (swashplate lag)", "hpu",
            "response_time", 1e-4, 0.5, 2.0, 0.02),
@@ -254,6 +262,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     current = lab
     fitted: list[Candidate] = []
     alternatives: dict[str, list[dict[str, Any]]] = {}
+    runners: dict[str, list[Candidate]] = {}      # the other candidates fitted in each effect's round
     model = simulate_like(current, meas)
     e = _stack(meas, model, names, scales)
     n = e.size
@@ -361,6 +370,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         alternatives[best[1].path] = [{k: t[k] for k in ("effect", "path", "value", "ci95", "bic")} for t in alike]
         bic_now, c, res = best
         fitted.append(c)
+        runners[c.path] = [cand for _, cand in picks if cand.path != c.path]
         # backward step: an effect accepted earlier that the new one makes redundant is dropped
         # (greedy forward choice can take a broad effect first that two narrow ones explain better)
         while len(fitted) > 1:
@@ -382,6 +392,26 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             fitted.remove(old)
             bic_now, res = b3, r2
             out.rounds[-1].setdefault("dropped", []).append(old.path)
+        # swap step: an effect accepted earlier may be the wrong one of a close pair (a bulk
+        # modulus where a precharge was), which later effects then make up for; each is tried
+        # replaced by the runners-up of its own round, everything refitted together, and the best
+        # swap is taken if it earns BIC_MARGIN
+        swaps = [(old, alt) for old in fitted[:-1] if not old.effect.additive
+                 for alt in runners.get(old.path, []) if alt not in fitted]
+        if swaps:
+            jobs = []
+            for old, alt in swaps:
+                keep = [alt if p is old else p for p in fitted]
+                specs = [sp for p in keep for sp in p.specs()]
+                start = {path: get_param(res.lab, path) for path, *_ in specs if path != alt.path}
+                jobs.append((lab, meas, specs, names, n, weighting, scales, {**start, alt.path: alt.start(current)}))
+            (old, alt), (r4, b4) = min(zip(swaps, ex.map(_fit_job, jobs), strict=True), key=lambda x: x[1][1])
+            if b4 < bic_now - BIC_MARGIN:
+                fitted[fitted.index(old)] = alt
+                runners[alt.path] = runners.pop(old.path, [])
+                alternatives[alt.path] = alternatives.pop(old.path, [])
+                bic_now, res = b4, r4
+                out.rounds[-1].setdefault("swapped", []).append([old.path, alt.path])
         current = res.lab
         model = simulate_like(current, meas)
         e = _stack(meas, model, names, scales)

@@ -8,7 +8,8 @@ compares like with like.  The physics functions it calls are the components' own
 
 State layout (see :class:`nonlinear.model.Plant`)::
 
-    y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u | q_pump]
+    y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u
+         | per segment with unsteady friction: y_1, y_2, y_3 | q_pump]
 
 ``q_pump`` is the delivered flow behind the compensator's lag (unused, held at 0, without one).
 
@@ -19,7 +20,9 @@ Equations (the seed's numbers):
 * node:   (sum_k V_k/beta_k + C_acc(P)) dP/dt = sum of flows in  (Eq. 2.2.7 with the accumulators'
   gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge;
   below atmospheric pressure the oil's released air, linhydro.fluid.release_compliance);
-* branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q)   (Eqs. 2.2.4-2.2.6);
+* branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q) - dp_unsteady(y)   (Eqs. 2.2.4-2.2.6;
+  the unsteady, frequency-dependent part where the line has it: linhydro.pipeline.unsteady_friction_drop,
+  its three states' rates unsteady_friction_rates);
 * orifice: Q = a(t) K dp/(dp^2 + p_cr^2)^(1/4)                   (Eq. 2.2.1, laminar near 0; a(t) the
   opening schedule of a switching valve, 1 for a fixed orifice);
 * relief valve: Q = G w [softplus((dp - p_set(t))/w) - softplus(-p_set/w)]
@@ -54,7 +57,7 @@ from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
 from linhydro.components.ripple import ripple_factor
 from linhydro.fluid import release_compliance
-from linhydro.pipeline import darcy_drop
+from linhydro.pipeline import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 from nonlinear.radau import make_advance
 
 __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value", "ADVANCE"]
@@ -94,7 +97,7 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
          pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x, or_sched, rv_a, rv_b, rv_p, sch_t, sch_v,
-         tank_node, lf_ret, node_vair):
+         tank_node, lf_ret, node_vair, br_uw, br_ui):
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
@@ -105,7 +108,16 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         b = br_b[k]
         q = y[nn + k]
         dp_f = _darcy(q, br_len[k], br_d[k], rho, nu, br_eps[k])
-        dy[nn + k] = (y[a] - y[b] - dp_f) / br_inert[k]
+        j0 = br_ui[k]
+        if j0 >= 0:         # frequency-dependent friction: Zielke's weighting function, Trikha's form
+            dp_f += _uf_drop(y[j0] + y[j0 + 1] + y[j0 + 2], br_uw[k], br_len[k], br_d[k], rho, nu)
+        dq = (y[a] - y[b] - dp_f) / br_inert[k]
+        dy[nn + k] = dq
+        if j0 >= 0:
+            r1, r2, r3 = _uf_rates(y[j0], y[j0 + 1], y[j0 + 2], dq, br_d[k], nu)
+            dy[j0] = r1
+            dy[j0 + 1] = r2
+            dy[j0 + 2] = r3
         qin[a] -= q
         qin[b] += q
     # orifices
@@ -248,6 +260,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
 _release, _fixed_pump, _friction = release_compliance, fixed_pump_flow, friction_force
 _ripple = ripple_factor
+_uf_drop, _uf_rates = unsteady_friction_drop, unsteady_friction_rates
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 
 
@@ -265,7 +278,7 @@ def _clear_stale_cache() -> None:
     from linhydro.components.relief import _softplus
 
     deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
-            fixed_pump_flow, friction_force, ripple_factor, _rhs)
+            fixed_pump_flow, friction_force, ripple_factor, unsteady_friction_drop, unsteady_friction_rates, _rhs)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
@@ -295,6 +308,7 @@ try:
     _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
     _fixed_pump, _friction = _JIT(fixed_pump_flow), _JIT(friction_force)
     _ripple = _JIT(ripple_factor)
+    _uf_drop, _uf_rates = _JIT(unsteady_friction_drop), _JIT(unsteady_friction_rates)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},
                                       "relief_flow"))

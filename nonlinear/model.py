@@ -138,7 +138,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
         names.append(TANK)
     index = {n: i for i, n in enumerate(names)}
     vol_over_beta = {n: 0.0 for n in names}
-    br_a, br_b, br_inert, br_len, br_d, br_eps = [], [], [], [], [], []
+    br_a, br_b, br_inert, br_len, br_d, br_eps, br_uw = [], [], [], [], [], [], []
     segs: dict[str, int] = {}
     for ln in lab.lines:
         be = ln.beta_e(fl.bulk_modulus)
@@ -163,6 +163,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
             br_len.append(seg_len)
             br_d.append(ln.inner_diameter)
             br_eps.append(ln.roughness / ln.inner_diameter)
+            br_uw.append(ln.unsteady_friction)
             for node, share in ((a, 0.5), (b, 0.5)):
                 vol_over_beta[names[node]] += share * a_pipe * seg_len / be
     for v in lab.volumes:
@@ -229,7 +230,16 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
               np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node),
               np.array([index[lf.return_node] if lf.return_node else -1 for lf in lab.loadframes], dtype=np.int64),
               fl.air_release_fraction * fl.bulk_modulus * c_oil * (np.arange(len(names)) != tank_node))
-    n_states = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows) + 1     # ... | q_pump
+    # three unsteady-friction states per segment of a line that has them, after the loadframes
+    uf_base = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
+    br_ui = np.full(len(br_a), -1, dtype=np.int64)
+    k_uf = 0
+    for k, w in enumerate(br_uw):
+        if w > 0:
+            br_ui[k] = uf_base + 3 * k_uf
+            k_uf += 1
+    arrays = (*arrays, np.array(br_uw, dtype=float), br_ui)
+    n_states = uf_base + 3 * k_uf + 1     # ... | unsteady friction | q_pump
     ret = _return_side(lab)
     ret_lines = [ln.name for ln in lab.lines if set(ln.ports) <= ret | {TANK}]
     ret_idx = tuple(sorted({index[n] for n in ret} | {
@@ -305,10 +315,16 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
     S = lil_matrix((n, n), dtype=bool)
     for i in range(nn):
         S[i, i] = True
+    br_ui = plant.arrays[-1]
     for k in range(nb):
         a, b, q = br_a[k], br_b[k], nn + k
         S[q, a] = S[q, b] = S[q, q] = True
         S[a, q] = S[b, q] = True
+        if br_ui[k] >= 0:          # unsteady friction: the three states and the segment's dQ/dt
+            uf = list(range(br_ui[k], br_ui[k] + 3))
+            for r in (q, *uf):
+                for c in (a, b, q, *uf):
+                    S[r, c] = True
     rv_a, rv_b = plant.arrays[24], plant.arrays[25]
     for a, b in list(zip(or_a, or_b, strict=True)) + list(zip(rv_a, rv_b, strict=True)):
         S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
@@ -405,6 +421,7 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     scale[plant.nn: plant.nn + plant.nb] = lab.pump.max_flow
     scale[plant.nn + plant.nb] = lab.pump.max_flow / max(lab.pump.ki, 1e-30)
     scale[-1] = lab.pump.max_flow
+    scale[plant.nn + plant.nb + 1 + N_LF_STATES * len(lab.loadframes): -1] = lab.pump.max_flow  # unsteady friction
     for j, lf in enumerate(lab.loadframes):
         s = plant.lf_slice(j)
         scale[s] = [lf.stroke, lf.stroke * 10, lab.pump.set_pressure, lab.pump.set_pressure,

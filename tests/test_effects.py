@@ -82,6 +82,9 @@ def test_every_effect_has_places(lab):
     # first harmonic is that of a viscous 47 kN s/m, so only the higher harmonics tell them apart:
     # BIC prefers it by about 12, and the fit through its steep smoothed step lands within 10 %
     ("loadframe.lf2.coulomb_friction", 2500.0, 0.1),
+    # the 5 m hardline's frequency-dependent friction (the laminar theory, weight 1; the lab file
+    # has steady friction only): it damps the 19 Hz mode LF2's 20 Hz ripple sits on
+    ("line.hardline_2.unsteady_friction", 1.0, 0.05),
 ])
 def test_one_hidden_effect_is_named_placed_and_sized(lab, path, true, rel):
     meas = synthesize(lab, {path: true}, SIGNALS, 2.0)

@@ -21,12 +21,15 @@ def _hold(lab):
 
 def _with_effects(lab):
     # every optional term of the kernel switched on: seal friction (viscous, Coulomb, Stribeck), a
-    # specimen's stiffness, a first-order spool, and the pump compensator's lag and rate limit
+    # specimen's stiffness, a first-order spool, the pump compensator's lag and rate limit
     lf1, lf2 = lab.loadframes
     lf1 = replace(lf1, coulomb_friction=300.0, stribeck_friction=200.0, breakaway_velocity=0.01,
                   specimen_stiffness=2e6)
     lf2 = replace(lf2, coulomb_friction=150.0, specimen_stiffness=5e5, valve_bandwidth=80.0)
-    return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05))
+    # and frequency-dependent friction in the first hardline (three more states per segment)
+    lines = tuple(replace(ln, unsteady_friction=1.0) if ln.name == "hardline_1" else ln for ln in lab.lines)
+    return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05),
+                       lines=lines)
 
 
 _TIE_LABS = {"seed_baseline": lambda: load_lab("seed_baseline"), "seed_rc_filter": lambda: load_lab("seed_rc_filter"),

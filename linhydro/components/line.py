@@ -8,7 +8,9 @@ Two linear forms of the same physics (:mod:`linhydro.pipeline` holds the equatio
   impedance) -- available as a frequency response only.
 
 Hose (or thin-wall) compliance enters through the effective bulk modulus
-``1/beta_e = 1/beta_oil + 1/beta_wall``.
+``1/beta_e = 1/beta_oil + 1/beta_wall``.  ``unsteady_friction`` adds the frequency-dependent
+wall friction to the lumped model (:func:`linhydro.pipeline.unsteady_friction_drop`; the
+distributed model has it exactly, whatever the setting).
 """
 
 from __future__ import annotations
@@ -40,12 +42,16 @@ class Line:
     inner_diameter: float
     roughness: float
     wall_bulk_modulus: float  # math.inf for a rigid wall
+    unsteady_friction: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("length", "m", "length", "Line length"),
         Param("inner_diameter", "m", "length", "Inner (bore) diameter"),
         Param("roughness", "m", "length", "Absolute wall roughness (Haaland, seed Eq. 2.2.6)",
               default="0.0015 mm", inclusive=True),
+        Param("unsteady_friction", "", "dimensionless", "Weight of the frequency-dependent (unsteady) wall "
+              "friction: Zielke's laminar weighting function in Trikha's form, 1 = the laminar theory, 0 = "
+              "steady friction only (the seed's Eq. 2.2.5)", default=0.0, inclusive=True, maximum=3.0),
     )
     WALL: ClassVar[Param] = Param("wall_bulk_modulus", "Pa", "pressure",
                                   "Effective bulk modulus of the wall (hose compliance)")
@@ -91,7 +97,8 @@ class Line:
         f = ctx.fluid
         n = int(ctx.line_segments.get(self.name, 1))
         return pipeline.lumped_line(self.length, self.inner_diameter, f.density,
-                                    f.kinematic_viscosity, self.beta_e(f.bulk_modulus), n)
+                                    f.kinematic_viscosity, self.beta_e(f.bulk_modulus), n,
+                                    unsteady=self.unsteady_friction)
 
     def distributed_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
         """Exact 2x2 admittance of the dissipative distributed line at each s, shape (n, 2, 2)."""

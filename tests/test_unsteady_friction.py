@@ -1,0 +1,102 @@
+"""Frequency-dependent (unsteady) line friction: Zielke's laminar weighting function in Trikha's
+three-exponential form (linhydro.pipeline), against the exact dissipative laminar line."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from linhydro import pipeline
+from linhydro.errors import LabError
+from linhydro.lab import example_path, lab_from_dict
+
+D, RHO, NU = 0.0254, 880.0, 46e-6       # the seed's 1 in hardline and ISO VG 46 oil
+R = D / 2
+A = math.pi * R * R
+
+
+def _omega(wn):
+    """Angular frequency [rad/s] at the dimensionless frequency omega r^2 / nu."""
+    return np.asarray(wn, dtype=float) * NU / R**2
+
+
+def test_trikha_impedance_follows_the_exact_laminar_line():
+    # Womersley's exact series impedance against the three-exponential one: within 2.5 % in
+    # magnitude over six decades of omega r^2 / nu (0.1 .. 1e5: 5 mHz .. 4.5 kHz here), and its
+    # dissipation (the real part, which damps the line's resonances) within 30 % up to 1e4, where
+    # steady (Hagen-Poiseuille) friction gives 5 % of it
+    wn = np.logspace(-1, 5, 61)
+    s = 1j * _omega(wn)
+    exact = pipeline.series_impedance_dissipative(s, D, RHO, NU)
+    trikha = pipeline.series_impedance_unsteady(s, D, RHO, NU)
+    steady = pipeline.series_impedance_unsteady(s, D, RHO, NU, weight=0.0)
+    assert np.max(np.abs(np.abs(trikha / exact) - 1)) < 0.025
+    band = wn <= 1e4
+    ratio = trikha.real[band] / exact.real[band]
+    assert 0.7 < ratio.min() and ratio.max() < 1.3
+    assert steady.real[wn == 1e4][0] / exact.real[wn == 1e4][0] < 0.06
+    # steady friction is Hagen-Poiseuille exactly
+    np.testing.assert_allclose(steady.real, 128 * RHO * NU / (math.pi * D**4), rtol=1e-12)
+
+
+def test_low_frequency_limit_is_four_thirds_of_the_plug_inertance():
+    # the weighting function's exponentials add (r^2/2nu) sum m_i/n_i of the viscous resistance
+    # as inertance: 1/3 of rho/A, the laminar profile's 4/3 (the exact line's limit too)
+    w = _omega(1e-3)
+    z = pipeline.series_impedance_unsteady(1j * w, D, RHO, NU)
+    assert z.imag / (w * RHO / A) == pytest.approx(4 / 3, rel=1e-3)
+    assert z.real == pytest.approx(128 * RHO * NU / (math.pi * D**4), rel=1e-6)
+
+
+def test_lumped_line_with_unsteady_friction_is_the_series_impedance():
+    # one segment of the lumped line, closed at its far end by nothing (p_b = 0): the flow it
+    # passes for a unit p_a is 1 / (l Z(s)) less the node capacitance -- its series branch alone
+    # is the closed form, shown by the short-line limit at a frequency where C is negligible
+    seg = 0.05
+    port = pipeline.lumped_line(seg, D, RHO, NU, 1.5e9, 1, unsteady=1.0)
+    for wn in (3.0, 30.0, 300.0, 3000.0):
+        s = 1j * _omega(wn)
+        # admittance from the port pressures to the port flows: the series branch's is
+        # (p_a - p_b) / (l Z); the capacitance sits at the ports (port_capacitance), outside it
+        g = port.C @ np.linalg.solve(s * np.eye(port.A.shape[0]) - port.A, port.B) + port.D
+        z = pipeline.series_impedance_unsteady(s, D, RHO, NU)
+        assert g[0, 0] == pytest.approx(1.0 / (seg * z), rel=1e-9)
+        assert g[0, 1] == pytest.approx(-1.0 / (seg * z), rel=1e-9)
+
+
+def test_unsteady_friction_damps_the_lines_resonance_as_the_exact_line_does():
+    # a 6.5 m line driven by a flow at one end, its far end held at a constant pressure (a
+    # regulated supply): its input impedance peaks at the quarter-wave resonance, and that peak is
+    # set by the line's dissipation there.  Twenty segments with steady friction overshoot the
+    # exact line's peak several-fold; with the unsteady terms they come within 15 %.
+    length, n, beta = 6.5, 20, 1.5e9
+    c = math.sqrt(beta / RHO)
+    f = np.linspace(0.8, 1.2, 401) * c / (4 * length)
+    s = 2j * np.pi * f
+    z_exact = pipeline.series_impedance_dissipative(s, D, RHO, NU)
+    y = pipeline.shunt_admittance(s, D, beta)
+    adm = pipeline.abcd_to_admittance(pipeline.abcd(s, length, z_exact, y))
+    exact = np.abs(1.0 / adm[:, 0, 0]).max()
+
+    def peak(weight):
+        port = pipeline.lumped_line(length, D, RHO, NU, beta, n, unsteady=weight)
+        eye = np.eye(port.A.shape[0])
+        # the near end's own half-segment capacitance sits at its node (port_capacitance)
+        return max(abs(1.0 / ((port.C @ np.linalg.solve(sk * eye - port.A, port.B) + port.D)[0, 0]
+                              + sk * port.port_capacitance[0])) for sk in s)
+
+    assert peak(1.0) == pytest.approx(exact, rel=0.15)
+    assert peak(0.0) > 2.0 * exact
+
+
+def test_unsteady_friction_is_declared_and_checked():
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    doc["line"][1]["unsteady_friction"] = 1.0
+    lab = lab_from_dict(doc, source="with unsteady friction")
+    assert lab.lines[1].unsteady_friction == 1.0 and lab.lines[0].unsteady_friction == 0.0
+    doc["line"][1]["unsteady_friction"] = -0.5
+    with pytest.raises(LabError, match=r"line\..*unsteady_friction"):
+        lab_from_dict(doc, source="negative")
