@@ -8,7 +8,8 @@ measured, non-command signal, each scaled by its own spread and by 1/sqrt(its sa
 that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh alike.  Each signal is
 compared on its own time base (:meth:`Measurements.time_of`); the model runs once, to the latest
 measured time, at the highest sample rate of any signal (at most 4 kHz).
-95 % confidence intervals come from the Jacobian at the optimum (cov = s^2 (J^T J)^-1); a
+95 % confidence intervals come from the Jacobian at the optimum with each signal's own residual
+variance (the sandwich ``(J^T J)^-1 (sum_n s_n^2 J_n^T J_n) (J^T J)^-1``); a
 parameter whose interval spans more than a factor 10 (a signed one: more than pi), or a
 near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
 """
@@ -210,6 +211,31 @@ def _fitted_signals(meas: Measurements) -> list[str]:
     return [n for n in meas.signals if not n.endswith(".command")]
 
 
+def _covariance(J: np.ndarray, r: np.ndarray, sizes: list[int], n_params: int) -> np.ndarray:
+    """Covariance of the least-squares estimate with each signal's own residual variance.
+
+    The residual ``r`` (Jacobian ``J``) stacks the signals in blocks of ``sizes``; their noise
+    levels differ whatever the weighting, so one pooled ``s^2 (J^T J)^-1`` gives a parameter that a
+    single noisy signal carries too narrow an interval.  The sandwich
+    ``(J^T J)^-1 (sum_n s_n^2 J_n^T J_n) (J^T J)^-1`` (White 1980; Seber & Wild, *Nonlinear
+    Regression*, 1989, section 2.1) takes ``s_n^2`` from block n's residual (``n_params`` fitted
+    values, offsets included, take their share of the degrees of freedom); with equal variances it
+    is the pooled formula.  Raises numpy's LinAlgError when ``J^T J`` is singular.
+    """
+    m, k = J.shape
+    bread = np.linalg.inv(J.T @ J)
+    if k == 0 or sum(sizes) != m:
+        return bread * float(r @ r) / max(m - n_params, 1)
+    dof = max(1.0 - n_params / m, 1e-3)
+    meat = np.zeros((k, k))
+    i0 = 0
+    for size in sizes:
+        jb, rb = J[i0:i0 + size], r[i0:i0 + size]
+        meat += float(rb @ rb) / (size * dof) * (jb.T @ jb)
+        i0 += size
+    return bread @ meat @ bread
+
+
 def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40,
         weighting: str = "spread", start: Mapping[str, float] | None = None) -> FitResult:
     """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
@@ -292,23 +318,21 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     if paths:
         sol = least_squares(resid, x0, bounds=(lo, hi), diff_step=1e-3, max_nfev=max_evaluations, method="trf",
                             xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
-        x_best, J, cost = sol.x, sol.jac, float(sol.cost)
-    else:
-        x_best, J = np.zeros(0), np.zeros((1, 0))
-        cost = 0.5 * float(np.sum(resid(x_best) ** 2))
+        x_best, J, r_best = sol.x, sol.jac, sol.fun
+    else:       # offsets alone: projected in closed form, no search
+        x_best, J, r_best = np.zeros(0), np.zeros((1, 0)), np.zeros(1)
     values = dict(zip(paths, from_x(x_best).tolist(), strict=True))
     shift = project(simulate_like(with_params(lab, values), meas))
     best = with_params(lab, {**values, **{p: get_param(lab, p) + d for p, d in shift.items()}})
     model = simulate_like(best, meas)
     after = {n: residual_report(meas.time_of(n), meas.signals[n], model[n], inputs, inputs_t=meas.t) for n in names}
     m, k = J.shape
-    s2 = 2 * cost / max(m - k - len(offsets), 1)
     jtj = J.T @ J
     warnings = [f"{n} is on a time base of its own, not the main one; it does not drive the simulation (the "
                 f"lab's command does)." for n in meas.signals if n.endswith(".command") and n in meas.times]
     cond = float(np.linalg.cond(jtj)) if k else 0.0
     try:
-        cov = np.linalg.inv(jtj) * s2
+        cov = _covariance(J, r_best, [meas.signals[nm].size for nm in names], k + len(offsets))
     except np.linalg.LinAlgError:
         cov = np.full((k, k), np.inf)
     params = {}

@@ -63,7 +63,8 @@ def test_weakly_identifiable_friction_is_reported_as_such():
     # Friction barely shows in pressures and position here: the fit's interval is wide, and it
     # must still contain the truth (an honest interval, not a confident wrong answer).  The
     # synthetic sensors carry offsets (0.1 bar, 5 um), so they are fitted too: without them this
-    # weak parameter soaks up the offsets' misfit (it came out at 11 kN s/m, 95 % 7.3-17.5).
+    # weak parameter soaks up the offsets' misfit (session 3: 11 kN s/m, 95 % 7.3-17.5).  With
+    # them, at the fit's rtol 1e-6 and each signal's own residual variance: 8.2 k, 4.2-16.0.
     from nonlinear.synth import DEFAULT_SENSORS
 
     lab = load_lab("seed_baseline")

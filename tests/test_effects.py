@@ -126,7 +126,8 @@ def test_a_pump_ripple_is_found_with_its_amplitude_and_phase():
     # the data carry a 5 % ripple at a phase of -0.8 rad, 4 s sampled at 1 kHz.  Only the HPU
     # pressure sees it (about 9 kPa there, under 17 kPa of noise): over N = 4000 samples its
     # amplitude and phase are known to sigma = noise / (A sqrt(N/2)) = 4 % and 0.04 rad.  The loop
-    # names the pump's ripple and sizes both within 3.5 sigma.
+    # names the pump's ripple, sizes both within 3.5 sigma, and its intervals (each signal's own
+    # residual variance: only the HPU's carries the ripple) hold the truth.
     lab = _rippling_lab()
     hidden = {"hpu.flow_ripple": 0.05, "hpu.ripple_phase": -0.8}
     meas = synthesize(lab, hidden, SIGNALS, 4.0, rate=1000.0)
@@ -136,6 +137,9 @@ def test_a_pump_ripple_is_found_with_its_amplitude_and_phase():
     assert found[0]["value"] == pytest.approx(0.05, rel=0.15)
     assert found[0]["companion"]["path"] == "hpu.ripple_phase"
     assert found[0]["companion"]["value"] == pytest.approx(-0.8, abs=0.15)
+    assert found[0]["ci95"][0] < 0.05 < found[0]["ci95"][1]
+    lo, hi = found[0]["companion"]["ci95"]
+    assert lo < -0.8 < hi and hi - lo == pytest.approx(2 * 1.96 * 0.042, rel=0.3)
     assert res.unexplained is None
 
 
