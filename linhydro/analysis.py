@@ -20,7 +20,7 @@ from linhydro.components.accumulator import capacitance_seed
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
-from linhydro.ripple import ripple_prediction
+from linhydro.ripple import pump_ripple_prediction, ripple_prediction
 from linhydro.units import dual
 
 __all__ = ["analyze", "format_text"]
@@ -115,6 +115,7 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
         "components": _components(net),
         "filters": filters,
         "crosstalk": _crosstalk(net, f_r) if f_r else None,
+        "pump_ripple": pump_ripple_prediction(net),     # [] unless the pump declares a flow ripple
         "resonances": {
             "modes": [{"frequency_hz": m.frequency, "damping": m.damping} for m in stability.modes(net)
                       if m.frequency > 0.01],
@@ -214,10 +215,14 @@ def format_text(res: dict[str, Any]) -> str:
                      f"{dual(g['demand_to_pressure'], 'resistance', 3)}")
         for r in ct["ripple"]:
             amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
-            how = ("the pump's flow ripple" if r["tracking_ratio"] is None
-                   else f"it tracks {100 * r['tracking_ratio']:.0f} % of its command")
-            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz ({how}; "
+            L.append(f"  ripple from {r['source']} at {r['frequency_hz']:g} Hz (it tracks "
+                     f"{100 * r['tracking_ratio']:.0f} % of its command; "
                      f"flow {dual(r['flow_amplitude'], 'flow', 3)}): {amps}")
+    for r in res.get("pump_ripple") or []:
+        amps = ", ".join(f"{n} {dual(a, 'pressure', 3)}" for n, a in r["pressure_amplitude"].items())
+        L.append("")
+        L.append(f"Pump flow ripple at {r['frequency_hz']:g} Hz (flow {dual(r['flow_amplitude'], 'flow', 3)}): "
+                 f"{amps}" + (f"; note: {r['note']}" if "note" in r else ""))
     L.append("")
     L.append("Resonances")
     for m in res["resonances"]["modes"][:12]:

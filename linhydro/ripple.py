@@ -48,7 +48,7 @@ def pump_ripple_prediction(net: Network) -> list[dict[str, Any]]:
     f = pump.ripple_frequency
     q = pump.flow_ripple * pump_delivery(net)
     z = net.response([f], [f"{pump.ports[0]}.flow"], [f"{n}.pressure" for n in net.nodes])[:, 0, 0]
-    out = {"source": pump.name, "tracking_ratio": None, "frequency_hz": f, "flow_amplitude": q,
+    out = {"source": pump.name, "frequency_hz": f, "flow_amplitude": q,
            "pressure_amplitude": {n: float(abs(zz) * q) for n, zz in zip(net.nodes, z, strict=True)}}
     if f > net.lab.analysis.max_frequency:
         out["note"] = (f"the lines are modelled up to analysis.max_frequency = {net.lab.analysis.max_frequency:g} Hz, "
@@ -70,4 +70,4 @@ def ripple_prediction(net: Network, harmonics: int = 3) -> list[dict[str, Any]]:
             z = net.response([fh], [f"{lf.name}.demand"], [f"{n}.pressure" for n in net.nodes])[:, 0, 0]
             out.append({"source": lf.name, "tracking_ratio": ratio, "frequency_hz": fh, "flow_amplitude": qh,
                         "pressure_amplitude": {n: float(abs(zz) * qh) for n, zz in zip(net.nodes, z, strict=True)}})
-    return out + pump_ripple_prediction(net)
+    return out

@@ -63,3 +63,22 @@ def test_a_ripple_without_its_frequency_is_refused_by_name():
     doc["hpu"]["ripple_frequency"] = "270 Hz"
     with pytest.raises(LabError, match=r"hpu\.flow_ripple"):
         lab_from_dict(doc, source="a 70 % ripple")
+
+
+def test_analyze_reports_the_pump_ripple_on_a_rig_without_loadframes():
+    # the ZeMA rig has no sine loadframe (no crosstalk section): the pump's ripple is still
+    # reported, node by node, and a frequency above the lines' analysis range is flagged
+    from linhydro.analysis import analyze, format_text
+
+    rig = load_lab("zema_rig")
+    lab = rig.replace(pump=replace(rig.pump, flow_ripple=0.02, ripple_frequency=30.0))
+    res = analyze(lab)
+    assert res["crosstalk"] is None and len(res["pump_ripple"]) == 1
+    r = res["pump_ripple"][0]
+    assert r["flow_amplitude"] == pytest.approx(0.02 * rig.pump.displacement_flow, rel=1e-12)
+    assert r["pressure_amplitude"][rig.pump.ports[0]] > 0
+    assert ("note" in r) == (30.0 > lab.analysis.max_frequency)
+    assert "Pump flow ripple at 30 Hz" in format_text(res)
+    fast = rig.replace(pump=replace(rig.pump, flow_ripple=0.02, ripple_frequency=10 * lab.analysis.max_frequency))
+    assert "analysis.max_frequency" in analyze(fast)["pump_ripple"][0]["note"]
+    assert analyze(rig)["pump_ripple"] == []
