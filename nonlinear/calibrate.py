@@ -224,8 +224,6 @@ def _covariance(J: np.ndarray, r: np.ndarray, sizes: list[int], n_params: int) -
     """
     m, k = J.shape
     bread = np.linalg.inv(J.T @ J)
-    if k == 0 or sum(sizes) != m:
-        return bread * float(r @ r) / max(m - n_params, 1)
     dof = max(1.0 - n_params / m, 1e-3)
     meat = np.zeros((k, k))
     i0 = 0

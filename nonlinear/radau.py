@@ -438,7 +438,6 @@ class RadauWork:
     st: np.ndarray
 
     groups: np.ndarray
-    n_groups: int
     indptr: np.ndarray
     indices: np.ndarray
 
@@ -465,7 +464,12 @@ class RadauWork:
         st[_NFEV] = 1
         return cls(y, f, np.zeros((n, n)), np.empty((n, n)), np.zeros(n, dtype=np.int64),
                    np.empty((n, n), dtype=np.complex128), np.zeros(n, dtype=np.int64), np.zeros((3, n)),
-                   np.zeros((n, 3)), y.copy(), st, groups, int(groups.max()) + 1, indptr, indices)
+                   np.zeros((n, 3)), y.copy(), st, groups, indptr, indices)
+
+    @property
+    def n_groups(self) -> int:
+        """Column groups of the Jacobian: RHS evaluations per Jacobian."""
+        return int(self.groups.max()) + 1
 
     @property
     def nfev(self) -> int:

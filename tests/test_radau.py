@@ -12,7 +12,7 @@ from scipy.linalg import expm
 
 from linhydro.lab import load_lab
 from nonlinear.check import run_check
-from nonlinear.radau import RadauWork, make_advance
+from nonlinear.radau import _NLU, _T, RadauWork, make_advance
 
 # a stiff linear system: one slow mode (1 /s) and a fast oscillatory pair (-1000 +- 10i /s)
 A = np.array([[-1.0, 0.5, 0.0], [0.0, -1000.0, 10.0], [0.0, -10.0, -1000.0]])
@@ -70,7 +70,7 @@ def test_same_steps_as_scipys_radau(linear_advance, rtol):
     _, work, out = _run(linear_advance, _linear, Y0, 5.0, rtol, t_eval, (A,))
     ref = solve_ivp(lambda t, y: A @ y, (0.0, 5.0), Y0, method="Radau", rtol=rtol, atol=rtol * 1e-3,
                     t_eval=t_eval, first_step=1e-6)
-    assert int(work.st[11]) == ref.nlu and work.njev == ref.njev
+    assert int(work.st[_NLU]) == ref.nlu and work.njev == ref.njev
     assert work.nfev - Y0.size * work.njev == ref.nfev
     np.testing.assert_allclose(out, ref.y.T, rtol=0, atol=1e-12)
 
@@ -88,7 +88,7 @@ def test_a_singularity_stops_with_a_status_not_a_hang():
     t_eval = np.linspace(0.0, 2.0, 21)
     status, work, out = _run(advance, _blow_up, np.array([1.0]), 2.0, 1e-6, t_eval, ())
     assert status == -1
-    assert abs(work.st[0] - 1.0) < 1e-3         # it got to the singularity, and stopped there
+    assert abs(work.st[_T] - 1.0) < 1e-3         # it got to the singularity, and stopped there
     before = t_eval < 0.95
     assert work.n_out >= before.sum()
     np.testing.assert_allclose(out[before, 0], 1.0 / (1.0 - t_eval[before]), rtol=1e-4)
@@ -108,14 +108,21 @@ def test_baseline_measures_against_an_lsoda_reference():
 
 
 @pytest.mark.parametrize(("name", "max_groups"), [("seed_rc_filter", 12), ("seed_baseline_return_lines", 12),
-                                                 ("zema_rig", 7)])
+                                                 ("zema_rig", 7), ("seed_baseline+unsteady", 12)])
 def test_the_jacobian_structure_holds_every_dependence(name, max_groups):
     # the grouped differences write only the declared structure: a dependence it missed would
     # leave a zero in J (slower Newton, never a wrong solution, but say so here)
     from nonlinear.model import build_plant, initial_state, jacobian, jacobian_sparsity
     from nonlinear.radau import column_groups
 
-    plant = build_plant(load_lab(name))
+    if name.endswith("+unsteady"):      # every line with frequency-dependent friction: 3 more states a segment
+        from dataclasses import replace
+
+        base = load_lab(name.split("+")[0])
+        lab = base.replace(lines=tuple(replace(ln, unsteady_friction=1.0) for ln in base.lines))
+    else:
+        lab = load_lab(name)
+    plant = build_plant(lab)
     structure = jacobian_sparsity(plant).toarray()
     y = initial_state(plant)
     rng = np.random.default_rng(1)

@@ -52,15 +52,13 @@ def test_low_frequency_limit_is_four_thirds_of_the_plug_inertance():
 
 
 def test_lumped_line_with_unsteady_friction_is_the_series_impedance():
-    # one segment of the lumped line, closed at its far end by nothing (p_b = 0): the flow it
-    # passes for a unit p_a is 1 / (l Z(s)) less the node capacitance -- its series branch alone
-    # is the closed form, shown by the short-line limit at a frequency where C is negligible
+    # one segment of the lumped line: its port admittance (the capacitance sits at the ports,
+    # outside it) is the series branch alone, 1 / (l Z(s)) -- the state-space line built from
+    # unsteady_friction_drop and Trikha's constants against the impedance in closed form
     seg = 0.05
     port = pipeline.lumped_line(seg, D, RHO, NU, 1.5e9, 1, unsteady=1.0)
     for wn in (3.0, 30.0, 300.0, 3000.0):
         s = 1j * _omega(wn)
-        # admittance from the port pressures to the port flows: the series branch's is
-        # (p_a - p_b) / (l Z); the capacitance sits at the ports (port_capacitance), outside it
         g = port.C @ np.linalg.solve(s * np.eye(port.A.shape[0]) - port.A, port.B) + port.D
         z = pipeline.series_impedance_unsteady(s, D, RHO, NU)
         assert g[0, 0] == pytest.approx(1.0 / (seg * z), rel=1e-9)
