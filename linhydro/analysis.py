@@ -103,6 +103,16 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
             need = dual(lf.command.peak_velocity() * lf.piston_area, "flow", 3)
             warnings.append(f"{lf.name}: the command needs {need} peak, more than the valve passes "
                             f"at this supply ({dual(kq, 'flow', 3)}).")
+        lap = lf.valve_overlap
+        if lap > 0 and abs(lf.operating_state(net.ctx.pressure[lf.ports[0]], lf.return_pressure(net.ctx))["u"]) < lap:
+            ps, pt = net.ctx.pressure[lf.ports[0]], lf.return_pressure(net.ctx)
+            kq_open = lf.k_land * math.sqrt(max(ps - pt, 0.0) / 2.0) / (1.0 - lap)
+            warnings.append(f"{lf.name}: its valve is overlapped by {lap:.3g} of full travel and sits inside "
+                            f"that deadband at its operating point; there its small-signal flow gain "
+                            f"({dual(kq, 'flow', 3)}) is {100 * kq / kq_open:.2g} % of the gain past the lap, "
+                            f"so its linear loop and margins hold only while the error stays under "
+                            f"overlap/kp = {dual(lap / lf.kp, 'length', 3)}. Check larger moves with the "
+                            "nonlinear model (linhydro check).")
     result: dict[str, Any] = {
         "lab": {"name": lab.name, "source": lab.source, "description": lab.description},
         "settings": {"model": model, "seed_capacitance": seed_capacitance,

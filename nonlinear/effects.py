@@ -23,7 +23,7 @@ closed form, so every offset that earns its place is taken before each round's r
 recorded as a round of its own), without using up the rounds the physical effects need.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
-(internal leakage, spool bandwidth, null opening, friction, gas precharge and polytropic
+(internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge and polytropic
 exponent, entrained air through the bulk modulus, a line's wall compliance, compensator gains, a
 fixed pump's leakage) and
 of the transducers that record each signal (lag, delay: :mod:`linhydro.transducer`, a
@@ -103,8 +103,10 @@ LIBRARY: tuple[Effect, ...] = (
            1e-14, 1e-10, 3.0, 3e-12),
     Effect("spool dynamics", "first-order servovalve spool lag", "loadframe", "valve_bandwidth", 5.0, 1000.0,
            0.5, 60.0),
-    Effect("valve lap", "null opening of the lands (underlap / worn edges)", "loadframe", "valve_null_opening",
-           1e-4, 0.1, 4.0, 0.02),
+    Effect("valve underlap", "null opening of the lands (underlap / worn edges)", "loadframe",
+           "valve_null_opening", 1e-4, 0.1, 4.0, 0.02),
+    Effect("valve overlap", "overlapped lands: a deadband of the spool around null", "loadframe", "valve_overlap",
+           1e-4, 0.2, 2.0, 0.01),
     Effect("actuator friction", "viscous friction of the seals", "loadframe", "viscous_friction", 10.0, 1e5, 2.0),
     Effect("Coulomb friction", "dry (Coulomb) friction of the seals", "loadframe", "coulomb_friction", 1.0, 2e4,
            2.0, 200.0),

@@ -65,7 +65,7 @@ __all__ = ["LF_FIELDS", "N_LF_STATES", "make_kernel", "command_value", "ADVANCE"
 #: columns of the loadframe parameter table
 LF_FIELDS = ("area", "mass", "stroke", "v_dead", "friction", "leak", "k_land", "p_cr", "kp", "ki",
              "w_valve", "k_stop", "c_stop", "cmd_kind", "c1", "c2", "c3", "c4", "null_opening", "t_track",
-             "coulomb", "stribeck", "v_brk", "k_spec")
+             "coulomb", "stribeck", "v_brk", "k_spec", "overlap")
 N_LF_STATES = 6
 
 
@@ -209,7 +209,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
             dy[s + 5] = -y[s + 5]   # unused state when the spool is static: keep it at 0
         ps = y[lf_node[j]]
         pt = p_tank if lf_ret[j] < 0 else y[lf_ret[j]]     # a return line's start, or the tank
-        qa, qb, q_s, q_r = _valve(us, ps, pt, pa, pb, p[6], p[7], p[18])
+        qa, qb, q_s, q_r = _valve(us, ps, pt, pa, pb, p[6], p[7], p[18], p[24])
         half = p[2] * 0.5
         v_min = 0.05 * area * half + p[3]
         va = p[3] + area * (half + x)

@@ -219,7 +219,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
                      2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
                     + _command_row(lf.command, f"loadframe.{lf.name}.command", profiles)
                     + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki), lf.coulomb_friction,
-                       lf.stribeck_friction, lf.breakaway_velocity, lf.specimen_stiffness])
+                       lf.stribeck_friction, lf.breakaway_velocity, lf.specimen_stiffness, lf.valve_overlap])
     lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
     arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
               np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,

@@ -83,6 +83,6 @@ def test_textbook_valve_coefficients_agree_with_the_four_land_model():
 
     qr, dpr, ps = 15 * 3.785411784e-3 / 60, 1000 * 6894.757, 3000 * 6894.757
     k_land = qr / math.sqrt(dpr / 2)
-    j = valve_jacobian(0.3, ps, 0.0, ps / 2, ps / 2, k_land, VALVE_P_CR, 0.005)
+    j = valve_jacobian(0.3, ps, 0.0, ps / 2, ps / 2, k_land, VALVE_P_CR, 0.005, 0.0)
     kq, _, _ = valve_coefficients(qr, dpr, ps, 0.0)
     assert j[0, 0] == pytest.approx(kq, rel=1e-3)

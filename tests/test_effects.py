@@ -78,6 +78,8 @@ def test_every_effect_has_places(lab):
     ("transducer.hpu:pressure.delay", 0.002, 0.05),          # a delayed recording of the HPU pressure
     ("hpu.response_time", 0.03, 0.02),                       # a pump compensator 30 ms slow
     ("loadframe.lf2.specimen_stiffness", 2e7, 0.02),         # a stiff specimen in LF2
+    # LF2's valve overlapped by 1 % of its travel (a deadband; its spool swings about +-6 %)
+    ("loadframe.lf2.valve_overlap", 0.01, 0.05),
     # dry seal friction at LF2: 2.5 kN, 2.5 % of the frame's force; against the 3 mm, 10 Hz sine its
     # first harmonic is that of a viscous 47 kN s/m, so only the higher harmonics tell them apart:
     # BIC prefers it by about 12, and the fit through its steep smoothed step lands within 10 %

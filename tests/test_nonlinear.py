@@ -21,11 +21,12 @@ def _hold(lab):
 
 def _with_effects(lab):
     # every optional term of the kernel switched on: seal friction (viscous, Coulomb, Stribeck), a
-    # specimen's stiffness, a first-order spool, the pump compensator's lag and rate limit
+    # specimen's stiffness, a first-order spool, an overlapped valve (a 1 % deadband), the pump
+    # compensator's lag and rate limit
     lf1, lf2 = lab.loadframes
     lf1 = replace(lf1, coulomb_friction=300.0, stribeck_friction=200.0, breakaway_velocity=0.01,
                   specimen_stiffness=2e6)
-    lf2 = replace(lf2, coulomb_friction=150.0, specimen_stiffness=5e5, valve_bandwidth=80.0)
+    lf2 = replace(lf2, coulomb_friction=150.0, specimen_stiffness=5e5, valve_bandwidth=80.0, valve_overlap=0.01)
     # and frequency-dependent friction in the first hardline (three more states per segment)
     lines = tuple(replace(ln, unsteady_friction=1.0) if ln.name == "hardline_1" else ln for ln in lab.lines)
     return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05),
@@ -51,7 +52,11 @@ def test_linearised_kernel_equals_linear_network(name):
     lab = _hold(_TIE_LABS[name]())
     plant = build_plant(lab)
     y = steady_state(plant)
-    J = jacobian(plant, y, eps=1e-9)   # 0.02 Pa steps: well inside the orifices' 20 Pa laminar zone
+    # 0.02 Pa steps, well inside the orifices' 20 Pa laminar zone, and Richardson's extrapolation
+    # of the two one-sided differences (h, 2h) to cancel their O(h) error: an orifice carrying
+    # only an overlapped valve's null leakage sits in its laminar-turbulent blend, whose curvature
+    # leaves ~2e-4 on a forward difference
+    J = 2.0 * jacobian(plant, y, eps=1e-9) - jacobian(plant, y, eps=2e-9)
     tank = plant.tank_node >= 0        # return lines end at the tank: a node held, rate 0
     if tank:
         J[plant.tank_node, plant.tank_node] = -1.0
@@ -159,13 +164,14 @@ def test_scalar_darcy_is_the_array_darcy():
         assert np.allclose(sca, arr, rtol=1e-12, atol=0.0)
 
 
-@pytest.mark.parametrize("u", [-0.4, -0.01, 0.0, 0.002, 0.3, 0.95])
-def test_valve_jacobian_is_the_derivative_of_valve_flows(u):
+@pytest.mark.parametrize("lap", [0.0, 0.02])
+@pytest.mark.parametrize("u", [-0.4, -0.01, 0.0, 0.002, 0.025, 0.3, 0.95])
+def test_valve_jacobian_is_the_derivative_of_valve_flows(u, lap):
     from linhydro.components.loadframe import VALVE_P_CR, valve_flows, valve_jacobian
 
     args = (2.0e7, 1e5, 1.1e7, 0.9e7)   # ps, pt, pa, pb
     k, d = 5.1e-7, 0.005
-    J = valve_jacobian(u, *args, k, VALVE_P_CR, d)
+    J = valve_jacobian(u, *args, k, VALVE_P_CR, d, lap)
     z0 = np.array([u, args[0], args[2], args[3]])
     steps = np.array([1e-7, 1.0, 1.0, 1.0])
 
@@ -173,8 +179,8 @@ def test_valve_jacobian_is_the_derivative_of_valve_flows(u):
     from linhydro.components.orifice import orifice_flow
 
     def f(z):
-        q_pa = k * opening(z[0], d) * orifice_flow(z[1] - z[2], 1.0, VALVE_P_CR)
-        return np.array(list(valve_flows(z[0], z[1], args[1], z[2], z[3], k, VALVE_P_CR, d)[:3]) + [q_pa])
+        q_pa = k * opening(z[0], d, lap) * orifice_flow(z[1] - z[2], 1.0, VALVE_P_CR)
+        return np.array(list(valve_flows(z[0], z[1], args[1], z[2], z[3], k, VALVE_P_CR, d, lap)[:3]) + [q_pa])
 
     for c in range(4):
         e = np.zeros(4)

@@ -81,8 +81,9 @@ def test_bad_return_sides_are_named(change, field):
     assert err.value.field == field, str(err.value)
 
 
-@pytest.mark.parametrize("u", [-0.4, 0.0, 0.002, 0.3])
-def test_valve_return_jacobian_is_the_derivative_of_valve_flows(u):
+@pytest.mark.parametrize("lap", [0.0, 0.02])
+@pytest.mark.parametrize("u", [-0.4, 0.0, 0.002, 0.025, 0.3])
+def test_valve_return_jacobian_is_the_derivative_of_valve_flows(u, lap):
     import numpy as np
 
     from linhydro.components.loadframe import VALVE_P_CR, opening, valve_flows, valve_return_jacobian
@@ -90,11 +91,11 @@ def test_valve_return_jacobian_is_the_derivative_of_valve_flows(u):
 
     k, d = 5.1e-7, 0.005
     z0 = np.array([u, 2.0e7, 1.1e7, 0.9e7, 3e5])          # u, ps, pa, pb, pt (a return line at 3 bar)
-    J = valve_return_jacobian(u, z0[1], z0[4], z0[2], z0[3], k, VALVE_P_CR, d)
+    J = valve_return_jacobian(u, z0[1], z0[4], z0[2], z0[3], k, VALVE_P_CR, d, lap)
 
     def f(z):
-        qa, qb, _, qr = valve_flows(z[0], z[1], z[4], z[2], z[3], k, VALVE_P_CR, d)
-        q_bt = k * opening(z[0], d) * orifice_flow(z[3] - z[4], 1.0, VALVE_P_CR)
+        qa, qb, _, qr = valve_flows(z[0], z[1], z[4], z[2], z[3], k, VALVE_P_CR, d, lap)
+        q_bt = k * opening(z[0], d, lap) * orifice_flow(z[3] - z[4], 1.0, VALVE_P_CR)
         return np.array([qa, qb, qr, q_bt])
 
     for c, h in enumerate((1e-7, 1.0, 1.0, 1.0, 1.0)):

@@ -32,6 +32,11 @@ equations at mid-stroke and the operating spool u0 >= 0 (:meth:`Loadframe.linear
 ``dQ/du = kq = Q_r sqrt(dp0/(dP_r/2))`` and ``dQ/d(dp) = kl = Q0/(2 dp0)`` per land.
 (:func:`valve_coefficients` gives the same valve in the textbook load-pressure summary.)
 
+Lap: ``valve_null_opening`` opens every land a little at null (underlap, worn edges: null
+leakage); ``valve_overlap`` shifts every land's edge by a fraction of full travel, a deadband of
+the spool around null (:func:`opening`).  Linearised inside the deadband, the valve's gain is the
+smoothed edge's small residual; ``linhydro analyze`` says so for a frame that sits there.
+
 Position loop: ``u = PID(r - x)`` (seed Table 2.4), optionally through first-order spool
 dynamics of bandwidth ``f_v``.  The supply flow drawn from the node equals Q_L for the symmetric
 valve (P_A = (P_s + P_L)/2 in steady flow).
@@ -121,31 +126,39 @@ def valve_coefficients(rated_flow: float, rated_drop: float, supply_drop: float,
     return kq, kc, kc
 
 
-def opening(u: float, delta: float) -> float:
-    """Smooth opening of the lands that open for u > 0: (u + sqrt(u^2 + delta^2)) / 2.
+def opening(u: float, delta: float, lap: float = 0.0) -> float:
+    """Smooth opening of the lands that open for u > 0: (s + sqrt(s^2 + delta^2)) / 2.
 
-    Tends to max(u, 0) away from null; at null every land is open ``delta/2`` -- the null
-    leakage of a real, nominally critically lapped valve, which also keeps the flow law smooth.
-    The lands that open for u < 0 have ``opening(-u, delta)``.
+    ``s = (u - lap) / (1 - lap)`` is the spool's travel past the land's edge, as a fraction of the
+    travel from the edge to full opening: an overlapped valve (``lap > 0``, a fraction of full
+    travel) passes no flow until the spool has crossed its lap -- a deadband of +-lap around null
+    -- and still gives its rated flow at full signal (the rating is at rated current, Merritt,
+    *Hydraulic Control Systems*, 1967, section 5.2).  With ``lap = 0`` it tends to max(u, 0) away
+    from null; at null every land is open ``delta/2`` -- the null leakage of a real, nominally
+    critically lapped valve, which also keeps the flow law smooth.  Overlap closes that leakage to
+    about ``delta^2 / (4 s)``.  The lands that open for u < 0 have ``opening(-u, delta, lap)``.
     """
-    return 0.5 * (u + math.sqrt(u * u + delta * delta))
+    s = (u - lap) / (1.0 - lap)
+    return 0.5 * (s + math.sqrt(s * s + delta * delta))
 
 
-def opening_slope(u: float, delta: float) -> float:
-    """d opening(u)/du = (1 + u / sqrt(u^2 + delta^2)) / 2."""
-    return 0.5 * (1.0 + u / math.sqrt(u * u + delta * delta))
+def opening_slope(u: float, delta: float, lap: float = 0.0) -> float:
+    """d opening(u)/du = (1 + s / sqrt(s^2 + delta^2)) / (2 (1 - lap)), s as in :func:`opening`."""
+    s = (u - lap) / (1.0 - lap)
+    return 0.5 * (1.0 + s / math.sqrt(s * s + delta * delta)) / (1.0 - lap)
 
 
 def valve_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
-                delta: float) -> tuple[float, float, float, float]:
+                delta: float, lap: float) -> tuple[float, float, float, float]:
     """The 4-way valve's four lands (seed Eqs. 2.2.10-2.2.11), each an orifice of area ∝ opening.
 
     ``Q_land = k_land * opening * phi(dp)`` with ``phi = orifice_flow(dp, 1, p_cr)``
-    (``sqrt(dp)`` away from zero drop).  Returns ``(q_a, q_b, q_supply, q_return)``: the net flows
-    into chambers A and B, the flow drawn from supply and the flow returned to tank.
+    (``sqrt(dp)`` away from zero drop), ``lap`` the lands' overlap (:func:`opening`).  Returns
+    ``(q_a, q_b, q_supply, q_return)``: the net flows into chambers A and B, the flow drawn from
+    supply and the flow returned to tank.
     """
-    gp = opening(u, delta)
-    gm = opening(-u, delta)
+    gp = opening(u, delta, lap)
+    gm = opening(-u, delta, lap)
     q_pa = k_land * gp * orifice_flow(ps - pa, 1.0, p_cr)
     q_at = k_land * gm * orifice_flow(pa - pt, 1.0, p_cr)
     q_pb = k_land * gm * orifice_flow(ps - pb, 1.0, p_cr)
@@ -154,15 +167,15 @@ def valve_flows(u: float, ps: float, pt: float, pa: float, pb: float, k_land: fl
 
 
 def valve_return_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
-                          delta: float) -> np.ndarray:
+                          delta: float, lap: float) -> np.ndarray:
     """Derivatives of (q_a, q_b, q_return, q_BT) of :func:`valve_flows` w.r.t. (u, ps, pa, pb, pt), 4x5.
 
     For a valve that returns into a return line (its return pressure ``pt`` a node of the
     circuit).  The last row is the B->T land alone: the return flow of a valve moving in u > 0
     (the return side's counterpart of :func:`valve_jacobian`'s P->A row).
     """
-    gp, gm = opening(u, delta), opening(-u, delta)
-    sp, sm = opening_slope(u, delta), -opening_slope(-u, delta)
+    gp, gm = opening(u, delta, lap), opening(-u, delta, lap)
+    sp, sm = opening_slope(u, delta, lap), -opening_slope(-u, delta, lap)
     f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
     g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
     k = k_land
@@ -174,13 +187,13 @@ def valve_return_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, 
 
 
 def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
-                   delta: float) -> np.ndarray:
+                   delta: float, lap: float) -> np.ndarray:
     """Derivatives of (q_a, q_b, q_supply, q_PA) of :func:`valve_flows` w.r.t. (u, ps, pa, pb), 4x4.
 
     The last row is the P->A land alone: the supply flow of a valve moving in the u > 0 direction.
     """
-    gp, gm = opening(u, delta), opening(-u, delta)
-    sp, sm = opening_slope(u, delta), -opening_slope(-u, delta)
+    gp, gm = opening(u, delta, lap), opening(-u, delta, lap)
+    sp, sm = opening_slope(u, delta, lap), -opening_slope(-u, delta, lap)
     f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
     g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
     k = k_land
@@ -222,6 +235,7 @@ class Loadframe:
     stribeck_friction: float = 0.0
     breakaway_velocity: float = 0.005
     specimen_stiffness: float = 0.0
+    valve_overlap: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("piston_area", "m^2", "area", "Piston (annulus) area of the double-ended actuator"),
@@ -241,6 +255,10 @@ class Loadframe:
         Param("valve_null_opening", "", "dimensionless",
               "Opening of every land at null, as a fraction of full opening (null leakage)",
               default=0.005, maximum=0.2),
+        Param("valve_overlap", "", "dimensionless",
+              "Overlap of the lands as a fraction of full spool travel: no flow within +-overlap of null "
+              "(a deadband); 0 for a critically lapped valve, as in the seed", default=0.0, inclusive=True,
+              maximum=0.5),
         Param("valve_bandwidth", "Hz", "frequency",
               "First-order spool bandwidth (0: static valve, as in the seed)", default="0 Hz",
               inclusive=True),
@@ -314,7 +332,7 @@ class Loadframe:
             return self.piston_area * abs(self.v0())
         op = self.operating_state(ps, pt)
         return float(valve_flows(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
-                                 self.valve_null_opening)[2])
+                                 self.valve_null_opening, self.valve_overlap)[2])
 
     def coefficients(self, ctx: LinearContext) -> tuple[float, float, float]:
         """(Kq, Kc, Kps) of the model's own valve at the operating point, for reports.
@@ -364,14 +382,14 @@ class Loadframe:
         if pl0 >= ps - pt:
             raise LabError(f"loadframe.{self.name}", "the supply pressure cannot move the piston "
                            "at its operating velocity (friction exceeds the supply).")
-        k, pcr, dl = self.k_land, VALVE_P_CR, self.valve_null_opening
+        k, pcr, dl, lap = self.k_land, VALVE_P_CR, self.valve_null_opening, self.valve_overlap
         q0 = a * v0
         span = 10.0 * (ps - pt)
 
         def chamber_pa(u: float) -> float | None:
             # q_b falls monotonically as p_B rises (more out through B->T, less in from P->B);
             # None when the lands, this little open, cannot pass the piston's flow at all
-            g = lambda pb: valve_flows(u, ps, pt, pb + pl0, pb, k, pcr, dl)[1] + q0  # noqa: E731
+            g = lambda pb: valve_flows(u, ps, pt, pb + pl0, pb, k, pcr, dl, lap)[1] + q0  # noqa: E731
             if g(ps + span) > 0:
                 return None
             return brentq(g, pt - span, ps + span, xtol=1e-12 * ps) + pl0
@@ -380,7 +398,7 @@ class Loadframe:
             pa = chamber_pa(u)
             if pa is None:
                 return -q0
-            return valve_flows(u, ps, pt, pa, pa - pl0, k, pcr, dl)[0] - q0
+            return valve_flows(u, ps, pt, pa, pa - pl0, k, pcr, dl, lap)[0] - q0
 
         if v0 == 0:
             u0 = 0.0
@@ -392,7 +410,7 @@ class Loadframe:
         pa0 = chamber_pa(u0)
         if pa0 is None:  # pragma: no cover - brentq converges inside the feasible range
             raise LabError(f"loadframe.{self.name}", "no steady valve state was found.")
-        jac = valve_jacobian(u0, ps, pt, pa0, pa0 - pl0, k, pcr, dl)
+        jac = valve_jacobian(u0, ps, pt, pa0, pa0 - pl0, k, pcr, dl, lap)
         return {"u": u0, "pa": pa0, "pb": pa0 - pl0, "jac": jac, "q0": a * v0}
 
     def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -404,7 +422,7 @@ class Loadframe:
         op = self.operating_state(ps, pt)
         j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
-                                   self.valve_null_opening)
+                                   self.valve_null_opening, self.valve_overlap)
         a, m, b = self.piston_area, self.rod_mass, self.damping(abs(self.v0()))
         beta = ctx.fluid.bulk_modulus
         v_half = self.dead_volume + a * self.stroke / 2.0
@@ -469,7 +487,7 @@ class Loadframe:
         op = self.operating_state(ps, pt)
         jac = op["jac"]
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
-                                   self.valve_null_opening)
+                                   self.valve_null_opening, self.valve_overlap)
         # supply flow: "directional" -- the land that feeds the chamber being filled (P->A for
         # motion in +x), the flow a moving loadframe draws, so a command at rest still draws its
         # flow from the line; "exact" -- both supply lands, the strict derivative at the operating
