@@ -36,11 +36,11 @@ def _components(net: Network) -> list[dict[str, Any]]:
                         ln.length, ln.inner_diameter, f.dynamic_viscosity),
                     "inertance": pipeline.inertance(ln.length, ln.inner_diameter, f.density),
                     "capacitance": pipeline.line_capacitance(ln.length, ln.inner_diameter,
-                                                             ln.beta_e(f.bulk_modulus)),
+                                                             ln.beta_e(ln.oil_modulus(ctx))),
                     "mean_flow": ctx.flow.get(ln.name, 0.0),
                     "segments": net.segments.get(ln.name),
                     "segments_seed_rule": pipeline.segments_for_frequency(
-                        ln.length, ln.wave_speed(f.bulk_modulus, f.density),
+                        ln.length, ln.wave_speed(ln.oil_modulus(ctx), f.density),
                         net.lab.analysis.max_frequency)})
     for o in net.lab.orifices:
         q0 = o.operating_flow if o.operating_flow is not None else ctx.flow.get(o.name, 0.0)
@@ -68,7 +68,9 @@ def _components(net: Network) -> list[dict[str, Any]]:
         out.append({"name": lf.name, "type": "loadframe", "node": lf.ports[0],
                     "operating_velocity": lf.v0(), "mean_supply_flow": lf.mean_supply_flow(),
                     "kq": kq, "kc": kc, "kps": kps,
-                    "hydraulic_frequency_hz": lf.hydraulic_frequency(f.bulk_modulus)})
+                    # the chambers at rest sit near half the supply: the oil's modulus there
+                    "hydraulic_frequency_hz": lf.hydraulic_frequency(
+                        f.bulk_modulus_at(0.5 * (ctx.pressure[lf.ports[0]] + lf.return_pressure(ctx))))})
     return out
 
 

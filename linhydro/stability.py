@@ -79,9 +79,9 @@ def line_resonances(net: Network) -> list[dict[str, float | str]]:
     """Quarter- and half-wave frequencies of every line [Hz]."""
     fl = net.lab.fluid
     return [{"line": ln.name, "length": ln.length,
-             "wave_speed": ln.wave_speed(fl.bulk_modulus, fl.density),
-             "quarter_wave_hz": ln.quarter_wave_frequency(fl.bulk_modulus, fl.density),
-             "half_wave_hz": ln.half_wave_frequency(fl.bulk_modulus, fl.density)}
+             "wave_speed": ln.wave_speed(ln.oil_modulus(net.ctx), fl.density),
+             "quarter_wave_hz": ln.quarter_wave_frequency(ln.oil_modulus(net.ctx), fl.density),
+             "half_wave_hz": ln.half_wave_frequency(ln.oil_modulus(net.ctx), fl.density)}
             for ln in net.lab.lines]
 
 

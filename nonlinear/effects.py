@@ -24,7 +24,7 @@ recorded as a round of its own), without using up the rounds the physical effect
 
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge and polytropic
-exponent, entrained air through the bulk modulus, a line's wall compliance, compensator gains, a
+exponent, the oil's bulk modulus, entrained air, a line's wall compliance, compensator gains, a
 fixed pump's leakage) and
 of the transducers that record each signal (lag, delay: :mod:`linhydro.transducer`, a
 ``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  The seals'
@@ -118,7 +118,14 @@ LIBRARY: tuple[Effect, ...] = (
            1e5, 3e7, 1.3),
     Effect("gas thermal behaviour", "polytropic exponent of the accumulator gas", "accumulator",
            "polytropic_exponent", 1.0, 1.7, 1.15),
-    Effect("entrained air", "lower effective bulk modulus of the oil", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
+    Effect("oil bulk modulus", "the oil's own bulk modulus other than the lab file's (grade, temperature, "
+           "or compliance the lab file leaves out)", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
+    # up to 5 % of free air at atmospheric pressure (there the oil is then a foam of 3 MPa modulus);
+    # on the ZeMA rig, whose low-pressure section the lab file gives an assumed 1 L, a 20 % bound
+    # let the loop take 20 % (pinned) for compliance the model lacks, and then misread a lower
+    # precharge as a higher one on another cycle
+    Effect("entrained air", "undissolved air in the oil: an effective bulk modulus that falls with pressure "
+           "(its volume fraction at atmospheric pressure)", "fluid", "entrained_air", 1e-4, 0.05, 2.0, 0.005),
     Effect("hose wall compliance", "a hose's wall more compliant than the lab file says: its effective wall "
            "bulk modulus", "hose", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
     Effect("frequency-dependent line friction", "a line's unsteady (frequency-dependent) wall friction, "
@@ -237,12 +244,16 @@ def _init_worker() -> None:
     threadpool_limits(limits=1)
 
 
-def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 3,
+def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 4,
           max_rounds: int = 4, executor: Any = None, weighting: str = "spread") -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
     ``weighting`` is :func:`nonlinear.calibrate.fit`'s (how the signals' residuals are scaled).
+    ``top`` candidates are fitted each round: the compliance effects (oil modulus, entrained air,
+    each accumulator's precharge and exponent) have signatures within a few degrees of each other
+    on steady data, so the right one can rank fourth; four fits take two waves on two cores, as
+    three do.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor

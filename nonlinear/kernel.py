@@ -19,7 +19,9 @@ Equations (the seed's numbers):
 
 * node:   (sum_k V_k/beta_k + C_acc(P)) dP/dt = sum of flows in  (Eq. 2.2.7 with the accumulators'
   gas law Eqs. 2.2.8-2.2.9 in differential form, C_acc = V_gas/(nP) + V_F/beta above precharge;
-  below atmospheric pressure the oil's released air, linhydro.fluid.release_compliance);
+  below atmospheric pressure the oil's released air, linhydro.fluid.release_compliance; the oil's
+  entrained air, if it carries any, adds V dkappa(P) at each node and chamber,
+  linhydro.fluid.entrained_air_excess);
 * branch (line segment): I dQ/dt = P_a - P_b - dp_friction(Q) - dp_unsteady(y)   (Eqs. 2.2.4-2.2.6;
   the unsteady, frequency-dependent part where the line has it: linhydro.pipeline.unsteady_friction_drop,
   its three states' rates unsteady_friction_rates);
@@ -56,7 +58,7 @@ from linhydro.components.loadframe import friction_force, opening, valve_flows
 from linhydro.components.orifice import orifice_flow
 from linhydro.components.relief import relief_flow
 from linhydro.components.ripple import ripple_factor
-from linhydro.fluid import release_compliance
+from linhydro.fluid import entrained_air_excess, release_compliance
 from linhydro.pipeline import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 from nonlinear.radau import make_advance
 
@@ -97,10 +99,11 @@ def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: fl
 def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
          br_a, br_b, br_inert, br_len, br_d, br_eps, or_a, or_b, or_k, or_pcr,
          pump_node, pump_p, lf_node, lf_p, fluid, prof_t, prof_x, or_sched, rv_a, rv_b, rv_p, sch_t, sch_v,
-         tank_node, lf_ret, node_vair, br_uw, br_ui):
+         tank_node, lf_ret, node_vol, br_uw, br_ui):
     nn = c_oil.shape[0]
     nb = br_a.shape[0]
     beta, rho, nu, p_tank = fluid[0], fluid[1], fluid[2], fluid[3]
+    alpha, x_air, n_air = fluid[4], fluid[5], fluid[6]
     qin = np.zeros(nn)
     # line segments
     for k in range(nb):
@@ -219,8 +222,9 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         if vb < v_min:
             vb = v_min
         leak = p[5] * (pa - pb)
-        dy[s + 2] = beta / va * (qa - area * v - leak)
-        dy[s + 3] = beta / vb * (qb + area * v + leak)
+        # each chamber's compressibility: the oil's and its entrained air's at the chamber's pressure
+        dy[s + 2] = (qa - area * v - leak) / (va * (1.0 / beta + _air(pa, beta, x_air, n_air)))
+        dy[s + 3] = (qb + area * v + leak) / (vb * (1.0 / beta + _air(pb, beta, x_air, n_air)))
         f_stop = 0.0
         if x > half:
             f_stop = -p[11] * (x - half) - p[12] * v
@@ -242,14 +246,17 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
         n = acc_node[k]
         pk = y[n]
         if pk > acc_pre[k]:
+            kap = 1.0 / beta + _air(pk, beta, x_air, n_air)      # of the oil the accumulator holds
             vg = acc_vt[k] * (acc_pre[k] / pk) ** (1.0 / acc_n[k])
             if vg > acc_vmin[k]:
-                cap[n] += vg / (acc_n[k] * pk) + (acc_vt[k] - vg) / beta
+                cap[n] += vg / (acc_n[k] * pk) + (acc_vt[k] - vg) * kap
             else:
-                cap[n] += (acc_vt[k] - acc_vmin[k]) / beta
+                cap[n] += (acc_vt[k] - acc_vmin[k]) * kap
     for n in range(nn):
+        if x_air > 0.0:         # entrained air: the oil's compressibility grows as pressure falls
+            cap[n] += node_vol[n] * _air(y[n], beta, x_air, n_air)
         if y[n] < 0.0:          # below atmospheric: released air (gaseous cavitation)
-            cap[n] += _release(y[n], node_vair[n], 1.0)
+            cap[n] += _release(y[n], node_vol[n], alpha)
         dy[n] = qin[n] / cap[n]
     if tank_node >= 0:
         dy[tank_node] = 0.0
@@ -259,7 +266,7 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
 # their numba-compiled twins for the compiled one (the same source either way).
 _orifice, _valve, _darcy, _command, _relief = orifice_flow, valve_flows, darcy_drop, command_value, relief_flow
 _release, _fixed_pump, _friction = release_compliance, fixed_pump_flow, friction_force
-_ripple = ripple_factor
+_ripple, _air = ripple_factor, entrained_air_excess
 _uf_drop, _uf_rates = unsteady_friction_drop, unsteady_friction_rates
 _PLAIN = types.FunctionType(_rhs.__code__, dict(globals()), "_rhs_plain")
 
@@ -278,7 +285,8 @@ def _clear_stale_cache() -> None:
     from linhydro.components.relief import _softplus
 
     deps = (orifice_flow, valve_flows, opening, darcy_drop, relief_flow, _softplus, release_compliance,
-            fixed_pump_flow, friction_force, ripple_factor, unsteady_friction_drop, unsteady_friction_rates, _rhs)
+            fixed_pump_flow, friction_force, ripple_factor, unsteady_friction_drop, unsteady_friction_rates,
+            entrained_air_excess, _rhs)
     digest = hashlib.sha256("".join(inspect.getsource(f) for f in deps).encode()).hexdigest()
     cache = Path(__file__).resolve().parent / "__pycache__"
     stamp = cache / "kernel_physics.sha256"
@@ -307,7 +315,7 @@ try:
     _orifice = _JIT(orifice_flow)
     _darcy, _command, _release = _JIT(darcy_drop), _JIT(command_value), _JIT(release_compliance)
     _fixed_pump, _friction = _JIT(fixed_pump_flow), _JIT(friction_force)
-    _ripple = _JIT(ripple_factor)
+    _ripple, _air = _JIT(ripple_factor), _JIT(entrained_air_excess)
     _uf_drop, _uf_rates = _JIT(unsteady_friction_drop), _JIT(unsteady_friction_rates)
     _relief = _JIT(types.FunctionType(relief_flow.__code__, {**relief_flow.__globals__,
                                                              "_softplus": _JIT(relief_flow.__globals__["_softplus"])},

@@ -138,6 +138,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
         names.append(TANK)
     index = {n: i for i, n in enumerate(names)}
     vol_over_beta = {n: 0.0 for n in names}
+    vol = {n: 0.0 for n in names}          # oil volume at each node (entrained and released air)
     br_a, br_b, br_inert, br_len, br_d, br_eps, br_uw = [], [], [], [], [], [], []
     segs: dict[str, int] = {}
     for ln in lab.lines:
@@ -153,6 +154,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
             index[nm] = len(names)
             names.append(nm)
             vol_over_beta[nm] = 0.0
+            vol[nm] = 0.0
             chain.append(index[nm])
         chain.append(index[ln.ports[1]])
         for k in range(n):
@@ -166,11 +168,14 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
             br_uw.append(ln.unsteady_friction)
             for node, share in ((a, 0.5), (b, 0.5)):
                 vol_over_beta[names[node]] += share * a_pipe * seg_len / be
+                vol[names[node]] += share * a_pipe * seg_len
     for v in lab.volumes:
         vol_over_beta[v.ports[0]] += v.volume / fl.bulk_modulus
+        vol[v.ports[0]] += v.volume
     accs = list(lab.circuit_accumulators)
     for a in accs:
         vol_over_beta[a.ports[0]] += a.port_volume / fl.bulk_modulus
+        vol[a.ports[0]] += a.port_volume
     tank_node = index.get(TANK, -1)
     if tank_node >= 0:
         vol_over_beta[TANK] = 1.0      # held at the tank pressure (the kernel zeroes its rate)
@@ -225,11 +230,12 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
               np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
               int(index[pump.ports[0]]), pump_p,
               np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
-              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure]),
+              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure,
+                        fl.air_release_fraction, fl.entrained_air, fl.entrained_air_exponent]),
               *_profile_arrays(profiles), or_sched, *rv_arrays,
               np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node),
               np.array([index[lf.return_node] if lf.return_node else -1 for lf in lab.loadframes], dtype=np.int64),
-              fl.air_release_fraction * fl.bulk_modulus * c_oil * (np.arange(len(names)) != tank_node))
+              np.array([0.0 if n == TANK else vol[n] for n in names]))
     # three unsteady-friction states per segment of a line that has them, after the loadframes
     uf_base = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
     br_ui = np.full(len(br_a), -1, dtype=np.int64)

@@ -98,6 +98,20 @@ def test_one_hidden_effect_is_named_placed_and_sized(lab, path, true, rel):
     assert found[0]["ci95"][0] < true < found[0]["ci95"][1]
 
 
+def test_entrained_air_is_told_from_a_lower_bulk_modulus_where_the_pressure_swings(lab):
+    # 2 % of air in the oil.  In 2 s of LF2's sine (chambers near 100 bar, supply 207 bar) it
+    # looks like a bulk modulus 5 % low; LF1's 76 mm step at 5 s swings its chambers from the
+    # supply towards the tank, where the air's compressibility, falling as P^-(1 + 1/n), dominates.
+    # With 6 s of data and LF1's position recorded the loop names the air, alone, within 10 %.
+    signals = SIGNALS + ["lf1.position", "lf1.command"]
+    res = trace(lab, synthesize(lab, {"fluid.entrained_air": 0.02}, signals, 6.0))
+    found = _physical(res)
+    assert [a["path"] for a in found] == ["fluid.entrained_air"]
+    assert found[0]["value"] == pytest.approx(0.02, rel=0.1)
+    assert found[0]["ci95"][0] < 0.02 < found[0]["ci95"][1]
+    assert "fluid.bulk_modulus" not in {a["path"] for a in found[0]["alternatives"]}
+
+
 def test_no_hidden_effect_accepts_nothing(lab):
     res = trace(lab, synthesize(lab, {}, SIGNALS, 2.0))
     assert res.accepted == [] and res.unexplained is None

@@ -27,10 +27,12 @@ def _with_effects(lab):
     lf1 = replace(lf1, coulomb_friction=300.0, stribeck_friction=200.0, breakaway_velocity=0.01,
                   specimen_stiffness=2e6)
     lf2 = replace(lf2, coulomb_friction=150.0, specimen_stiffness=5e5, valve_bandwidth=80.0, valve_overlap=0.01)
-    # and frequency-dependent friction in the first hardline (three more states per segment)
+    # and frequency-dependent friction in the first hardline (three more states per segment), and
+    # 1 % of entrained air in the oil (the chambers at half the supply see three times the
+    # supply's share of its compliance)
     lines = tuple(replace(ln, unsteady_friction=1.0) if ln.name == "hardline_1" else ln for ln in lab.lines)
     return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05),
-                       lines=lines)
+                       lines=lines, fluid=replace(lab.fluid, entrained_air=0.01))
 
 
 _TIE_LABS = {"seed_baseline": lambda: load_lab("seed_baseline"), "seed_rc_filter": lambda: load_lab("seed_rc_filter"),

@@ -121,12 +121,11 @@ class Accumulator:
 
     def capacitance(self, ctx: LinearContext) -> float:
         """Capacitance at the node's operating pressure (seed convention if ctx asks)."""
-        beta = ctx.fluid.bulk_modulus
         if ctx.seed_capacitance:
-            return capacitance_seed(self.volume, beta)
+            return capacitance_seed(self.volume, ctx.fluid.bulk_modulus)
         p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
         return capacitance_gas(p, self.volume, self.precharge, self.polytropic_exponent,
-                               self.port_volume, beta)
+                               self.port_volume, ctx.fluid.bulk_modulus_at(p))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """A pure capacitance at its port."""

@@ -76,6 +76,12 @@ class Line:
         return cls(name=name, ports=two_ports(table, path), kind=str(kind), wall_bulk_modulus=wall,
                    **vals)
 
+    def oil_modulus(self, ctx: LinearContext) -> float:
+        """The oil's effective bulk modulus [Pa] at the line's mean operating pressure (its
+        entrained air's share depends on pressure: :meth:`linhydro.fluid.Fluid.bulk_modulus_at`)."""
+        pa, pb = (ctx.pressure.get(p, ctx.tank_pressure) for p in self.ports)
+        return ctx.fluid.bulk_modulus_at(0.5 * (pa + pb))
+
     def beta_e(self, beta_fluid: float) -> float:
         """Effective bulk modulus of oil in this line [Pa]."""
         return pipeline.effective_bulk_modulus(beta_fluid, self.wall_bulk_modulus)
@@ -97,7 +103,7 @@ class Line:
         f = ctx.fluid
         n = int(ctx.line_segments.get(self.name, 1))
         return pipeline.lumped_line(self.length, self.inner_diameter, f.density,
-                                    f.kinematic_viscosity, self.beta_e(f.bulk_modulus), n,
+                                    f.kinematic_viscosity, self.beta_e(self.oil_modulus(ctx)), n,
                                     unsteady=self.unsteady_friction)
 
     def distributed_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
@@ -105,5 +111,5 @@ class Line:
         f = ctx.fluid
         z = pipeline.series_impedance_dissipative(s, self.inner_diameter, f.density,
                                                   f.kinematic_viscosity)
-        y = pipeline.shunt_admittance(s, self.inner_diameter, self.beta_e(f.bulk_modulus))
+        y = pipeline.shunt_admittance(s, self.inner_diameter, self.beta_e(self.oil_modulus(ctx)))
         return pipeline.abcd_to_admittance(pipeline.abcd(s, self.length, z, y))

@@ -424,9 +424,10 @@ class Loadframe:
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening, self.valve_overlap)
         a, m, b = self.piston_area, self.rod_mass, self.damping(abs(self.v0()))
-        beta = ctx.fluid.bulk_modulus
         v_half = self.dead_volume + a * self.stroke / 2.0
-        c = v_half / beta
+        # each chamber's compliance at its own pressure (entrained air's share depends on it)
+        ca = v_half * ctx.fluid.compressibility(op["pa"])
+        cb = v_half * ctx.fluid.compressibility(op["pb"])
         cl = self.leakage_coefficient
         static = self.valve_bandwidth == 0
         n = 4 if static else 5
@@ -436,27 +437,27 @@ class Loadframe:
         A[1, 1] = -b / m
         A[1, 2] = a / m
         A[1, 3] = -a / m
-        # c dpA = q_a - a v - cl (pA - pB);  c dpB = q_b + a v + cl (pA - pB)
-        A[2, 1] = -a / c
-        A[2, 2] = (j[0, 2] - cl) / c
-        A[2, 3] = (j[0, 3] + cl) / c
-        A[3, 1] = a / c
-        A[3, 2] = (j[1, 2] + cl) / c
-        A[3, 3] = (j[1, 3] - cl) / c
+        # ca dpA = q_a - a v - cl (pA - pB);  cb dpB = q_b + a v + cl (pA - pB)
+        A[2, 1] = -a / ca
+        A[2, 2] = (j[0, 2] - cl) / ca
+        A[2, 3] = (j[0, 3] + cl) / ca
+        A[3, 1] = a / cb
+        A[3, 2] = (j[1, 2] + cl) / cb
+        A[3, 3] = (j[1, 3] - cl) / cb
         bu = np.zeros(n)
         bps = np.zeros(n)
-        bps[2] = j[0, 1] / c
-        bps[3] = j[1, 1] / c
+        bps[2] = j[0, 1] / ca
+        bps[3] = j[1, 1] / cb
         bpt = np.zeros(n)
-        bpt[2] = jr[0, 4] / c
-        bpt[3] = jr[1, 4] / c
+        bpt[2] = jr[0, 4] / ca
+        bpt[3] = jr[1, 4] / cb
         if static:
-            bu[2] = j[0, 0] / c
-            bu[3] = j[1, 0] / c
+            bu[2] = j[0, 0] / ca
+            bu[3] = j[1, 0] / cb
         else:
             wv = 2 * math.pi * self.valve_bandwidth
-            A[2, 4] = j[0, 0] / c
-            A[3, 4] = j[1, 0] / c
+            A[2, 4] = j[0, 0] / ca
+            A[3, 4] = j[1, 0] / cb
             A[4, 4] = -wv
             bu[4] = wv
         return A, bu, bps, bpt

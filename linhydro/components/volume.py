@@ -37,8 +37,9 @@ class Volume:
         return cls(name=f"{name}_volume", ports=(name,), **vals)
 
     def capacitance(self, ctx: LinearContext) -> float:
-        """V / beta [m^3/Pa]."""
-        return self.volume / ctx.fluid.bulk_modulus
+        """V / beta [m^3/Pa], beta at the node's operating pressure (entrained air)."""
+        p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
+        return self.volume * ctx.fluid.compressibility(p)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """A pure capacitance at its node."""
