@@ -5,7 +5,9 @@ then: a fit of the parameter the user names (none here: the loop starts from the
 the effect library's full set of candidates ranked, the best fitted, accepted on BIC -- as
 ``linhydro calibrate --trace`` runs it.  Prints the wall time against the 2-minute target.
 
-    python benchmarks/bench_loop.py [--seconds 10]
+    python benchmarks/bench_loop.py [--seconds 10] [--sensors]
+
+``--sensors`` adds the opt-in transducer lags and delays (``linhydro calibrate --sensors``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import argparse
 import time
 
 from linhydro.lab import load_lab
-from nonlinear.effects import LIBRARY, candidates, trace
+from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, candidates, trace
 from nonlinear.synth import synthesize
 
 SIGNALS = ["hpu.pressure", "lf1.pressure", "lf2.pressure", "lf1.position", "lf2.position", "lf1.command",
@@ -24,16 +26,18 @@ SIGNALS = ["hpu.pressure", "lf1.pressure", "lf2.pressure", "lf1.position", "lf2.
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--sensors", action="store_true", help="also the transducers' lags and delays")
     a = ap.parse_args()
+    library = LIBRARY + SENSOR_EFFECTS if a.sensors else LIBRARY
     lab = load_lab("seed_baseline")
     t0 = time.perf_counter()
     meas = synthesize(lab, {"accumulator.acc_lf2.precharge": 1400 * 6894.757}, SIGNALS, a.seconds)
     t1 = time.perf_counter()
-    res = trace(lab, meas)
+    res = trace(lab, meas, library=library)
     t2 = time.perf_counter()
     print(f"data: {a.seconds:g} s at {meas.sample_rate:g} Hz, {len(SIGNALS)} signals "
           f"({t1 - t0:.1f} s to synthesise)")
-    print(f"library: {len(candidates(lab, LIBRARY, SIGNALS))} placed candidates (sensor offsets at the "
+    print(f"library: {len(candidates(lab, library, SIGNALS))} placed candidates (sensor offsets at the "
           f"{sum(not s.endswith('.command') for s in SIGNALS)} measured signals included)")
     for r in res.accepted:
         lo, hi = r["ci95"]
