@@ -66,7 +66,8 @@ def _components(net: Network) -> list[dict[str, Any]]:
     for lf in net.lab.loadframes:
         kq, kc, kps = lf.coefficients(ctx)
         out.append({"name": lf.name, "type": "loadframe", "node": lf.ports[0],
-                    "operating_velocity": lf.v0(), "mean_supply_flow": lf.mean_supply_flow(),
+                    "operating_velocity": lf.ctx_v0(ctx), "command_velocity": lf.v0(),
+                    "mean_supply_flow": lf.mean_supply_flow(v0=lf.ctx_v0(ctx)),
                     "kq": kq, "kc": kc, "kps": kps,
                     # the chambers at rest sit near half the supply: the oil's modulus there
                     "hydraulic_frequency_hz": lf.hydraulic_frequency(
@@ -194,7 +195,10 @@ def format_text(res: dict[str, Any]) -> str:
                      f" at {dual(c['pressure'], 'pressure', 4)}: C {c['capacitance']:.3g} m^3/Pa "
                      f"(seed V/beta {c['capacitance_seed']:.3g})")
         else:
-            L.append(f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s, mean flow "
+            tracked = (f" (it tracks {100 * c['operating_velocity'] / c['command_velocity']:.0f} % of its "
+                       f"command's {c['command_velocity']:.3g} m/s)"
+                       if c["command_velocity"] and c["operating_velocity"] != c["command_velocity"] else "")
+            L.append(f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s{tracked}, mean flow "
                      f"{dual(c['mean_supply_flow'], 'flow', 3)}; Kq {c['kq']:.3g} m^3/s, "
                      f"Kc {c['kc']:.3g}, Kps {c['kps']:.3g} m^3/(s Pa); hydraulic resonance "
                      f"{c['hydraulic_frequency_hz']:.4g} Hz")

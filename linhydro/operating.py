@@ -1,7 +1,9 @@
 """The steady operating point the linear models are taken at.
 
 Mean flows follow the tree from the pump: each branch carries the mean supply flow of the
-loadframes beyond it (``A |v0|`` each, see :meth:`Loadframe.mean_supply_flow`).  The pump's
+loadframes beyond it (``A |v0|`` each, see :meth:`Loadframe.mean_supply_flow`; ``v0`` the mean
+speed of the motion the frame makes, a sine tracked as its position loop passes it:
+:meth:`Loadframe.tracked_velocity`).  The pump's
 integral action holds its outlet at the set pressure; each node downstream sits lower by the
 friction drop of its line (Darcy, seed Eqs. 2.2.5-2.2.6) or the drop of its orifice (Eq. 2.2.1).
 
@@ -15,7 +17,7 @@ same equations with the same functions (tested).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -25,16 +27,25 @@ from linhydro.components.orifice import orifice_flow, orifice_pressure_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 
-__all__ = ["OperatingPoint", "operating_point", "static_operating_point", "tree", "return_tree"]
+__all__ = ["OperatingPoint", "operating_point", "operating_velocities", "static_operating_point", "tree",
+           "return_tree"]
 
 
 @dataclass(frozen=True)
 class OperatingPoint:
-    """Steady pressures [Pa] at nodes and mean flows [m^3/s] through branches and loadframes."""
+    """Steady pressures [Pa] at nodes, mean flows [m^3/s] through branches and loadframes, and
+    each loadframe's operating velocity [m/s] (the mean |v| of the motion it makes)."""
 
     pressure: dict[str, float]
     flow: dict[str, float]
     pressure_drop: dict[str, float]
+    velocity: dict[str, float] = field(default_factory=dict)
+
+
+def operating_velocities(lab: Lab) -> dict[str, float]:
+    """Each loadframe's operating velocity at the pump's set pressure
+    (:meth:`linhydro.components.Loadframe.tracked_velocity`)."""
+    return {lf.name: lf.tracked_velocity(lab.fluid, lab.pump.set_pressure, lab.tank_pressure) for lf in lab.loadframes}
 
 
 def tree(lab: Lab, root: str | None = None,
@@ -91,7 +102,9 @@ def operating_point(lab: Lab) -> OperatingPoint:
     parent, order = tree(lab)
     node_flow = {n: 0.0 for n in order}
     p_set = lab.pump.set_pressure
-    flow: dict[str, float] = {lf.name: lf.mean_supply_flow(p_set, lab.tank_pressure) for lf in lab.loadframes}
+    velocity = operating_velocities(lab)
+    flow: dict[str, float] = {lf.name: lf.mean_supply_flow(p_set, lab.tank_pressure, velocity[lf.name])
+                              for lf in lab.loadframes}
     for lf in lab.loadframes:
         node_flow[lf.ports[0]] += flow[lf.name]
     # accumulate from the leaves towards the pump
@@ -124,7 +137,7 @@ def operating_point(lab: Lab) -> OperatingPoint:
             drops[b.name] = _drop(b, r_flow[n], lab)
             r_pressure[n] = r_pressure[down] + drops[b.name]
         pressure.update({n: v for n, v in r_pressure.items() if n != TANK})
-    return OperatingPoint(pressure, flow, drops)
+    return OperatingPoint(pressure, flow, drops, velocity)
 
 
 def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
@@ -132,7 +145,8 @@ def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
     """The :class:`LinearContext` for ``lab`` at ``op``."""
     return LinearContext(fluid=lab.fluid, pressure=op.pressure, flow=op.flow,
                          tank_pressure=lab.tank_pressure, seed_capacitance=seed_capacitance,
-                         line_segments=line_segments or {}, supply_flow=supply_flow, time=lab.analysis.time)
+                         line_segments=line_segments or {}, supply_flow=supply_flow, time=lab.analysis.time,
+                         velocity=op.velocity)
 
 
 def _branch_flow(b: Line | Orifice | ReliefValve, dp: float, q_line: float, lab: Lab, t: float) -> float:
@@ -163,7 +177,9 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
     idx = {n: i for i, n in enumerate(nodes)}
     f = lab.fluid
     pump = lab.pump
-    draw = {lf.name: lf.mean_supply_flow(pump.set_pressure, lab.tank_pressure) for lf in lab.loadframes}
+    velocity = operating_velocities(lab)
+    draw = {lf.name: lf.mean_supply_flow(pump.set_pressure, lab.tank_pressure, velocity[lf.name])
+            for lf in lab.loadframes}
     p_scale, q_scale = pump.set_pressure, max(pump.max_flow, 1e-12)
     nn, lines = len(nodes), lab.lines
 
@@ -218,4 +234,4 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
         a, c = b.ports
         flow[b.name] = _branch_flow(b, p[a] - p[c], float(sol.x[nn + k]) * q_scale if k < len(lines) else 0.0, lab, t)
         drops[b.name] = p[a] - p[c]
-    return OperatingPoint({n: p[n] for n in nodes}, flow, drops)
+    return OperatingPoint({n: p[n] for n in nodes}, flow, drops, velocity)

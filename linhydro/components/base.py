@@ -41,6 +41,10 @@ class LinearContext:
         the nonlinear one).
     time : float
         Time [s] at which scheduled settings (relief valves, switching valves) are taken.
+    velocity : mapping of str to float
+        Operating velocity of each loadframe [m/s], the mean |v| of the motion it makes
+        (:meth:`linhydro.components.Loadframe.tracked_velocity`); a loadframe missing here is
+        taken at its command's.
     """
 
     fluid: Fluid
@@ -51,6 +55,7 @@ class LinearContext:
     line_segments: Mapping[str, int] = field(default_factory=dict)
     supply_flow: str = "directional"
     time: float = 0.0
+    velocity: Mapping[str, float] = field(default_factory=dict)
 
 
 def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:

@@ -52,10 +52,11 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.commands import Command, command_from_table
+from linhydro.commands import Command, Sine, command_from_table
 from linhydro.components.base import LinearContext
 from linhydro.components.orifice import orifice_conductance, orifice_flow
 from linhydro.errors import LabError
+from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
@@ -320,17 +321,55 @@ class Loadframe:
         return math.sqrt(4 * beta * a * a / (self.total_volume * self.rod_mass)) / (2 * math.pi)
 
     def v0(self) -> float:
-        """Operating velocity for the valve linearisation [m/s]."""
+        """The command's operating velocity [m/s]: ``operating_velocity`` if the lab gives one, else
+        the command's mean |v|.  (The linear model takes :meth:`tracked_velocity`, what the frame
+        makes of it, from its context.)"""
         return self.operating_velocity if self.operating_velocity is not None else self.command.mean_abs_velocity()
 
-    def mean_supply_flow(self, ps: float | None = None, pt: float = 0.0) -> float:
+    def ctx_v0(self, ctx: LinearContext) -> float:
+        """The operating velocity the linear model is taken at [m/s] (``ctx.velocity``, else :meth:`v0`)."""
+        return ctx.velocity.get(self.name, self.v0())
+
+    def tracked_velocity(self, fluid: Fluid, ps: float, pt: float) -> float:
+        """Mean |v| [m/s] of the motion the frame makes of its command: the operating velocity.
+
+        A sine ``X sin(w t)`` is tracked with the amplitude its closed position loop passes,
+        ``|T(jw)| X`` (``T``: command -> position of the frame alone, supply held at ``ps``), so it
+        moves at a mean |v| of ``(2/pi) w X |T(jw)|``; ``T`` itself depends on that velocity
+        (the valve's flow-pressure coefficients grow with its flow), so the velocity is found as
+        a fixed point.  A frame that tracks 40 % of its sine draws 40 % of the command's flow --
+        the nonlinear model's mean supply flow, and its small-signal admittance.  Any other command,
+        or a lab-given ``operating_velocity``: :meth:`v0`.
+        """
+        v_cmd = self.v0()
+        if not isinstance(self.command, Sine) or self.operating_velocity is not None or v_cmd == 0.0:
+            return v_cmd
+        jw = 2j * math.pi * self.command.frequency
+        ac, bc, cc, dc = self.pid()
+        c_pid = dc[0, 0] + (cc @ np.linalg.solve(jw * np.eye(ac.shape[0]) - ac, bc))[0, 0] if ac.size else dc[0, 0]
+        pressure = {self.ports[0]: ps} | ({self.return_node: pt} if self.return_node else {})
+        v = v_cmd
+        for _ in range(50):
+            ctx = LinearContext(fluid=fluid, pressure=pressure, flow={}, tank_pressure=pt, velocity={self.name: v})
+            A, bu, *_ = self._plant(ctx)
+            g = np.linalg.solve(jw * np.eye(A.shape[0]) - A, bu)[0] * c_pid
+            v_new = v_cmd * min(abs(g / (1.0 + g)), 1.0)
+            if abs(v_new - v) <= 1e-9 * v_cmd:
+                return v_new
+            v = v_new
+        raise LabError(f"loadframe.{self.name}.command", "the operating velocity of its sine was not found "
+                       "(the tracking of its position loop does not settle); give loadframe.operating_velocity.")
+
+    def mean_supply_flow(self, ps: float | None = None, pt: float = 0.0, v0: float | None = None) -> float:
         """Mean flow drawn from the supply [m^3/s] (the operating point of the parts upstream).
 
-        ``A |v0|`` plus the valve's null leakage, evaluated at supply pressure ``ps`` (if given).
+        ``A |v0|`` plus the valve's null leakage, evaluated at supply pressure ``ps`` (if given);
+        ``v0`` the operating velocity (default :meth:`v0`).
         """
+        v0 = self.v0() if v0 is None else v0
         if ps is None:
-            return self.piston_area * abs(self.v0())
-        op = self.operating_state(ps, pt)
+            return self.piston_area * abs(v0)
+        op = self.operating_state(ps, pt, v0)
         return float(valve_flows(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                  self.valve_null_opening, self.valve_overlap)[2])
 
@@ -344,7 +383,7 @@ class Loadframe:
         ps = ctx.pressure.get(self.ports[0])
         if ps is None:
             raise LabError(f"loadframe.{self.name}.node", "has no operating pressure.")
-        j = self.operating_state(ps, self.return_pressure(ctx))["jac"]
+        j = self.operating_state(ps, self.return_pressure(ctx), self.ctx_v0(ctx))["jac"]
         return float(j[0, 0]), float(-j[0, 2]), float(j[2, 1])
 
     def return_pressure(self, ctx: LinearContext) -> float:
@@ -368,15 +407,15 @@ class Loadframe:
         """Land coefficient Q_r / sqrt(dP_r/2) [m^3/s/Pa^0.5]."""
         return self.valve_rated_flow / math.sqrt(self.valve_rated_pressure_drop / 2.0)
 
-    def operating_state(self, ps: float, pt: float) -> dict[str, object]:
+    def operating_state(self, ps: float, pt: float, v0: float | None = None) -> dict[str, object]:
         """Steady state at the operating velocity v0: spool u0, chamber pressures, valve derivatives.
 
         Solves ``q_a(u0, p_A) = A v0``, ``q_b(u0, p_B) = -A v0`` with ``p_A - p_B = b v0 / A``
-        (friction) on :func:`valve_flows`, at mid-stroke.
+        (friction) on :func:`valve_flows`, at mid-stroke; ``v0`` defaults to :meth:`v0`.
         """
         from scipy.optimize import brentq
 
-        v0 = abs(self.v0())
+        v0 = abs(self.v0() if v0 is None else v0)
         a = self.piston_area
         pl0 = self.friction(v0) / a
         if pl0 >= ps - pt:
@@ -419,11 +458,12 @@ class Loadframe:
         Returns (A, B_u, B_ps, B_pt): spool-fraction, supply- and return-pressure input columns.
         """
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
-        op = self.operating_state(ps, pt)
+        v0 = self.ctx_v0(ctx)
+        op = self.operating_state(ps, pt, v0)
         j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening, self.valve_overlap)
-        a, m, b = self.piston_area, self.rod_mass, self.damping(abs(self.v0()))
+        a, m, b = self.piston_area, self.rod_mass, self.damping(abs(v0))
         v_half = self.dead_volume + a * self.stroke / 2.0
         # each chamber's compliance at its own pressure (entrained air's share depends on it)
         ca = v_half * ctx.fluid.compressibility(op["pa"])
@@ -485,7 +525,7 @@ class Loadframe:
         """
         Ap, bu, bps, bpt = self._plant(ctx)
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
-        op = self.operating_state(ps, pt)
+        op = self.operating_state(ps, pt, self.ctx_v0(ctx))
         jac = op["jac"]
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening, self.valve_overlap)
