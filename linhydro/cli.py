@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -244,25 +245,35 @@ def wizard() -> None:
 def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: float, seed: int, out: str,
           overwrite: bool) -> None:
     """Write synthetic "measured" data: the model with hidden changes, seen through real sensors."""
+    from linhydro.units import to_si
     from nonlinear.params import param_decl
     from nonlinear.synth import synthesize, write_csv
 
     if Path(out).exists() and not overwrite:
         _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
+    if not Path(out).resolve().parent.is_dir():
+        _fail(f"--output {out!r}: the folder {str(Path(out).parent)!r} does not exist; create it first.")
+    for opt, v in (("--rate", rate), ("--t-end", t_end)):
+        if not (math.isfinite(v) and v > 0):
+            _fail(f"{opt} {v:g}: expected a positive number.")
+    names = [x.strip() for x in signals.split(",") if x.strip()]
+    if not names:
+        _fail(f"--signals {signals!r}: name at least one signal to record, e.g. hpu.pressure,lf2.position.")
     the_lab = _lab(lab)
     values = {}
     for h in hidden:
         path, _, val = h.partition("=")
         if not val:
             _fail(f"--hidden {h!r}: write path=value, e.g. loadframe.lf2.viscous_friction=6000.")
-        decl = param_decl(path.strip())
-        from linhydro.units import to_si
-
         try:
-            values[path.strip()] = float(val)
+            decl = param_decl(path.strip())
+        except LabError as exc:
+            _fail(f"--hidden: {exc.message}")
+        try:
+            values[path.strip()] = float(val)        # a bare number: SI, as --help says
         except ValueError:
             values[path.strip()] = to_si(val.strip(), decl.unit, f"--hidden {path}")
-    m = synthesize(the_lab, values, [x.strip() for x in signals.split(",") if x.strip()], t_end, rate, seed=seed)
+    m = synthesize(the_lab, values, names, t_end, rate, seed=seed)
     write_csv(m, Path(out), overwrite=True)
     click.echo(f"wrote {out}: {m.t.size} samples of {', '.join(m.signals)}")
 
@@ -342,6 +353,13 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
         # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
         states = model_states(the_lab, meas, res, tr)
         rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
+        for a in tr.accepted:
+            if a["at_bound"]:
+                unit = f" {a['unit']}" if a["unit"] else ""
+                rep["warnings"].append(f"{a['path']} = {a['value']:.4g}{unit} ({a['effect']}) sits at the "
+                                       f"{a['at_bound']} end of the range this effect can plausibly take: it stands "
+                                       "in for more than that effect (a compliance, a volume or a source the model "
+                                       "lacks), and its interval means little.")
         for n in rep["signals"]:
             rep["signals"][n]["after_effects"] = states[-1].reports[n]
             rep["signals"][n]["after_each_effect"] = [
@@ -384,7 +402,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
             click.echo(f"wrote {', '.join(str(p) for p in written)}", err=True)
     else:
         click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({res.evaluations} simulations)")
-        for w in res.warnings:
+        for w in rep["warnings"]:
             click.echo(f"  ! {w}")
         for p, v in res.params.items():
             click.echo(f"  {p}: {v['initial']:.4g} -> {v['value']:.4g} {v['unit']} "
@@ -400,17 +418,19 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
 
             if eff["accepted"]:
                 for a in eff["accepted"]:
-                    click.echo(f"  effect found: {a['effect']} at {a['path']} = {a['value']:.4g} "
+                    unit = f" {a['unit']}" if a["unit"] else ""
+                    click.echo(f"  effect found: {a['effect']} at {a['path']} = {a['value']:.4g}{unit} "
                                f"(95 % {a['ci95'][0]:.3g} .. {a['ci95'][1]:.3g})")
                     for alt in a.get("alternatives", []):
                         click.echo(f"    as well explained (BIC within {BIC_MARGIN:g}): {alt['effect']} at "
                                    f"{alt['path']} = {alt['value']:.4g}; the data cannot tell them apart")
             else:
                 click.echo("  no effect from the library earns its place (BIC).")
-            for n, r in rep["signals"].items():
-                b, a = r["before"], r["after_effects"]
-                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % before, "
-                           f"{a['fit_percent']:6.2f} % with the effects")
+            if eff["accepted"]:
+                for n, r in rep["signals"].items():
+                    b, a = r["before"], r["after_effects"]
+                    click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % before, "
+                               f"{a['fit_percent']:6.2f} % with the effects")
             for n, u in (eff["unexplained"] or {}).items():
                 pk = ", ".join(f"{p['frequency_hz']:.3g} Hz" for p in u["peaks"]) or "no spectral peak"
                 p_lb = u["whiteness"]["ljung_box_p"]

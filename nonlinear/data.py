@@ -59,7 +59,7 @@ import difflib
 import math
 import re
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -151,7 +151,9 @@ def _data_row(i: int) -> str:
 def _check_time_finite(t: np.ndarray, where: str, row: Callable[[int], str] = _data_row) -> None:
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise LabError(where, f"{row(int(bad[0]))} is not a number.")
+        v = t[int(bad[0])]
+        what = "empty or NaN" if np.isnan(v) else f"{v:g}"
+        raise LabError(where, f"{row(int(bad[0]))} is {what}; expected a finite time.")
 
 
 def _check_time(t: np.ndarray, where: str, min_samples: int, row: Callable[[int], str] = _data_row) -> None:
@@ -178,7 +180,9 @@ def _convert(name: str, vals: np.ndarray, unit: str, lab: Lab, where: str,
     qty = _check_name(name, lab, where)
     nan = np.flatnonzero(~np.isfinite(vals))
     if nan.size:
-        raise LabError(where, f"{row(int(nan[0]))} is not a number (NaN or empty).")
+        v = vals[int(nan[0])]
+        what = "empty or NaN" if np.isnan(v) else f"{v:g}"
+        raise LabError(where, f"{row(int(nan[0]))} is {what}; expected a finite number.")
     try:
         return vals * to_si(f"1 {unit}", QUANTITY_UNITS[qty], f"{where} unit")
     except LabError as exc:
@@ -186,19 +190,33 @@ def _convert(name: str, vals: np.ndarray, unit: str, lab: Lab, where: str,
 
 
 def _assemble(t: np.ndarray, cols: dict[str, tuple[np.ndarray, str]], lab: Lab, source: str,
-              min_samples: int) -> Measurements:
-    _check_time(t, f"{source}: time", min_samples)
-    sig = {name: _convert(name, vals, unit, lab, f"{source}: column {name!r}") for name, (vals, unit) in cols.items()}
+              min_samples: int, where: Mapping[str, str] | None = None, time_where: str = "time",
+              row: Callable[[int], str] = _data_row) -> Measurements:
+    """Measurements from columns; ``where`` names each signal's origin for errors (default: its column)."""
+    where = where or {}
+    _check_time(t, f"{source}: {time_where}", min_samples, row)
+    sig = {name: _convert(name, vals, unit, lab, f"{source}: {where.get(name, f'column {name!r}')}", row)
+           for name, (vals, unit) in cols.items()}
     return Measurements(t, sig, source)
 
 
 def _from_table(header: list[str], rows: list[list[str]], lab: Lab, source: str, min_samples: int) -> Measurements:
     names: list[tuple[str, str]] = []
+    if header:
+        header = [header[0].lstrip("\ufeff"), *header[1:]]      # a spreadsheet's byte-order mark
+    if len(header) == 1 and ";" in header[0]:
+        raise LabError(f"{source}: header", f"{header[0]!r} is one column: linhydro reads comma-separated "
+                       "values; save the file with commas (a semicolon-separated export will not do).")
     for h in header:
         m = _HEADER.match(h)
         if not m:
             raise LabError(f"{source}: column {h!r}", "needs a unit in brackets, e.g. 'hpu.pressure [psi]'.")
         names.append((m.group("name"), m.group("unit")))
+    seen: set[str] = set()
+    for n, _ in names:
+        if n in seen:
+            raise LabError(f"{source}: column {n!r}", "the signal has two columns; keep one.")
+        seen.add(n)
     if names[0][0] not in ("time", "t"):
         raise LabError(f"{source}: column {header[0]!r}", "the first column must be time, e.g. 'time [s]'.")
     data = np.full((len(rows), len(header)), np.nan)
@@ -212,8 +230,6 @@ def _from_table(header: list[str], rows: list[list[str]], lab: Lab, source: str,
                 raise LabError(f"{source}: column {header[j]!r}", f"data row {i + 1}: {v!r} is not a number.") from None
     t = data[:, 0] * to_si(f"1 {names[0][1]}", "s", f"{source}: time unit")
     cols = {n: (data[:, j], u) for j, (n, u) in enumerate(names) if j > 0}
-    if len(cols) != len(names) - 1:
-        raise LabError(source, "a column name is used twice.")
     return _assemble(t, cols, lab, source, min_samples)
 
 
@@ -530,22 +546,31 @@ def read_measurements(src: str | Path | Any, lab: Lab, min_samples: int = 20) ->
         tkey = "time" if "time" in mat else "t" if "t" in mat else None
         if tkey is None:
             raise LabError(str(p), "has no 'time' (or 't') vector.")
-        t = np.asarray(mat.pop(tkey), dtype=float).ravel()
-        cols = {}
+        try:
+            t = np.asarray(mat.pop(tkey), dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise LabError(f"{p}: variable {tkey!r}", "expected a numeric time vector in seconds.") from None
+        cols, origin = {}, {}
         for k, v in mat.items():
             parts = k.split("__")
             if len(parts) != 3:
                 raise LabError(f"{p}: variable {k!r}",
                                "expected a name <point>__<quantity>__<unit>, e.g. lf2__position__mm.")
-            vals = np.asarray(v, dtype=float).ravel()
+            try:
+                vals = np.asarray(v, dtype=float).ravel()
+            except (TypeError, ValueError):
+                raise LabError(f"{p}: variable {k!r}", f"holds {type(v).__name__} data of dtype "
+                               f"{getattr(v, 'dtype', '?')}; expected a numeric vector.") from None
             if vals.size != t.size:
                 raise LabError(f"{p}: variable {k!r}", f"has {vals.size} values; time has {t.size}.")
             name = f"{parts[0]}.{parts[1]}"
             if name in cols:
                 raise LabError(f"{p}: variable {k!r}", f"a second variable for the signal {name!r}; keep one.")
             cols[name] = (vals, parts[2].replace("_per_", "/"))
-        return _assemble(t, cols, lab, str(p), min_samples)
-    with p.open(newline="", encoding="utf-8") as fh:
+            origin[name] = f"variable {k!r}"
+        return _assemble(t, cols, lab, str(p), min_samples, origin, f"variable {tkey!r}",
+                         lambda i: f"sample {i + 1}")
+    with p.open(newline="", encoding="utf-8-sig") as fh:       # -sig: a spreadsheet's byte-order mark
         reader = csv.reader(line for line in fh if not line.startswith("#"))
         rows = [r for r in reader if r]
     if not rows:

@@ -222,6 +222,28 @@ class TraceResult:
     unexplained: dict[str, Any] | None = None
 
 
+def _unit(path: str) -> str:
+    """The SI unit of a parameter path (a sensor offset's: its signal's quantity's)."""
+    from linhydro.transducer import QUANTITY_UNITS
+    from nonlinear.calibrate import offset_signal
+    from nonlinear.params import param_decl
+
+    sig = offset_signal(path)
+    return QUANTITY_UNITS[sig.rpartition(".")[2]] if sig else param_decl(path).unit
+
+
+def _at_bound(c: Candidate, value: float) -> str:
+    """"lower" or "upper" where a fit ended at that end of the effect's plausible range, else ""."""
+    lo, hi = c.bounds()
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return ""
+    if abs(value - lo) <= 1e-6 * max(abs(lo), 1e-300):
+        return "lower"
+    if abs(value - hi) <= 1e-6 * max(abs(hi), 1e-300):
+        return "upper"
+    return ""
+
+
 def _signature_job(args: tuple) -> np.ndarray | None:
     current, meas, values, names, scales = args
     try:
@@ -433,7 +455,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         if not all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
             offset_step()
     out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
-                     "value": info[p.path]["value"], "ci95": info[p.path]["ci95"],
+                     "value": info[p.path]["value"], "ci95": info[p.path]["ci95"], "unit": _unit(p.path),
+                     "at_bound": _at_bound(p, info[p.path]["value"]),
                      "bic": bic_now, "alternatives": alternatives.get(p.path, []),
                      **({"companion": {"path": p.companion_path, **info[p.companion_path]}}
                         if p.companion_path else {})}

@@ -580,4 +580,8 @@ def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict
         pa, pb = (y[plant.named_nodes[p]] if p != TANK else np.full(t.size, plant.lab.tank_pressure)
                   for p in o.ports)
         sig[f"{name}.dp"] = pa - pb
+    k = plant.nn
+    for ln in plant.lab.lines:          # a line's flow at its `from` end, where a flow meter would sit
+        sig[f"{ln.name}.flow"] = y[k]
+        k += plant.segments[ln.name]
     return sig

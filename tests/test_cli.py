@@ -114,3 +114,21 @@ def test_synth_then_calibrate(tmp_path):
     assert (tmp_path / "cal" / "fitted_lab.toml").is_file()
     r = run("calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit", "loadframe.lf2.nothing")
     assert r.returncode == 2 and "no parameter" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--rate", "0"], "--rate 0: expected a positive number"),
+    (["--t-end", "-1"], "--t-end -1: expected a positive number"),
+    (["--signals", ""], "name at least one signal"),
+    (["--hidden", "loadframe.lf2.nothing=1"], "--hidden: "),
+])
+def test_synth_refuses_bad_options_before_simulating(tmp_path, args, words):
+    r = run("synth", "seed_baseline", *args, "-o", str(tmp_path / "m.csv"))
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert not (tmp_path / "m.csv").exists()
+
+
+def test_synth_into_a_missing_folder_is_refused(tmp_path):
+    out = tmp_path / "nowhere" / "m.csv"
+    r = run("synth", "seed_baseline", "-o", str(out))
+    assert r.returncode == 2 and "does not exist; create it first" in r.stderr and "Traceback" not in r.stderr

@@ -50,6 +50,10 @@ def test_mat_and_dataframe(tmp_path):
     ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("0.10,", "0.05,", 1), "must increase"),
     ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("0.10,3000.0,1.0\n", ""), "gap"),
     ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("3000.0,1.0", "abc,1.0"), "not a number"),
+    ("time [s],hpu.pressure [psi],lf2.position [mm]\n", _rows().replace("3000.0,1.0", "inf,1.0"),
+     "data row 11 is inf; expected a finite number"),
+    ("time [s],hpu.pressure [psi],hpu.pressure [bar]\n", _rows(), "column 'hpu.pressure'.*two columns"),
+    ("time [s];hpu.pressure [psi]\n", _rows().replace(",", ";"), "comma-separated"),
 ])
 def test_bad_data_is_named(tmp_path, header, rows, words):
     with pytest.raises(LabError, match=words):
@@ -69,3 +73,34 @@ def test_flow_through_an_orifice_in_a_csv_header(tmp_path):
     assert m.signals["orifice_lf2.flow"][0] == pytest.approx(3000 * 3.785411784e-3 / 60)
     with pytest.raises(LabError, match="only its flow"):
         read_measurements(_csv(tmp_path, "time [s],orifice_lf2.pressure [psi],lf2.position [mm]\n" + _rows()), rc)
+
+
+def test_a_spreadsheets_byte_order_mark_is_read(tmp_path):
+    p = tmp_path / "d.csv"
+    p.write_text("time [s],hpu.pressure [psi],lf2.position [mm]\n" + _rows(), encoding="utf-8-sig")
+    assert read_measurements(p, LAB).signals["hpu.pressure"][0] == pytest.approx(3000 * PSI)
+
+
+def test_mat_errors_name_the_variable_and_the_sample(tmp_path):
+    t = np.arange(30) * 0.01
+    x = np.zeros(30)
+    x[7] = np.nan
+    savemat(tmp_path / "d.mat", {"time": t, "lf2__position__mm": x})
+    with pytest.raises(LabError, match=r"variable 'lf2__position__mm'.*sample 8 is empty or NaN"):
+        read_measurements(tmp_path / "d.mat", LAB)
+    savemat(tmp_path / "e.mat", {"time": t, "lf2__position__mm": np.zeros(30), "info__x__y": "hello"})
+    with pytest.raises(LabError, match=r"variable 'info__x__y'.*expected a numeric vector"):
+        read_measurements(tmp_path / "e.mat", LAB)
+
+
+def test_a_line_flow_is_a_signal_of_the_model(tmp_path):
+    # a flow meter in a line: the model's flow at the line's `from` end; over whole cycles of the
+    # sine the hardline to LF2 carries LF2's mean draw (its accumulator takes only the ripple)
+    from nonlinear.model import simulate
+
+    r = simulate(LAB, 1.0, sample_rate=1000)
+    keep = r.t >= 0.5                       # five whole 10 Hz cycles
+    q_line = np.mean(r.signals["hardline_2.flow"][keep])
+    assert q_line == pytest.approx(np.mean(r.signals["lf2.flow"][keep]), rel=0.01)
+    m = read_measurements(_csv(tmp_path, "time [s],hardline_2.flow [gpm],lf2.position [mm]\n" + _rows()), LAB)
+    assert "hardline_2.flow" in m.signals
