@@ -75,3 +75,21 @@ def test_mean_supply_flow_and_admittance_match_the_nonlinear_model(held_lab):
     h = net.response([fr], ["hpu.flow"], ["lf2.pressure"])[0, 0, 0]
     p_lin = abs(h) * a * pump_delivery(net)
     assert abs(20 * math.log10(p_lin / p_nl)) < 1.0, (p_lin, p_nl)
+
+
+@pytest.mark.parametrize("coulomb", [0.0, 1e4])
+def test_the_tracked_motion_matches_the_nonlinear_model_with_dry_friction(held_lab, coulomb):
+    # The frame's tracking of its sine, linear (the fixed point) against the nonlinear first
+    # harmonic over 3 s of steady running, within 1 %.  With 10 kN of Coulomb friction (10 % of
+    # the frame's force) the tracking falls from 0.406 to 0.393 in the nonlinear model; the linear
+    # one follows through the load pressure F_c / A its valve works against at the operating
+    # velocity -- the friction's slope there (about b) is all the damping it adds, and the seals'
+    # dry friction needs no describing function for the motion or the admittance (a 37 Hz pump
+    # ripple at LF2: 326 Pa nonlinear, 298 Pa linear, 0.8 dB).
+    lf1, lf2 = held_lab.loadframes
+    lab = held_lab.replace(loadframes=(lf1, replace(lf2, coulomb_friction=coulomb)))
+    res = simulate(lab, 4.0, sample_rate=2000)
+    keep = res.t >= 1.0
+    x1 = abs(_component(res.t[keep], res.signals["lf2.position"][keep], lf2.command.frequency))
+    v0 = Network(lab).op.velocity["lf2"]
+    assert v0 / lf2.command.mean_abs_velocity() == pytest.approx(x1 / lf2.command.amplitude, rel=0.01)
