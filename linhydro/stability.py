@@ -122,8 +122,8 @@ def pump_margins(net: Network, freqs: np.ndarray | None = None) -> LoopMargins:
     freqs = np.logspace(-2, math.log10(5 * lab.analysis.max_frequency), 3000) if freqs is None else freqs
     node = pump.ports[0]
     z = rest.response(freqs, [f"{node}.flow"], [f"{node}.pressure"])[0, 0]
-    pid = control.ss(*pump.pid())
-    loop_h = z * np.array([complex(pid(2j * math.pi * f)) for f in freqs])
+    # the compensator as the pump applies it: PID, dead time, swashplate lag
+    loop_h = z * pump.compensator_response(2j * math.pi * freqs)
     loop = control.frd(loop_h, 2 * math.pi * freqs)
     # closed-loop stability from the lumped state space of the whole network (pump included)
     lumped = Network(lab, "lumped", net.seed_capacitance, net.segments)

@@ -134,6 +134,8 @@ LIBRARY: tuple[Effect, ...] = (
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
     Effect("compensator lag", "the pump compensator's first-order response (swashplate lag)", "hpu",
            "response_time", 1e-4, 0.5, 2.0, 0.02),
+    Effect("compensator delay", "a dead time in the pump compensator (pilot stage, sensing line); placed once "
+           "the compensator has a lag", "hpu", "compensator_delay", 1e-4, 0.2, 2.0, 0.005, requires="response_time"),
     Effect("compensator rate limit", "the pump's stroking-rate limit (time from zero to full flow); placed once "
            "the compensator has a lag", "hpu", "stroke_time", 1e-3, 5.0, 0.5, 0.1, requires="response_time"),
     Effect("pump flow ripple", "the pistons' flow ripple at the pump's declared ripple frequency (its amplitude "

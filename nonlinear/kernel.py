@@ -9,9 +9,10 @@ compares like with like.  The physics functions it calls are the components' own
 State layout (see :class:`nonlinear.model.Plant`)::
 
     y = [P_node (nn) | Q_branch (nb) | z_pump | per loadframe: x, v, p_A, p_B, z, u
-         | per segment with unsteady friction: y_1, y_2, y_3 | q_pump]
+         | per segment with unsteady friction: y_1, y_2, y_3 | w_delay | q_pump]
 
-``q_pump`` is the delivered flow behind the compensator's lag (unused, held at 0, without one).
+``q_pump`` is the delivered flow behind the compensator's lag (unused, held at 0, without one);
+``w_delay`` the state of its dead time's Pade approximant (likewise).
 
 The tank, where a branch ends at it, is a node held at the tank pressure (its rate is zero).
 
@@ -34,8 +35,8 @@ Equations (the seed's numbers):
   (back-calculation; Astrom & Hagglund, *PID Controllers*, 1995, 3.5); T_t = inf (the lab's
   ``anti_windup_time = 0``) lets it wind up, as Simulink's PID block does by default;
   leakage G_leak P                                               (section 2.2.2.1, Table 2.2);
-  optionally a first-order compensator response with a stroking-rate limit,
-  dq/dt = R tanh((Q - q)/(T_r R))                                 (linhydro.components.pump);
+  optionally a dead time (first-order Pade) and a first-order compensator response with a
+  stroking-rate limit, dq/dt = R tanh((Q - q)/(T_r R))            (linhydro.components.pump);
   a fixed-displacement pump has kp = ki = 0 and delivers Q_d - G_leak P
   (linhydro.components.fixed_pump); either delivery times 1 + a sin(2 pi f t + phi), the pistons'
   flow ripple (linhydro.components.ripple);
@@ -156,6 +157,12 @@ def _rhs(t, y, dy, aux, c_oil, acc_node, acc_vt, acc_pre, acc_n, acc_vmin,
     u = pump_p[3] * e + pump_p[4] * y[iz]
     qp = min(max(u, 0.0), pump_p[1])
     iq = dy.shape[0] - 1            # the compensator's response state, last
+    iw = iq - 1                     # its dead time's Pade state, before it
+    if pump_p[12] > 0.0:            # (T_d/2) dw/dt = q_c - w; the delayed command 2 w - q_c
+        dy[iw] = (qp - y[iw]) * 2.0 / pump_p[12]
+        qp = min(max(2.0 * y[iw] - qp, 0.0), pump_p[1])
+    else:
+        dy[iw] = -y[iw]             # unused: no dead time
     if pump_p[7] > 0.0:             # the swashplate's lag, its stroking rate limited smoothly
         dq = (qp - y[iq]) / pump_p[7]
         if pump_p[8] > 0.0:

@@ -215,7 +215,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
     pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
                        _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0,
                        pump.response_time, pump.max_flow_rate, pump.flow_ripple, pump.ripple_frequency,
-                       pump.ripple_phase])
+                       pump.ripple_phase, pump.compensator_delay])
     rows = []
     profiles: list[np.ndarray] = []
     for lf in lab.loadframes:
@@ -245,7 +245,7 @@ def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float |
             br_ui[k] = uf_base + 3 * k_uf
             k_uf += 1
     arrays = (*arrays, np.array(br_uw, dtype=float), br_ui)
-    n_states = uf_base + 3 * k_uf + 1     # ... | unsteady friction | q_pump
+    n_states = uf_base + 3 * k_uf + 2     # ... | unsteady friction | w_delay | q_pump
     ret = _return_side(lab)
     ret_lines = [ln.name for ln in lab.lines if set(ln.ports) <= ret | {TANK}]
     ret_idx = tuple(sorted({index[n] for n in ret} | {
@@ -279,6 +279,8 @@ def initial_state(plant: Plant) -> np.ndarray:
     y[plant.nn + plant.nb] = lab.pump.leakage / lab.pump.ki if lab.pump.ki else 0.0
     if lab.pump.response_time > 0:
         y[-1] = lab.pump.leakage          # the compensator delivering the leakage flow
+    if lab.pump.compensator_delay > 0:
+        y[-2] = lab.pump.leakage          # its delay holding the same command
     for j in range(len(lab.loadframes)):
         s = plant.lf_slice(j)
         y[s.start + 2] = y[s.start + 3] = 0.5 * (p_set + lab.tank_pressure)
@@ -336,8 +338,9 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
         S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
     iz = nn + nb
     S[iz, pump_node] = S[iz, iz] = S[pump_node, iz] = True
-    iq = n - 1                     # the compensator's response
+    iq, iw = n - 1, n - 2          # the compensator's response, its delay
     S[iq, iq] = S[iq, pump_node] = S[iq, iz] = S[pump_node, iq] = True
+    S[iw, iw] = S[iw, pump_node] = S[iw, iz] = S[iq, iw] = S[pump_node, iw] = True
     for j in range(len(lf_node)):
         s = plant.lf_slice(j)
         idx = list(range(s.start, s.stop)) + [int(lf_node[j])]

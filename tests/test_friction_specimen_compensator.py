@@ -83,6 +83,59 @@ def test_the_compensator_lag_in_the_linear_model_is_pid_over_a_first_order_lag()
         assert y == pytest.approx(pid / (0.03 * s + 1) + pump.leak_conductance, rel=1e-10)
 
 
+@pytest.mark.parametrize("lag", [0.0, 0.03])
+def test_the_compensator_delay_is_the_first_order_pade_approximant(lag):
+    # PID(s) (1 - s T/2) / (1 + s T/2) / (T_r s + 1) + G_leak: python-control's own Pade
+    # approximant of e^(-sT), and within 1 degree of the true delay's phase up to f T = 0.09
+    import control
+
+    lab = load_lab("seed_baseline")
+    pump = replace(lab.pump, response_time=lag, compensator_delay=0.008)
+    port = pump.linear(LinearContext.__new__(LinearContext))
+    num, den = control.pade(0.008, 1)
+    pade = control.tf(num, den)
+    for f in (0.3, 3.0, 10.0):             # f T up to 0.08: phase error (w T)^3 / 12 = 0.6 degrees
+        s = 2j * math.pi * f
+        A, B, C, D = port.A, port.B, port.C, port.D
+        y = C[0] @ np.linalg.solve(s * np.eye(A.shape[0]) - A, B[:, 0]) + D[0, 0]
+        pid = pump.kp + pump.ki / s
+        assert y == pytest.approx(pid * pade(s) / (lag * s + 1) + pump.leak_conductance, rel=1e-10)
+        assert abs(np.angle(pade(s)) + 2 * math.pi * f * 0.008) < math.radians(1.0)
+
+
+def test_both_models_see_a_compensator_delay_destabilise_the_same_line_mode():
+    # The tuning rig's pump with a 20 ms swashplate lag is stable, with 21 degrees of phase margin
+    # at the hardline's resonance near 63 Hz.  A 2 ms dead time costs 46 degrees there: the linear
+    # network has a growing mode at 63.7 Hz (and weaker ones at the line's higher harmonics), and
+    # after the 2 cm step the nonlinear model settles into a limit cycle at that frequency (60 Hz:
+    # its amplitude, tens of bar, shifts it; within 10 %).  Without the delay neither oscillates:
+    # above 20 Hz the stable rig carries under 5 % of the limit cycle (measured 1.7 %).
+    from linhydro.network import Network
+
+    lab = load_lab("seed_tuning_rig")
+    hf = []
+    for delay in (0.0, 0.002):
+        rig = lab.replace(pump=replace(lab.pump, response_time=0.02, compensator_delay=delay))
+        ev = np.linalg.eigvals(Network(rig, "lumped").state_space().A)
+        growing = ev[ev.real > 0]
+        res = simulate(rig, 3.0, sample_rate=4000)
+        p = res.signals["hpu.pressure"][res.t > 2.0]
+        spec = np.abs(np.fft.rfft((p - p.mean()) * np.hanning(p.size)))
+        f = np.fft.rfftfreq(p.size, 1 / 4000)
+        band = f > 20.0
+        hf.append(spec[band].max())
+        if delay == 0.0:
+            assert growing.size == 0
+        else:
+            f_lin = abs(growing[np.argmax(growing.real)].imag) / (2 * math.pi)
+            assert f[band][np.argmax(spec[band])] == pytest.approx(f_lin, rel=0.1)
+    assert hf[0] < 0.05 * hf[1]         # the stable rig only rings down from its step
+
+
+def test_a_compensator_delay_needs_its_lag(refuses):
+    refuses(lambda d: d["hpu"].__setitem__("compensator_delay", "5 ms"), r"hpu\.compensator_delay")
+
+
 def test_the_stroking_rate_limit_bounds_the_pump_flow_slope():
     # The rig's 2 cm step drops the pressure far enough to drive the compensator at its limit:
     # the delivered flow may rise no faster than R = Q_max / stroke_time, and it reaches that rate.

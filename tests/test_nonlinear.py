@@ -22,7 +22,7 @@ def _hold(lab):
 def _with_effects(lab):
     # every optional term of the kernel switched on: seal friction (viscous, Coulomb, Stribeck), a
     # specimen's stiffness, a first-order spool, an overlapped valve (a 1 % deadband), the pump
-    # compensator's lag and rate limit
+    # compensator's dead time, lag and rate limit
     lf1, lf2 = lab.loadframes
     lf1 = replace(lf1, coulomb_friction=300.0, stribeck_friction=200.0, breakaway_velocity=0.01,
                   specimen_stiffness=2e6)
@@ -31,7 +31,8 @@ def _with_effects(lab):
     # 1 % of entrained air in the oil (the chambers at half the supply see three times the
     # supply's share of its compliance)
     lines = tuple(replace(ln, unsteady_friction=1.0) if ln.name == "hardline_1" else ln for ln in lab.lines)
-    return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05),
+    return lab.replace(loadframes=(lf1, lf2), pump=replace(lab.pump, response_time=0.02, stroke_time=0.05,
+                                                           compensator_delay=0.004),
                        lines=lines, fluid=replace(lab.fluid, entrained_air=0.01))
 
 
@@ -49,8 +50,8 @@ def test_linearised_kernel_equals_linear_network(name):
     # ~1e-6 relative error.  The linear operating point takes each valve's null leakage at the set
     # pressure, not at its node's (1e-4 lower), which moves an orifice's laminar-transition
     # conductance by ~1e-5: hence 1e-4 on each pole.  The only extra poles are the unused states at
-    # -1 of the static spools and of an instant pump compensator (and the tank's, where return
-    # lines end there).
+    # -1 of the static spools, of an instant pump compensator and of one without dead time (and the
+    # tank's, where return lines end there).
     lab = _hold(_TIE_LABS[name]())
     plant = build_plant(lab)
     y = steady_state(plant)
@@ -67,7 +68,8 @@ def test_linearised_kernel_equals_linear_network(name):
     ev_nl = np.linalg.eigvals(J)
     ev_l = np.linalg.eigvals(A)
     extra = np.abs(ev_nl + 1.0) < 1e-6
-    unused = sum(lf.valve_bandwidth == 0 for lf in lab.loadframes) + (lab.pump.response_time == 0)
+    unused = (sum(lf.valve_bandwidth == 0 for lf in lab.loadframes) + (lab.pump.response_time == 0)
+              + (lab.pump.compensator_delay == 0))
     assert extra.sum() == unused + tank
     ev_nl = ev_nl[~extra]
     assert ev_nl.size == ev_l.size

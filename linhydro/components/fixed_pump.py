@@ -65,6 +65,7 @@ class FixedPump:
     kd: ClassVar[float] = 0.0
     leakage: ClassVar[float] = 0.0
     response_time: ClassVar[float] = 0.0
+    compensator_delay: ClassVar[float] = 0.0
     max_flow_rate: ClassVar[float] = 0.0
 
     @classmethod

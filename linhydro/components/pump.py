@@ -16,12 +16,20 @@ through the swashplate's first-order lag ``T_r`` (``response_time``), its stroki
 
     dq/dt = R tanh((q_c - q) / (T_r R))        (-> (q_c - q) / T_r for small steps)
 
-the smooth rate limiter of a first-order lag.  Pump catalogues quote such on-stroke times
+the smooth rate limiter of a first-order lag.  A dead time ``T_d`` (``compensator_delay``: the
+pilot stage, the sensing line) before it is the first-order Pade approximant in both models,
+``e^(-s T_d) ~ (1 - s T_d/2) / (1 + s T_d/2)`` (one state ``w``: ``(T_d/2) dw/dt = q_c - w``,
+delayed command ``2 w - q_c``, clipped to ``[0, Q_max]`` in the nonlinear model); its phase lag
+is within 1 degree of the true delay's up to ``f T_d = 0.09`` (phase ``-2 atan(w T_d/2)`` against
+``-w T_d``: the error is ``(w T_d)^3 / 12``).  It needs the lag: the approximant's gain is -1 at
+high frequency, and in front of an instant proportional gain it would make the pump a negative
+admittance for every line mode.  Pump catalogues quote such on-stroke times
 (typically 30-100 ms; e.g. Manring, *Hydraulic Control Systems*, 2005, ch. 8 on the
 pressure-compensated pump).  ``T_r = 0`` (the default, the seed's flow source) delivers ``q_c`` at once.
 
 Linear (unsaturated, about P_out = P_set): the pump is an output admittance at its node,
-``q_into_pump(s) = (PID(s) / (T_r s + 1) + G_leak) p(s)`` -- a rising pressure makes it deliver less.
+``q_into_pump(s) = (PID(s) P(s) / (T_r s + 1) + G_leak) p(s)`` -- a rising pressure makes it deliver
+less; ``P(s)`` the delay's Pade approximant (1 without one).
 """
 
 from __future__ import annotations
@@ -57,6 +65,7 @@ class Pump:
     anti_windup_time: float = 0.01
     response_time: float = 0.0
     stroke_time: float = 0.0
+    compensator_delay: float = 0.0
     flow_ripple: float = 0.0
     ripple_frequency: float = 0.0
     ripple_phase: float = 0.0
@@ -80,6 +89,9 @@ class Pump:
               "swashplate's lag); 0 s: the flow follows the PID at once", default="0 s", inclusive=True),
         Param("stroke_time", "s", "time", "Fastest swing from zero to full flow (stroking-rate limit "
               "Q_max / stroke_time); 0 s: no limit", default="0 s", inclusive=True),
+        Param("compensator_delay", "s", "time", "Dead time between the pressure error and the compensator's "
+              "command (pilot stage, sensing line), as a first-order Pade approximant in both models; 0 s: none",
+              default="0 s", inclusive=True, maximum=1.0),
         *RIPPLE_PARAMS,
     )
 
@@ -95,6 +107,11 @@ class Pump:
         if vals["stroke_time"] > 0 and vals["response_time"] == 0:
             raise LabError(f"{path}.stroke_time", "a stroking-rate limit acts on the compensator's response: give "
                            "hpu.response_time (> 0 s) too.")
+        if vals["compensator_delay"] > 0 and vals["response_time"] == 0:
+            # a dead time in front of an instant P-gain: its Pade approximant's gain is -1 at high
+            # frequency, a negative admittance that drives every line mode unstable
+            raise LabError(f"{path}.compensator_delay", "a dead time delays the compensator's response: give "
+                           "hpu.response_time (> 0 s) too (no swashplate follows its command at once).")
         check_ripple(vals, path)
         return cls(name=str(table.get("name", "hpu")), ports=(node,), **vals)
 
@@ -112,11 +129,35 @@ class Pump:
         """Stroking-rate limit R = Q_max / stroke_time [m^3/s^2]; 0 for none."""
         return self.max_flow / self.stroke_time if self.stroke_time > 0 else 0.0
 
-    def linear(self, ctx: LinearContext) -> LinearPort:
-        """Admittance PID(s)/(T_r s + 1) + G_leak at the outlet; exogenous output ``flow`` (delivery)."""
+    def compensator(self) -> tuple[np.ndarray, ...]:
+        """(A, B, C, D) from pressure error to commanded flow: the PID, then the delay's Pade approximant."""
         a, b, c, d = self.pid()
+        if self.compensator_delay == 0:
+            return a, b, c, d
+        # w' = (q_c - w) / h with q_c = c x + d e, h = T_d/2; the delayed command 2 w - q_c
+        h = self.compensator_delay / 2.0
         n = a.shape[0]
-        names = ("integral", "derivative")[:n]
+        A = np.zeros((n + 1, n + 1))
+        A[:n, :n] = a
+        A[n, :n] = c[0] / h
+        A[n, n] = -1.0 / h
+        B = np.vstack([b, [[d[0, 0] / h]]])
+        C = np.hstack([-c, [[2.0]]])
+        return A, B, C, -d
+
+    def compensator_response(self, s: np.ndarray) -> np.ndarray:
+        """Flow per pressure error PID(s) P(s) / (T_r s + 1) at each complex frequency ``s`` [m^3/(s Pa)]."""
+        a, b, c, d = self.compensator()
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        eye = np.eye(a.shape[0])
+        h = np.array([(c @ np.linalg.solve(sk * eye - a, b))[0, 0] + d[0, 0] if a.size else d[0, 0] for sk in s])
+        return h / (self.response_time * s + 1.0)
+
+    def linear(self, ctx: LinearContext) -> LinearPort:
+        """Admittance PID(s)P(s)/(T_r s + 1) + G_leak at the outlet; exogenous output ``flow`` (delivery)."""
+        a, b, c, d = self.compensator()
+        n = a.shape[0]
+        names = ("integral", "derivative")[:self.pid()[0].shape[0]] + (("delay",) if self.compensator_delay else ())
         g = self.leak_conductance
         if self.response_time == 0:
             C = np.vstack([c, -c])
