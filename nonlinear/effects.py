@@ -19,8 +19,9 @@ simulation.  The loop (:func:`trace`):
 5. refit the lab with them and repeat, until the residuals are white or no candidate earns its place.
 
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
-closed form, so every offset that earns its place is taken before each round's ranking (and
-recorded as a round of its own), without using up the rounds the physical effects need.
+closed form, so every offset that earns its place is taken before each round's ranking and once
+more at the end (each recorded as a round of its own), without using up the rounds the physical
+effects need.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge and polytropic
@@ -453,9 +454,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         model = simulate_like(current, meas)
         e = _stack(meas, model, names, scales)
         info.update({p: {"value": v["value"], "ci95": v["ci95"]} for p, v in res.params.items()})
-    else:
-        if not all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
-            offset_step()
+    # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
+    # residual that is white may still sit off by a sensor's offset -- left in, it costs the
+    # fitted model 15 % of its RMS on the synthetic data, once the physical effect is taken
+    offset_step()
     out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
                      "value": info[p.path]["value"], "ci95": info[p.path]["ci95"], "unit": _unit(p.path),
                      "at_bound": _at_bound(p, info[p.path]["value"]),
