@@ -67,9 +67,19 @@ def test_writes_the_report_beside_the_json_and_says_so(calibrated: dict[str, obj
 
 
 def test_the_loop_found_the_hidden_effect(calibrated: dict[str, object]) -> None:
+    # the precharge, and beside it only the synthetic sensors' own offsets (0.1 bar on each
+    # pressure, 5 um on the position), each within its interval widened by 1 kPa / 1 um
+    from nonlinear.synth import DEFAULT_SENSORS
+
     rep = calibrated["json"]
     assert isinstance(rep, dict)
-    assert [a["path"] for a in rep["effects"]["accepted"]] == [PATH]
+    accepted = rep["effects"]["accepted"]
+    assert [a["path"] for a in accepted if not a["path"].endswith(".offset")] == [PATH]
+    for a in accepted:
+        if a["path"].endswith(".offset"):
+            qty = a["path"].split(".")[1].rpartition(":")[2]
+            slack = 1e3 if qty == "pressure" else 1e-6
+            assert a["ci95"][0] - slack < DEFAULT_SENSORS[qty].offset < a["ci95"][1] + slack, a
 
 
 def test_html_names_the_effect_where_it_sits_and_its_interval(calibrated: dict[str, object]) -> None:
@@ -102,7 +112,8 @@ def test_json_has_the_error_after_each_effect(calibrated: dict[str, object]) -> 
     assert isinstance(rep, dict)
     for sig in rep["signals"].values():
         steps = sig["after_each_effect"]
-        assert [(s["effect"], s["path"]) for s in steps] == [(EFFECT, PATH)]
+        assert (steps[0]["effect"], steps[0]["path"]) == (EFFECT, PATH)
+        assert all(s["effect"] == "sensor offset" for s in steps[1:])
         assert steps[-1]["fit_percent"] == pytest.approx(sig["after_effects"]["fit_percent"])
 
 
