@@ -121,7 +121,7 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
             downstream = [x for x in lab.loadframes if x.ports[0] == o.ports[1]
                           or o.ports[1].startswith(x.ports[0] + "_f") or o.ports[1] == x.ports[0]]
             lfo = downstream[0] if downstream else lf
-            q_mean = lfo.mean_supply_flow()
+            q_mean = net.op.flow[lfo.name]       # what it draws as it tracks (the linear operating point)
             q_peak = (lfo.piston_area * lfo.command.peak_velocity() if isinstance(lfo.command, Sine)
                       else lfo.valve_rated_flow * math.sqrt(lab.pump.set_pressure / lfo.valve_rated_pressure_drop))
             k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
