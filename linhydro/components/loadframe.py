@@ -353,7 +353,7 @@ class Loadframe:
             ctx = LinearContext(fluid=fluid, pressure=pressure, flow={}, tank_pressure=pt, velocity={self.name: v})
             A, bu, *_ = self._plant(ctx)
             g = np.linalg.solve(jw * np.eye(A.shape[0]) - A, bu)[0] * c_pid
-            v_new = v_cmd * min(abs(g / (1.0 + g)), 1.0)
+            v_new = v_cmd * abs(g / (1.0 + g))      # above 1 where the loop peaks at the command's frequency
             if abs(v_new - v) <= 1e-9 * v_cmd:
                 return v_new
             v = v_new
