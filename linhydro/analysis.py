@@ -17,6 +17,7 @@ import numpy as np
 from linhydro import pipeline, stability
 from linhydro.components import FixedPump
 from linhydro.components.accumulator import capacitance_seed
+from linhydro.components.loadframe import VALVE_P_CR, valve_jacobian
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
@@ -107,9 +108,12 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
             warnings.append(f"{lf.name}: the command needs {need} peak, more than the valve passes "
                             f"at this supply ({dual(kq, 'flow', 3)}).")
         lap = lf.valve_overlap
-        if lap > 0 and abs(lf.operating_state(net.ctx.pressure[lf.ports[0]], lf.return_pressure(net.ctx))["u"]) < lap:
-            ps, pt = net.ctx.pressure[lf.ports[0]], lf.return_pressure(net.ctx)
-            kq_open = lf.k_land * math.sqrt(max(ps - pt, 0.0) / 2.0) / (1.0 - lap)
+        ps, pt = net.ctx.pressure[lf.ports[0]], lf.return_pressure(net.ctx)
+        if lap > 0 and abs(lf.operating_state(ps, pt, lf.ctx_v0(net.ctx))["u"]) < lap:
+            # the same valve's gain into chamber A half way past the lap, chambers at mid-pressure
+            pm = 0.5 * (ps + pt)
+            kq_open = valve_jacobian(0.5 * (1.0 + lap), ps, pt, pm, pm, lf.k_land, VALVE_P_CR,
+                                     lf.valve_null_opening, lap)[0, 0]
             warnings.append(f"{lf.name}: its valve is overlapped by {lap:.3g} of full travel and sits inside "
                             f"that deadband at its operating point; there its small-signal flow gain "
                             f"({dual(kq, 'flow', 3)}) is {100 * kq / kq_open:.2g} % of the gain past the lap, "

@@ -32,7 +32,7 @@ from nonlinear.model import simulate
 from nonlinear.params import get_param, param_decl, with_params
 from nonlinear.residuals import residual_report
 
-__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "noise_level",
+__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "param_unit", "noise_level",
            "offset_estimate", "offset_signal"]
 
 
@@ -165,6 +165,12 @@ def parse_fit_spec(spec: str, lab: Lab) -> tuple[str, float, float]:
     if not (0 < lo < hi):
         raise LabError("--fit", f"{spec!r}: the range must be 0 < lo < hi (the fit works in log space).")
     return path, lo, hi
+
+
+def param_unit(path: str) -> str:
+    """The SI unit of a parameter path; a sensor offset's is its signal's quantity's."""
+    sig = offset_signal(path)
+    return QUANTITY_UNITS[sig.rpartition(".")[2]] if sig else param_decl(path).unit
 
 
 def noise_level(y: np.ndarray) -> float:
@@ -341,7 +347,9 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
                       else (xi - 1.96 * sd, xi + 1.96 * sd))
         params[p] = {"value": float(from_x(x_best)[i]), "ci95": [float(lo95), float(hi95)],
                      "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
-                     "at_bound": bool(abs(x_best[i] - lo[i]) < 1e-6 or abs(x_best[i] - hi[i]) < 1e-6)}
+                     # which end of its range a fit ended at ("" for neither)
+                     "at_bound": ("lower" if abs(x_best[i] - lo[i]) < 1e-6 else
+                                  "upper" if abs(x_best[i] - hi[i]) < 1e-6 else "")}
         if not math.isfinite(sd) or (hi95 / lo95 > 10 if logs[i] else hi95 - lo95 > math.pi):
             warnings.append(f"{p} is not identifiable from these data (95 % interval "
                             f"{lo95:.3g} .. {hi95:.3g} {param_decl(p).unit}).")
@@ -351,7 +359,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         value = get_param(best, p)
         sd = offset_estimate(meas.signals[sig], model[sig])[1]
         params[p] = {"value": value, "ci95": [value - 1.96 * sd, value + 1.96 * sd], "initial": get_param(lab, p),
-                     "unit": param_decl(p).unit or QUANTITY_UNITS[sig.rpartition(".")[2]], "at_bound": False}
+                     "unit": param_unit(p), "at_bound": ""}
     if failures:
         warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
     if cond > 1e10:

@@ -51,7 +51,7 @@ import numpy as np
 
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
-from nonlinear.calibrate import FitResult, _scales, fit, offset_estimate, offset_signal, simulate_like
+from nonlinear.calibrate import FitResult, _scales, fit, offset_estimate, offset_signal, param_unit, simulate_like
 from nonlinear.data import Measurements
 from nonlinear.params import declared, get_param, with_params
 from nonlinear.residuals import whiteness
@@ -225,28 +225,6 @@ class TraceResult:
     unexplained: dict[str, Any] | None = None
 
 
-def _unit(path: str) -> str:
-    """The SI unit of a parameter path (a sensor offset's: its signal's quantity's)."""
-    from linhydro.transducer import QUANTITY_UNITS
-    from nonlinear.calibrate import offset_signal
-    from nonlinear.params import param_decl
-
-    sig = offset_signal(path)
-    return QUANTITY_UNITS[sig.rpartition(".")[2]] if sig else param_decl(path).unit
-
-
-def _at_bound(c: Candidate, value: float) -> str:
-    """"lower" or "upper" where a fit ended at that end of the effect's plausible range, else ""."""
-    lo, hi = c.bounds()
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return ""
-    if abs(value - lo) <= 1e-6 * max(abs(lo), 1e-300):
-        return "lower"
-    if abs(value - hi) <= 1e-6 * max(abs(hi), 1e-300):
-        return "upper"
-    return ""
-
-
 def _signature_job(args: tuple) -> np.ndarray | None:
     current, meas, values, names, scales = args
     try:
@@ -340,7 +318,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             e = _stack(meas, model, names, scales)
             bic_now = b
             fitted.append(c)
-            info[c.path] = {"value": value, "ci95": ci}
+            info[c.path] = {"value": value, "ci95": ci, "at_bound": ""}
 
     for _ in range(max_rounds):
         if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
@@ -453,14 +431,14 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         current = res.lab
         model = simulate_like(current, meas)
         e = _stack(meas, model, names, scales)
-        info.update({p: {"value": v["value"], "ci95": v["ci95"]} for p, v in res.params.items()})
+        info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
     # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
     # residual that is white may still sit off by a sensor's offset -- left in, it costs the
     # fitted model 15 % of its RMS on the synthetic data, once the physical effect is taken
     offset_step()
     out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
-                     "value": info[p.path]["value"], "ci95": info[p.path]["ci95"], "unit": _unit(p.path),
-                     "at_bound": _at_bound(p, info[p.path]["value"]),
+                     "value": info[p.path]["value"], "ci95": info[p.path]["ci95"], "unit": param_unit(p.path),
+                     "at_bound": info[p.path]["at_bound"],
                      "bic": bic_now, "alternatives": alternatives.get(p.path, []),
                      **({"companion": {"path": p.companion_path, **info[p.companion_path]}}
                         if p.companion_path else {})}

@@ -88,3 +88,15 @@ def test_fit_specs():
         parse_fit_spec("loadframe.lf2.leakage_coefficient", lab)       # 0 in the file
     with pytest.raises(LabError, match="0 < lo < hi"):
         parse_fit_spec("loadframe.lf2.viscous_friction=5000 N*s/m..1000 N*s/m", lab)
+
+
+def test_a_fit_that_ends_at_its_range_says_which_end():
+    # the data's precharge (1400 psi = 9.65 MPa) lies above the range allowed (5-8 MPa): the fit
+    # ends at the upper end, says so, and the warning asks for a wider range
+    lab = load_lab("seed_baseline")
+    path = "accumulator.acc_lf2.precharge"
+    meas = synthesize(lab, {path: 1400 * 6894.757}, SIGNALS, 1.0)
+    res = fit(lab, meas, [parse_fit_spec(f"{path}=5e6..8e6", lab)])
+    assert res.params[path]["at_bound"] == "upper"
+    assert res.params[path]["value"] == pytest.approx(8e6, rel=1e-5)
+    assert any("edge of its range" in w for w in res.warnings)
