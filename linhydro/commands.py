@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +21,7 @@ import numpy as np
 from linhydro.errors import LabError
 from linhydro.params import Param, parse_params
 
-__all__ = ["Command", "Hold", "Step", "Sine", "Ramp", "Profile", "command_from_table"]
+__all__ = ["Command", "Hold", "Step", "Sine", "Ramp", "Profile", "command_from_table", "command_row", "command_value"]
 
 
 @dataclass(frozen=True)
@@ -223,3 +223,56 @@ def command_from_table(table: object, path: str, base_dir: Path | None = None) -
     if kind == "hold":
         return Hold()
     raise LabError(f"{path}.kind", f"got {kind!r}; expected \"step\", \"sine\", \"ramp\", \"csv\" or \"hold\".")
+
+
+#: the command kinds of the nonlinear kernel's row (:func:`command_row`, :func:`command_value`)
+HOLD, STEP, SINE, RAMP, PROFILE = 0.0, 1.0, 2.0, 3.0, 4.0
+
+
+def command_row(cmd: Command, series: Callable[[np.ndarray, np.ndarray], tuple[int, int]]
+                ) -> tuple[float, float, float, float, float]:
+    """The command as five numbers ``(kind, c1, c2, c3, c4)`` for :func:`command_value`.
+
+    A recorded profile's samples go to the plant's table through ``series(times, values)``, which
+    returns where they sit; c1, c2 are then their start and count.
+    """
+    if isinstance(cmd, Profile):
+        start, count = series(cmd.time, cmd.values)
+        return PROFILE, float(start), float(count), 0.0, 0.0
+    if isinstance(cmd, Step):
+        return STEP, cmd.amplitude, cmd.time, 0.0, 0.0
+    if isinstance(cmd, Sine):
+        return SINE, cmd.amplitude, cmd.frequency, cmd.offset, cmd.start
+    if isinstance(cmd, Ramp):
+        return RAMP, cmd.rate, cmd.start, cmd.duration, 0.0
+    return HOLD, 0.0, 0.0, 0.0, 0.0
+
+
+def command_value(kind: float, c1: float, c2: float, c3: float, c4: float, t: float,
+                  tab_t: np.ndarray, tab_v: np.ndarray) -> float:
+    """Position command r(t) [m] from its row (:func:`command_row`); compiled into the kernel.
+
+    The same shapes as the classes' ``position`` (tests/test_components.py ties them): kind 0
+    hold; 1 step (c1 amplitude at time c2); 2 sine (c1 amplitude, c2 frequency, c3 offset, c4
+    start); 3 ramp (c1 rate from c2 for c3 seconds); 4 a recorded profile (samples
+    ``tab_*[c1 : c1 + c2]``, linearly interpolated, held at the ends).
+    """
+    if kind == STEP:
+        return c1 if t >= c2 else 0.0
+    if kind == SINE:
+        tt = t - c4
+        if tt < 0.0:
+            tt = 0.0
+        return c3 + c1 * math.sin(2.0 * math.pi * c2 * tt)
+    if kind == RAMP:
+        tt = t - c2
+        if tt < 0.0:
+            tt = 0.0
+        if tt > c3:
+            tt = c3
+        return c1 * tt
+    if kind == PROFILE:
+        i0 = int(c1)
+        n = int(c2)
+        return np.interp(t, tab_t[i0:i0 + n], tab_v[i0:i0 + n])
+    return 0.0

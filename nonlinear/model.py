@@ -11,7 +11,7 @@ Where the nonlinear model needs what the linear one does not, it says so here:
 * line segments per line: the seed's rule (Eqs. 2.2.2-2.2.3, 15 % of the wavelength at the
   analysis frequency) unless given;
 * a chamber never shrinks below 5 % of its half-stroke volume; the end stops are a stiff
-  spring-damper (``K_STOP``, ``C_STOP``);
+  spring-damper (``linhydro.components.loadframe.K_STOP``, ``C_STOP``);
 * a loadframe returns to the tank pressure, or, with a ``return_node``, into its return line
   (with the return accumulators on it); a branch to the node ``tank`` ends at the tank pressure;
 * a fixed-pump lab starts from its static operating point at t = 0
@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,27 +31,40 @@ from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
 from linhydro import pipeline
-from linhydro.commands import Hold, Profile, Ramp, Sine, Step
-from linhydro.components import TANK, FixedPump, Pump
-from linhydro.components.loadframe import VALVE_P_CR
+from linhydro.components import TANK, FixedPump
+from linhydro.components.base import NonlinearContext, NonlinearForm, fluid_row
+from linhydro.components.registry import RATE_KINDS
 from linhydro.errors import LabError
 from linhydro.lab import Lab
-from linhydro.schedule import Schedule
 from nonlinear import kernel as _kernel
-from nonlinear.kernel import LF_FIELDS, N_LF_STATES, make_kernel
+from nonlinear.kernel import make_kernel
 from nonlinear.radau import RadauWork
 
 __all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state", "steady_state"]
 
 #: the default integrator: Radau IIA compiled with the kernel (nonlinear.radau)
 COMPILED_RADAU = "numba-Radau"
-K_STOP = 1e8                # N/m
-C_STOP = 1e5                # N s/m
+
+
+@dataclass(frozen=True)
+class Placed:
+    """One component in the plant: its form, kind and where its states and outputs sit."""
+
+    component: object
+    form: NonlinearForm
+    group: int              # its kind's index in RATE_KINDS (-1: no rates of its own)
+    start: int              # its first state
+    out: int                # its first output in the kernel's aux vector
+
+    @property
+    def states(self) -> slice:
+        """Its states' slice of the state vector."""
+        return slice(self.start, self.start + len(self.form.states))
 
 
 @dataclass
 class Plant:
-    """Flat arrays of the lab for the kernel, plus the names to read the state by."""
+    """The lab's components placed in one state vector, the kernel's arrays, and names to read by."""
 
     lab: Lab
     node_names: list[str]
@@ -58,16 +72,10 @@ class Plant:
     arrays: tuple
     segments: dict[str, int]
     n_states: int
-    lf_names: list[str]
-    orifice_names: list[str]
-    relief_names: list[str]
+    placed: dict[str, Placed]
+    n_aux: int
     tank_node: int = -1
     return_side: tuple[int, ...] = ()
-
-    @property
-    def n_aux(self) -> int:
-        """Length of the kernel's algebraic-output vector (pump, loadframes, orifices, reliefs)."""
-        return 1 + 3 * len(self.lf_names) + len(self.orifice_names) + len(self.relief_names)
 
     @property
     def nn(self) -> int:
@@ -75,183 +83,93 @@ class Plant:
         return len(self.node_names)
 
     @property
-    def nb(self) -> int:
-        """Number of line segments."""
-        return len(self.arrays[6])
+    def lf_names(self) -> list[str]:
+        """The loadframes' names, in the lab's order."""
+        return [lf.name for lf in self.lab.loadframes]
+
+    def states_of(self, name: str) -> slice:
+        """Slice of component ``name``'s states (its ``nonlinear()`` form names them)."""
+        return self.placed[name].states
+
+    def state(self, name: str, state: str) -> int:
+        """Index of state ``state`` (e.g. ``"pA"``) of component ``name``."""
+        pl = self.placed[name]
+        return pl.start + pl.form.states.index(state)
+
+    def output(self, name: str, output: str) -> int:
+        """Index in the kernel's aux vector of output ``output`` (e.g. ``"flow"``) of ``name``."""
+        pl = self.placed[name]
+        return pl.out + pl.form.outputs.index(output)
 
     def lf_slice(self, j: int) -> slice:
-        """Slice of loadframe j's states [x, v, pA, pB, z, u]."""
-        s = self.nn + self.nb + 1 + N_LF_STATES * j
-        return slice(s, s + N_LF_STATES)
-
-
-def _command_row(cmd: object, path: str, profiles: list[np.ndarray] | None = None) -> list[float]:
-    """The kernel's command columns; a profile's samples are appended to ``profiles``."""
-    if isinstance(cmd, Profile):
-        if profiles is None:
-            raise LabError(path, "a profile command needs the plant's profile arrays.")
-        start = sum(p.shape[1] for p in profiles)
-        profiles.append(np.vstack([cmd.time, cmd.values]))
-        return [4.0, float(start), float(cmd.time.size), 0, 0]
-    if isinstance(cmd, Hold):
-        return [0.0, 0, 0, 0, 0]
-    if isinstance(cmd, Step):
-        return [1.0, cmd.amplitude, cmd.time, 0, 0]
-    if isinstance(cmd, Sine):
-        return [2.0, cmd.amplitude, cmd.frequency, cmd.offset, cmd.start]
-    if isinstance(cmd, Ramp):
-        return [3.0, cmd.rate, cmd.start, cmd.duration, 0]
-    raise LabError(path, f"the nonlinear checker does not know the command {cmd!r}.")
-
-
-def _profile_arrays(profiles: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """All loadframes' recorded profiles end to end: (times, positions)."""
-    if not profiles:
-        return np.zeros(1), np.zeros(1)
-    both = np.hstack(profiles)
-    return np.ascontiguousarray(both[0]), np.ascontiguousarray(both[1])
-
-
-def _tracking_time(kp: float, ki: float) -> float:
-    """Anti-wind-up time constant of a loadframe's position loop: 10 ms, fast against every loop here."""
-    return 0.01
-
-
-def _pump_tracking_time(pump: Pump | FixedPump) -> float:
-    """The pump compensator's anti-wind-up time constant; infinite (no anti-wind-up) when it is 0."""
-    t_t = getattr(pump, "anti_windup_time", 0.01)
-    return t_t if t_t > 0.0 else math.inf
+        """Slice of loadframe j's states [x, v, pA, pB, integral, derivative, spool]."""
+        return self.states_of(self.lab.loadframes[j].name)
 
 
 def build_plant(lab: Lab, segments: dict[str, int] | None = None, f_max: float | None = None) -> Plant:
-    """Arrays of ``lab`` for the kernel (see module docstring for the modelling choices).
+    """The kernel's arrays of ``lab``: every component's nonlinear form, placed by its kind.
 
-    The lines are segmented for ``f_max``: the analysis frequency, or a declared pump ripple's
-    frequency where that is higher (the ripple must travel the lines as they carry it).
+    Nodes first (the lab's, then each component's interior nodes), then each component's states
+    in the lab's order.  The lines are segmented for ``f_max``: the analysis frequency, or a
+    declared pump ripple's frequency where that is higher (the ripple must travel the lines as
+    they carry it).
     """
     fl = lab.fluid
     f_max = f_max or max(lab.analysis.max_frequency, lab.pump.ripple_frequency)
-    if lab.pump.kd != 0.0:
-        raise LabError("hpu.kd", "a derivative gain is not simulated by the nonlinear checker yet; set kd = 0.")
+    segs = {ln.name: (segments or {}).get(ln.name) or pipeline.segments_for_frequency(
+        ln.length, ln.wave_speed(fl.bulk_modulus, fl.density), f_max) for ln in lab.lines}
+    tab_t: list[float] = []
+    tab_v: list[float] = []
+
+    def series(times: np.ndarray, values: np.ndarray) -> tuple[int, int]:
+        start = len(tab_t)
+        tab_t.extend(np.asarray(times, dtype=float))
+        tab_v.extend(np.asarray(values, dtype=float))
+        return start, int(np.size(times))
+
+    ctx = NonlinearContext(fl, lab.tank_pressure, lab.pump.set_pressure, lab.pump.max_flow, segs, series)
+    comps = list(lab.components())
+    forms = [c.nonlinear(ctx) for c in comps]
     names = lab.nodes()
-    if any(TANK in c.ports for c in lab.components()):
+    if any(TANK in f.ports for f in forms):
         names.append(TANK)
+    for f in forms:
+        names.extend(f.interior)
     index = {n: i for i, n in enumerate(names)}
-    vol_over_beta = {n: 0.0 for n in names}
-    vol = {n: 0.0 for n in names}          # oil volume at each node (entrained and released air)
-    br_a, br_b, br_inert, br_len, br_d, br_eps, br_uw = [], [], [], [], [], [], []
-    segs: dict[str, int] = {}
-    for ln in lab.lines:
-        be = ln.beta_e(fl.bulk_modulus)
-        n = (segments or {}).get(ln.name) or pipeline.segments_for_frequency(
-            ln.length, ln.wave_speed(fl.bulk_modulus, fl.density), f_max)
-        segs[ln.name] = n
-        seg_len = ln.length / n
-        a_pipe = pipeline.area(ln.inner_diameter)
-        chain = [index[ln.ports[0]]]
-        for k in range(1, n):
-            nm = f"{ln.name}#{k}"
-            index[nm] = len(names)
-            names.append(nm)
-            vol_over_beta[nm] = 0.0
-            vol[nm] = 0.0
-            chain.append(index[nm])
-        chain.append(index[ln.ports[1]])
-        for k in range(n):
-            a, b = chain[k], chain[k + 1]
-            br_a.append(a)
-            br_b.append(b)
-            br_inert.append(fl.density * seg_len / a_pipe)
-            br_len.append(seg_len)
-            br_d.append(ln.inner_diameter)
-            br_eps.append(ln.roughness / ln.inner_diameter)
-            br_uw.append(ln.unsteady_friction)
-            for node, share in ((a, 0.5), (b, 0.5)):
-                vol_over_beta[names[node]] += share * a_pipe * seg_len / be
-                vol[names[node]] += share * a_pipe * seg_len
-    for v in lab.volumes:
-        vol_over_beta[v.ports[0]] += v.volume / fl.bulk_modulus
-        vol[v.ports[0]] += v.volume
-    accs = list(lab.circuit_accumulators)
-    for a in accs:
-        vol_over_beta[a.ports[0]] += a.port_volume / fl.bulk_modulus
-        vol[a.ports[0]] += a.port_volume
+    c_oil = np.zeros(len(names))
+    vol = np.zeros(len(names))           # oil volume at each node (its entrained and released air)
+    for f in forms:
+        for node, v, c in f.volumes:
+            c_oil[index[node]] += c
+            vol[index[node]] += v
     tank_node = index.get(TANK, -1)
     if tank_node >= 0:
-        vol_over_beta[TANK] = 1.0      # held at the tank pressure (the kernel zeroes its rate)
-    c_oil = np.array([vol_over_beta[n] for n in names])
-    sch_t: list[float] = []
-    sch_v: list[float] = []
-
-    def schedule(sc: Schedule | None) -> tuple[int, int]:
-        if sc is None:
-            return 0, 0
-        st, sv = sc.arrays()
-        start = len(sch_t)
-        sch_t.extend(st)
-        sch_v.extend(sv)
-        return start, st.size
-    acc_arrays = (np.array([index[a.ports[0]] for a in accs], dtype=np.int64),
-                  np.array([a.volume for a in accs]), np.array([a.precharge for a in accs]),
-                  np.array([a.polytropic_exponent for a in accs]),
-                  np.array([a.min_gas_fraction * a.volume for a in accs]))
-    ors = list(lab.orifices)
-    or_arrays = (np.array([index[o.ports[0]] for o in ors], dtype=np.int64),
-                 np.array([index[o.ports[1]] for o in ors], dtype=np.int64),
-                 np.array([o.k(fl.density) for o in ors]),
-                 np.array([o.p_cr(fl.density, fl.kinematic_viscosity) for o in ors]))
-    or_sched = np.array([schedule(o.opening) for o in ors], dtype=np.int64).reshape(len(ors), 2)
-    rvs = list(lab.reliefs)
-    rv_rows = []
-    for r in rvs:
-        sc = r.setting if isinstance(r.setting, Schedule) else None
-        const = 0.0 if sc is not None else float(r.setting)
-        rv_rows.append([r.gain, r.transition, const, *schedule(sc)])
-    rv_arrays = (np.array([index[r.ports[0]] for r in rvs], dtype=np.int64),
-                 np.array([index[r.ports[1]] for r in rvs], dtype=np.int64),
-                 np.array(rv_rows, dtype=float).reshape(len(rvs), 5))
-    pump = lab.pump
-    fixed = isinstance(pump, FixedPump)
-    pump_p = np.array([pump.set_pressure, pump.max_flow, pump.leak_conductance, pump.kp, pump.ki,
-                       _pump_tracking_time(pump), pump.displacement_flow if fixed else 0.0,
-                       pump.response_time, pump.max_flow_rate, pump.flow_ripple, pump.ripple_frequency,
-                       pump.ripple_phase, pump.compensator_delay])
-    rows = []
-    profiles: list[np.ndarray] = []
-    for lf in lab.loadframes:
-        rows.append([lf.piston_area, lf.rod_mass, lf.stroke, lf.dead_volume, lf.viscous_friction,
-                     lf.leakage_coefficient, lf.k_land, VALVE_P_CR, lf.kp, lf.ki,
-                     2 * math.pi * lf.valve_bandwidth, K_STOP, C_STOP]
-                    + _command_row(lf.command, f"loadframe.{lf.name}.command", profiles)
-                    + [lf.valve_null_opening, _tracking_time(lf.kp, lf.ki), lf.coulomb_friction,
-                       lf.stribeck_friction, lf.breakaway_velocity, lf.specimen_stiffness, lf.valve_overlap])
-    lf_p = np.array(rows, dtype=float).reshape(len(rows), len(LF_FIELDS))
-    arrays = (c_oil, *acc_arrays, np.array(br_a, dtype=np.int64), np.array(br_b, dtype=np.int64),
-              np.array(br_inert), np.array(br_len), np.array(br_d), np.array(br_eps), *or_arrays,
-              int(index[pump.ports[0]]), pump_p,
-              np.array([index[lf.ports[0]] for lf in lab.loadframes], dtype=np.int64), lf_p,
-              np.array([fl.bulk_modulus, fl.density, fl.kinematic_viscosity, lab.tank_pressure,
-                        fl.air_release_fraction, fl.entrained_air, fl.entrained_air_exponent]),
-              *_profile_arrays(profiles), or_sched, *rv_arrays,
-              np.array(sch_t if sch_t else [0.0]), np.array(sch_v if sch_v else [0.0]), int(tank_node),
-              np.array([index[lf.return_node] if lf.return_node else -1 for lf in lab.loadframes], dtype=np.int64),
-              np.array([0.0 if n == TANK else vol[n] for n in names]))
-    # three unsteady-friction states per segment of a line that has them, after the loadframes
-    uf_base = len(names) + len(br_a) + 1 + N_LF_STATES * len(rows)
-    br_ui = np.full(len(br_a), -1, dtype=np.int64)
-    k_uf = 0
-    for k, w in enumerate(br_uw):
-        if w > 0:
-            br_ui[k] = uf_base + 3 * k_uf
-            k_uf += 1
-    arrays = (*arrays, np.array(br_uw, dtype=float), br_ui)
-    n_states = uf_base + 3 * k_uf + 2     # ... | unsteady friction | w_delay | q_pump
+        c_oil[tank_node], vol[tank_node] = 1.0, 0.0     # held at the tank pressure (its rate is 0)
+    kind_index = {k.cls: i for i, k in enumerate(RATE_KINDS)}
+    placed: dict[str, Placed] = {}
+    n_states, n_aux = len(names), 0
+    for c, f in zip(comps, forms, strict=True):
+        placed[c.name] = Placed(c, f, kind_index.get(type(c), -1), n_states, n_aux)
+        n_states += len(f.states)
+        n_aux += len(f.outputs)
+    groups: list[np.ndarray] = []
+    for i, k in enumerate(RATE_KINDS):
+        mine = [pl for pl in placed.values() if pl.group == i]
+        width = max((len(pl.form.ports) for pl in mine), default=1)
+        rows = np.array([pl.form.row for pl in mine], dtype=float).reshape(len(mine), len(k.columns))
+        nodes = np.full((len(mine), width), -1, dtype=np.int64)
+        for j, pl in enumerate(mine):
+            nodes[j, :len(pl.form.ports)] = [index[n] if n else -1 for n in pl.form.ports]
+        groups += [rows, nodes, np.array([pl.start for pl in mine], dtype=np.int64),
+                   np.array([pl.out for pl in mine], dtype=np.int64)]
+    arrays = (c_oil, vol, np.array(fluid_row(fl, lab.tank_pressure)), np.array(tab_t or [0.0]),
+              np.array(tab_v or [0.0]), int(tank_node), *groups)
     ret = _return_side(lab)
     ret_lines = [ln.name for ln in lab.lines if set(ln.ports) <= ret | {TANK}]
     ret_idx = tuple(sorted({index[n] for n in ret} | {
-        index[nm] for ln in ret_lines for nm in names if nm.startswith(f"{ln}#")}))
-    return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states,
-                 [lf.name for lf in lab.loadframes], [o.name for o in ors], [r.name for r in rvs], tank_node, ret_idx)
+        index[nm] for ln in ret_lines for nm in placed[ln].form.interior}))
+    return Plant(lab, names, {n: index[n] for n in lab.nodes()}, arrays, segs, n_states, placed, n_aux,
+                 tank_node, ret_idx)
 
 
 def _return_side(lab: Lab) -> set[str]:
@@ -259,6 +177,16 @@ def _return_side(lab: Lab) -> set[str]:
     from linhydro.operating import return_tree
 
     return set(return_tree(lab)[1]) - {TANK}
+
+
+def _component_initial(plant: Plant, y: np.ndarray, flows: Mapping[str, float]) -> None:
+    """Each component's states at rest given the node pressures in ``y`` (its ``nonlinear_initial``)."""
+    pressure = {n: float(y[i]) for i, n in enumerate(plant.node_names)}
+    pressure.setdefault(TANK, plant.lab.tank_pressure)
+    for name, pl in plant.placed.items():
+        init = getattr(pl.component, "nonlinear_initial", None)
+        if init is not None and pl.form.states:
+            y[pl.states] = init(pl.form, pressure, flows.get(name, 0.0))
 
 
 def initial_state(plant: Plant) -> np.ndarray:
@@ -271,19 +199,11 @@ def initial_state(plant: Plant) -> np.ndarray:
     if isinstance(lab.pump, FixedPump):
         return _static_initial_state(plant)
     y = np.zeros(plant.n_states)
-    p_set = lab.pump.set_pressure
-    y[: plant.nn] = p_set
+    y[: plant.nn] = lab.pump.set_pressure
     y[list(plant.return_side)] = lab.tank_pressure      # return lines start at rest at the tank's pressure
     if plant.tank_node >= 0:
         y[plant.tank_node] = lab.tank_pressure
-    y[plant.nn + plant.nb] = lab.pump.leakage / lab.pump.ki if lab.pump.ki else 0.0
-    if lab.pump.response_time > 0:
-        y[-1] = lab.pump.leakage          # the compensator delivering the leakage flow
-    if lab.pump.compensator_delay > 0:
-        y[-2] = lab.pump.leakage          # its delay holding the same command
-    for j in range(len(lab.loadframes)):
-        s = plant.lf_slice(j)
-        y[s.start + 2] = y[s.start + 3] = 0.5 * (p_set + lab.tank_pressure)
+    _component_initial(plant, y, {})
     return y
 
 
@@ -298,57 +218,49 @@ def _static_initial_state(plant: Plant) -> np.ndarray:
         y[i] = op.pressure[n]
     if plant.tank_node >= 0:
         y[plant.tank_node] = lab.tank_pressure
-    k = 0
     for ln in lab.lines:
         n = plant.segments[ln.name]
         pa, pb = (op.pressure.get(p, lab.tank_pressure) for p in ln.ports)
         for j in range(1, n):
             y[index[f"{ln.name}#{j}"]] = pa + (pb - pa) * j / n
-        y[plant.nn + k: plant.nn + k + n] = op.flow[ln.name]
-        k += n
-    for j in range(len(lab.loadframes)):
-        s = plant.lf_slice(j)
-        y[s.start + 2] = y[s.start + 3] = 0.5 * (y[int(plant.arrays[18][j])] + lab.tank_pressure)
+    _component_initial(plant, y, op.flow)
     return y
 
 
+def state_scale(plant: Plant) -> np.ndarray:
+    """Typical size of every state: the pressure scale at the nodes, each component's own beyond."""
+    scale = np.empty(plant.n_states)
+    scale[: plant.nn] = plant.lab.pump.set_pressure
+    for pl in plant.placed.values():
+        scale[pl.states] = pl.form.scale
+    return scale
+
+
 def jacobian_sparsity(plant: Plant) -> lil_matrix:
-    """Which states each derivative depends on (for grouped finite differences)."""
+    """Which states each derivative depends on (for grouped finite differences).
+
+    Every node on itself; within each component's blocks (:class:`NonlinearForm`), its states on
+    its ports and states, its ports on its states (and on each other where the block says so).
+    """
     n = plant.n_states
-    nn, nb = plant.nn, plant.nb
-    c_oil, *_ = plant.arrays
-    br_a, br_b = plant.arrays[6], plant.arrays[7]
-    or_a, or_b = plant.arrays[12], plant.arrays[13]
-    pump_node, lf_node = plant.arrays[16], plant.arrays[18]
     S = lil_matrix((n, n), dtype=bool)
-    for i in range(nn):
+    for i in range(plant.nn):
         S[i, i] = True
-    br_ui = plant.arrays[-1]
-    for k in range(nb):
-        a, b, q = br_a[k], br_b[k], nn + k
-        S[q, a] = S[q, b] = S[q, q] = True
-        S[a, q] = S[b, q] = True
-        if br_ui[k] >= 0:          # unsteady friction: the three states and the segment's dQ/dt
-            uf = list(range(br_ui[k], br_ui[k] + 3))
-            for r in (q, *uf):
-                for c in (a, b, q, *uf):
+    index = {nm: i for i, nm in enumerate(plant.node_names)}
+    for pl in plant.placed.values():
+        if pl.group < 0:
+            continue
+        f = pl.form
+        everything = tuple(range(len(f.states)))
+        for ports, states, feeds, coupled in f.blocks or ((tuple(range(len(f.ports))), everything, everything, True),):
+            nodes = [index[f.ports[i]] for i in ports if f.ports[i]]
+            own = [pl.start + i for i in states]
+            for r in own:
+                for c in nodes + own:
                     S[r, c] = True
-    rv_a, rv_b = plant.arrays[24], plant.arrays[25]
-    for a, b in list(zip(or_a, or_b, strict=True)) + list(zip(rv_a, rv_b, strict=True)):
-        S[a, a] = S[a, b] = S[b, a] = S[b, b] = True
-    iz = nn + nb
-    S[iz, pump_node] = S[iz, iz] = S[pump_node, iz] = True
-    iq, iw = n - 1, n - 2          # the compensator's response, its delay
-    S[iq, iq] = S[iq, pump_node] = S[iq, iz] = S[pump_node, iq] = True
-    S[iw, iw] = S[iw, pump_node] = S[iw, iz] = S[iq, iw] = S[pump_node, iw] = True
-    for j in range(len(lf_node)):
-        s = plant.lf_slice(j)
-        idx = list(range(s.start, s.stop)) + [int(lf_node[j])]
-        if plant.arrays[30][j] >= 0:
-            idx.append(int(plant.arrays[30][j]))
-        for r in idx:
-            for c in idx:
-                S[r, c] = True
+            for r in nodes:
+                for c in [pl.start + i for i in feeds] + (nodes if coupled else [r]):
+                    S[r, c] = True
     return S
 
 
@@ -425,23 +337,14 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
         return dy
 
     y0 = initial_state(plant)
-    scale = np.empty(plant.n_states)
-    scale[: plant.nn] = lab.pump.set_pressure
-    scale[plant.nn: plant.nn + plant.nb] = lab.pump.max_flow
-    scale[plant.nn + plant.nb] = lab.pump.max_flow / max(lab.pump.ki, 1e-30)
-    scale[-1] = lab.pump.max_flow
-    scale[plant.nn + plant.nb + 1 + N_LF_STATES * len(lab.loadframes): -1] = lab.pump.max_flow  # unsteady friction
-    for j, lf in enumerate(lab.loadframes):
-        s = plant.lf_slice(j)
-        scale[s] = [lf.stroke, lf.stroke * 10, lab.pump.set_pressure, lab.pump.set_pressure,
-                    lf.stroke / max(lf.ki, 1e-12) if lf.ki else 1.0, 1.0]
+    scale = state_scale(plant)
     atol = rtol * atol_scale * scale
     t_eval = np.append(np.arange(0.0, t_end, 1.0 / sample_rate), t_end)
     t_eval = t_eval[np.concatenate([np.diff(t_eval) > 1e-12, [True]])]
     too_slow = LabError("simulation", f"stopped after {max_wall:.0f} s of wall time before reaching "
                         f"t = {t_end:g} s; loosen rtol or shorten the run.")
     if method == COMPILED_RADAU and is_compiled:
-        sol = _radau(_kernel.ADVANCE, rhs, arrays, aux, y0, t_end, t_eval, rtol, atol, scale, t_start, max_wall,
+        sol = _radau(_kernel.advance(), rhs, arrays, aux, y0, t_end, t_eval, rtol, atol, scale, t_start, max_wall,
                      jacobian_sparsity(plant))
         if sol is None:
             raise too_slow
@@ -555,8 +458,12 @@ def jacobian(plant: Plant, y: np.ndarray, t: float = 0.0, eps: float = 1e-7) -> 
 
 
 def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict[str, np.ndarray]:
-    """Evaluate the algebraic outputs (flows, spool, command) at the output samples."""
-    nl = len(plant.lf_names)
+    """The signals by name: node pressures, each component's states and outputs at the output samples.
+
+    ``NAME.pressure`` at every named node; ``NAME.position``, ``.velocity``, ``.pressure_a``,
+    ``.pressure_b``, ``.flow``, ``.spool``, ``.command``, ``.error`` of a loadframe; ``NAME.flow``
+    (and ``.dp``) of a pump, orifice or relief valve; a line's flow at its ``from`` end.
+    """
     aux_all = np.zeros((n_aux, t.size))
     dy = np.empty(plant.n_states)
     aux = np.zeros(n_aux)
@@ -566,25 +473,19 @@ def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict
     sig: dict[str, np.ndarray] = {}
     for name, i in plant.named_nodes.items():
         sig[f"{name}.pressure"] = y[i]
-    sig[f"{plant.lab.pump.name}.flow"] = aux_all[0]
-    for j, name in enumerate(plant.lf_names):
-        s = plant.lf_slice(j)
-        sig[f"{name}.position"] = y[s.start]
-        sig[f"{name}.velocity"] = y[s.start + 1]
-        sig[f"{name}.pressure_a"] = y[s.start + 2]
-        sig[f"{name}.pressure_b"] = y[s.start + 3]
-        sig[f"{name}.flow"] = aux_all[1 + j]
-        sig[f"{name}.spool"] = aux_all[1 + nl + j]
-        sig[f"{name}.command"] = aux_all[1 + 2 * nl + j]
-        sig[f"{name}.error"] = sig[f"{name}.command"] - sig[f"{name}.position"]
-    for k, name in enumerate(plant.orifice_names + plant.relief_names):
-        o = plant.lab.component(name)
-        sig[f"{name}.flow"] = aux_all[1 + 3 * nl + k]
-        pa, pb = (y[plant.named_nodes[p]] if p != TANK else np.full(t.size, plant.lab.tank_pressure)
-                  for p in o.ports)
-        sig[f"{name}.dp"] = pa - pb
-    k = plant.nn
-    for ln in plant.lab.lines:          # a line's flow at its `from` end, where a flow meter would sit
-        sig[f"{ln.name}.flow"] = y[k]
-        k += plant.segments[ln.name]
+    loadframe_states = {"x": "position", "v": "velocity", "pA": "pressure_a", "pB": "pressure_b"}
+    lab = plant.lab
+    for name, pl in plant.placed.items():
+        for k, out in enumerate(pl.form.outputs):
+            sig[f"{name}.{out}"] = aux_all[pl.out + k]
+        if pl.component in lab.loadframes:
+            for st, sname in loadframe_states.items():
+                sig[f"{name}.{sname}"] = y[plant.state(name, st)]
+            sig[f"{name}.error"] = sig[f"{name}.command"] - sig[f"{name}.position"]
+        elif pl.component in lab.lines:     # its flow at its `from` end, where a flow meter would sit
+            sig[f"{name}.flow"] = y[pl.start]
+        elif len(pl.component.ports) == 2 and pl.form.outputs:
+            pa, pb = (y[plant.named_nodes[p]] if p != TANK else np.full(t.size, lab.tank_pressure)
+                      for p in pl.component.ports)
+            sig[f"{name}.dp"] = pa - pb
     return sig

@@ -142,7 +142,7 @@ def test_the_stroking_rate_limit_bounds_the_pump_flow_slope():
     lab = load_lab("seed_tuning_rig")
     pump = replace(lab.pump, response_time=0.02, stroke_time=0.1)
     res = simulate(lab.replace(pump=pump), 1.6, rtol=1e-7, sample_rate=20000)
-    q = res.states[-1]
+    q = res.states[res.plant.state(pump.name, "response")]
     slope = np.diff(q) / np.diff(res.t)
     r = pump.max_flow / 0.1
     assert slope.max() <= r * (1 + 1e-3)

@@ -50,8 +50,8 @@ def test_linearised_kernel_equals_linear_network(name):
     # ~1e-6 relative error.  The linear operating point takes each valve's null leakage at the set
     # pressure, not at its node's (1e-4 lower), which moves an orifice's laminar-transition
     # conductance by ~1e-5: hence 1e-4 on each pole.  The only extra poles are the unused states at
-    # -1 of the static spools, of an instant pump compensator and of one without dead time (and the
-    # tank's, where return lines end there).
+    # -1 of the static spools, of an instant pump compensator and of one without dead time, of the
+    # derivative filters of controllers without a D term (and the tank's, where return lines end there).
     lab = _hold(_TIE_LABS[name]())
     plant = build_plant(lab)
     y = steady_state(plant)
@@ -69,7 +69,7 @@ def test_linearised_kernel_equals_linear_network(name):
     ev_l = np.linalg.eigvals(A)
     extra = np.abs(ev_nl + 1.0) < 1e-6
     unused = (sum(lf.valve_bandwidth == 0 for lf in lab.loadframes) + (lab.pump.response_time == 0)
-              + (lab.pump.compensator_delay == 0))
+              + (lab.pump.compensator_delay == 0) + (lab.pump.kd == 0) + sum(lf.kd == 0 for lf in lab.loadframes))
     assert extra.sum() == unused + tank
     ev_nl = ev_nl[~extra]
     assert ev_nl.size == ev_l.size
@@ -98,12 +98,13 @@ def test_oil_is_conserved():
     res = simulate(lab, 0.6, rtol=1e-7, sample_rate=20000)
     plant, t, y = res.plant, res.t, res.states
     c_oil = plant.arrays[0]
-    acc_node, vt, pre, n = plant.arrays[1], plant.arrays[2], plant.arrays[3], plant.arrays[4]
     p = y[: plant.nn]
     stored = c_oil @ (p[:, -1] - p[:, 0])
-    for k in range(acc_node.size):
-        pk = p[acc_node[k]]
-        v_oil = vt[k] - vt[k] * (pre[k] / np.maximum(pk, pre[k])) ** (1 / n[k])
+    assert lab.circuit_accumulators
+    for acc in lab.circuit_accumulators:
+        pk = p[plant.named_nodes[acc.ports[0]]]
+        vt, pre, n = acc.volume, acc.precharge, acc.polytropic_exponent
+        v_oil = vt - vt * (pre / np.maximum(pk, pre)) ** (1 / n)
         stored += v_oil[-1] - v_oil[0]
         stored += np.trapezoid(v_oil / lab.fluid.bulk_modulus, pk)     # compressing the oil it holds
     leak = lab.pump.leak_conductance * res.signals["hpu.pressure"]
@@ -148,14 +149,20 @@ def test_bad_runs_get_a_clear_error(kw, words):
 
 def test_kernel_commands_are_the_commands():
     # the kernel's scalar command generator is the Command classes' position(t), written loop-style
-    from linhydro.commands import Sine, Step
-    from nonlinear.kernel import command_value
-    from nonlinear.model import _command_row
+    from linhydro.commands import Profile, Sine, Step, command_row, command_value
 
     t = np.linspace(0, 3, 301)
-    for cmd in (Step(0.0762, 1.0), Sine(0.003, 10.0, 0.001, 0.2), Ramp(0.05, 0.5, 1.2), Hold()):
-        row = _command_row(cmd, "x")
-        assert np.allclose([command_value(*row, tk) for tk in t], cmd.position(t), atol=1e-15)
+    table: list[np.ndarray] = [np.zeros(3), np.zeros(3)]      # samples already in the table before
+
+    def series(times, values):
+        start = table[0].size
+        table[0], table[1] = np.append(table[0], times), np.append(table[1], values)
+        return start, times.size
+
+    prof = Profile(np.array([0.5, 1.0, 2.5]), np.array([0.0, 0.01, -0.02]), "x")
+    for cmd in (Step(0.0762, 1.0), Sine(0.003, 10.0, 0.001, 0.2), Ramp(0.05, 0.5, 1.2), Hold(), prof):
+        row = command_row(cmd, series)
+        assert np.allclose([command_value(*row, tk, table[0], table[1]) for tk in t], cmd.position(t), atol=1e-15)
 
 
 def test_scalar_darcy_is_the_array_darcy():

@@ -26,7 +26,7 @@ def _rates(lab, pressure_drop, windup_z):
     plant = build_plant(lab)
     y = steady_state(plant)
     pn = plant.named_nodes[lab.pump.ports[0]]
-    iz = plant.nn + plant.nb
+    iz = plant.state(lab.pump.name, "integral")
     y[pn] -= pressure_drop
     y[iz] = windup_z
     dy = np.empty_like(y)
@@ -37,17 +37,20 @@ def _rates(lab, pressure_drop, windup_z):
 
 @pytest.mark.parametrize("t_t", [0.0, 0.01, 0.5])
 def test_the_pump_integrator_winds_up_only_without_anti_windup(t_t):
-    # Back-calculation (Astrom & Hagglund 1995, 3.5): dz/dt = e + (clip(I) - I)/(ki T_t), I = ki z.
-    # Set I to twice the flow limit, 1 MPa below the set pressure: with T_t = 0 (none) the
-    # integrator keeps integrating e; with T_t it is pulled back at (Q_max - I)/(ki T_t).
+    # Back-calculation (Astrom & Hagglund 1995, 3.5, Fig. 3.12) on the whole controller output:
+    # dz/dt = e + (sat(u) - u)/(ki T_t), u = kp e + ki z.  Set I = ki z to twice the flow limit,
+    # 1 MPa below the set pressure: with T_t = 0 (none) the integrator keeps integrating e; with
+    # T_t it is pulled back at (Q_max - u)/(ki T_t) -- u, not I: the P term's share counts too.
     lab = load_lab("seed_baseline")
     lab = lab.replace(pump=replace(lab.pump, anti_windup_time=t_t))
-    ki, qmax = lab.pump.ki, lab.pump.max_flow
+    kp, ki, qmax = lab.pump.kp, lab.pump.ki, lab.pump.max_flow
     e, dz, _ = _rates(lab, 1e6, 2 * qmax / ki)
-    expected = e if t_t == 0 else e + (qmax - 2 * qmax) / (ki * t_t)
+    u = kp * e + 2 * qmax
+    expected = e if t_t == 0 else e + (qmax - u) / (ki * t_t)
     assert dz == pytest.approx(expected, rel=1e-12)
     # inside the output range the tracking term is idle whatever T_t
-    e, dz, _ = _rates(lab, 1e5, 0.5 * qmax / ki)
+    e, dz, _ = _rates(lab, 1e4, 0.5 * qmax / ki)
+    assert 0 < kp * e + 0.5 * qmax < qmax
     assert dz == pytest.approx(e, rel=1e-12)
 
 

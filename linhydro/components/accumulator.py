@@ -24,8 +24,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext
+from linhydro.components.base import FLUID, LinearContext, NonlinearContext, NonlinearForm, columns
 from linhydro.errors import LabError
+from linhydro.fluid import entrained_air_excess
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 
@@ -36,7 +37,13 @@ __all__ = [
     "capacitance_seed",
     "initial_oil_volume",
     "gas_pressure",
+    "gas_capacitance",
+    "accumulator_rates",
 ]
+
+#: the nonlinear parameter row (:func:`accumulator_rates`)
+COLUMNS = ("volume", "precharge", "polytropic_exponent", "min_gas_volume")
+COL = columns("accumulator", COLUMNS)
 
 
 def gas_volume(p: float, v_total: float, p_pre: float, n: float) -> float:
@@ -62,18 +69,42 @@ def gas_pressure(v_oil: np.ndarray | float, v_total: float, p_pre: float, n: flo
     return p_pre * (v_total / v_gas) ** n
 
 
+def gas_capacitance(p: float, v_total: float, p_pre: float, n: float, v_gas_min: float,
+                    kappa: float) -> float:
+    """Capacitance [m^3/Pa] of the gas and the oil it holds, both models' law (Eqs. 2.2.8-2.2.9).
+
+    ``-dV_gas/dP + V_F kappa = V_gas/(n P) + (V_T - V_gas) kappa`` above the precharge, with
+    ``V_gas = V_T (P_pre/P)^(1/n)`` and ``kappa`` the oil's compressibility; 0 at or below it (the
+    bladder rests on its seat, empty of oil).  Once the gas is compressed to its least volume
+    ``v_gas_min`` (the bladder's dead volume) only the oil ``(V_T - V_min) kappa`` gives.
+    """
+    if p <= p_pre:
+        return 0.0
+    vg = v_total * (p_pre / p) ** (1.0 / n)
+    if vg > v_gas_min:
+        return vg / (n * p) + (v_total - vg) * kappa
+    return (v_total - v_gas_min) * kappa
+
+
+def accumulator_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001
+    """The accumulator's gas law as a compliance at its node (:func:`gas_capacitance`), the oil
+    it holds at the node's pressure (with its entrained air, :func:`linhydro.fluid.entrained_air_excess`)."""
+    n = nodes[0]
+    pk = y[n]
+    beta = fluid[FLUID.bulk_modulus]
+    kappa = 1.0 / beta + entrained_air_excess(pk, beta, fluid[FLUID.entrained_air], fluid[FLUID.entrained_air_exponent])
+    cap[n] += gas_capacitance(pk, p[COL.volume], p[COL.precharge], p[COL.polytropic_exponent],
+                              p[COL.min_gas_volume], kappa)
+
+
 def capacitance_gas(p: float, v_total: float, p_pre: float, n: float,
                     v_port: float, beta: float) -> float:
     """Small-signal capacitance [m^3/Pa] of a gas-charged accumulator at pressure p.
 
     ``V_gas/(n p) + (V_F + V_port)/beta`` above precharge (the gas, and the oil it holds,
-    ``V_F = V_T - V_gas``); ``V_port/beta`` at or below it.
+    ``V_F = V_T - V_gas``: :func:`gas_capacitance`); ``V_port/beta`` at or below it.
     """
-    c_oil = v_port / beta
-    if p <= p_pre:
-        return c_oil
-    vg = gas_volume(p, v_total, p_pre, n)
-    return vg / (n * p) + (v_total - vg) / beta + c_oil
+    return gas_capacitance(p, v_total, p_pre, n, 0.0, 1.0 / beta) + v_port / beta
 
 
 def capacitance_seed(v_total: float, beta: float) -> float:
@@ -126,6 +157,12 @@ class Accumulator:
         p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
         return capacitance_gas(p, self.volume, self.precharge, self.polytropic_exponent,
                                self.port_volume, ctx.fluid.bulk_modulus_at(p))
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row for :func:`accumulator_rates`; its port's oil a volume at its node."""
+        row = (self.volume, self.precharge, self.polytropic_exponent, self.min_gas_fraction * self.volume)
+        v = self.port_volume
+        return NonlinearForm(self.ports, row, volumes=((self.ports[0], v, v / ctx.fluid.bulk_modulus),))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """A pure capacitance at its port."""

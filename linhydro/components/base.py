@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 
-__all__ = ["LinearContext", "TANK", "two_ports"]
+__all__ = ["FLUID", "LinearContext", "NonlinearContext", "NonlinearForm", "TANK", "columns", "fluid_row", "two_ports"]
 
 #: the reserved node name of the tank: a node at the tank pressure, not a state of either model
 TANK = "tank"
@@ -67,3 +67,93 @@ def two_ports(table: Mapping[str, object], path: str) -> tuple[str, str]:
     if a == b:
         raise LabError(f"{path}.to", f"both ends are the node {a!r}; a two-port must join two nodes.")
     return str(a), str(b)
+
+
+def columns(kind: str, names: tuple[str, ...]) -> tuple[int, ...]:
+    """Named column indices of a kind's nonlinear parameter row, generated from its declaration.
+
+    Returns a named tuple ``(name_0=0, name_1=1, ...)``: the kind's rates function reads its row as
+    ``p[COL.kp]`` (numba freezes a global named tuple into constants), and the row is written by
+    the same names (:meth:`NonlinearForm.row`), so no column is addressed by a bare number.
+    """
+    from collections import namedtuple
+
+    return namedtuple(f"{kind}_columns", names)(*range(len(names)))
+
+
+@dataclass(frozen=True)
+class NonlinearForm:
+    """What one component gives the nonlinear model: its ports, parameter row, states and outputs.
+
+    The kernel (:mod:`nonlinear.kernel`) calls the kind's ``rates`` function once per component
+    with this row, its ports' node indices, the start of its states and of its outputs; the plant
+    (:mod:`nonlinear.model`) reads the names to record and address them.
+
+    Attributes
+    ----------
+    ports : tuple of str
+        The nodes its rates function reads and feeds, in the kind's order; ``""`` for an absent
+        port (index -1: e.g. a loadframe returning straight to the tank).
+    row : tuple of float
+        Its parameter row, in the order of the kind's ``COLUMNS``.
+    states : tuple of str
+        Names of its states (``x``, ``pA`` ...), in the order its rates function writes them.
+    scale : tuple of float
+        Typical size of each state (the integrator's absolute tolerances scale with it).
+    outputs : tuple of str
+        Names of the algebraic outputs it writes (``flow``, ``spool`` ...), recorded as signals.
+    interior : tuple of str
+        Nodes it adds to the network (a line's joints between segments).
+    volumes : tuple of (str, float, float)
+        Oil it holds at its ports and interior nodes: (node, oil volume [m^3], its compliance
+        V/beta_e [m^3/Pa]) -- a line's segment halves, a fitting's volume, an accumulator's port.
+    """
+
+    ports: tuple[str, ...]
+    row: tuple[float, ...]
+    states: tuple[str, ...] = ()
+    scale: tuple[float, ...] = ()
+    outputs: tuple[str, ...] = ()
+    interior: tuple[str, ...] = ()
+    volumes: tuple[tuple[str, float, float], ...] = ()
+    blocks: tuple[tuple[tuple[int, ...], tuple[int, ...], tuple[int, ...], bool], ...] = ()
+
+
+@dataclass(frozen=True)
+class NonlinearContext:
+    """What a component needs to give its nonlinear form (:class:`NonlinearForm`).
+
+    Attributes
+    ----------
+    fluid : Fluid
+        Oil properties.
+    tank_pressure : float
+        Tank pressure [Pa].
+    pressure_scale : float
+        Typical pressure of the lab [Pa] (the pump's set pressure).
+    flow_scale : float
+        Typical flow of the lab [m^3/s] (the pump's largest flow).
+    segments : mapping of str to int
+        Segment count of each line.
+    series : callable
+        ``series(times, values) -> (start, count)``: stores a time series (a schedule, a recorded
+        profile) in the plant's table and says where its samples sit.
+    """
+
+    fluid: Fluid
+    tank_pressure: float
+    pressure_scale: float
+    flow_scale: float
+    segments: Mapping[str, int]
+    series: object
+
+
+#: the oil's row every rates function receives (:func:`fluid_row`)
+FLUID = columns("fluid", ("bulk_modulus", "density", "viscosity", "tank_pressure", "air_release",
+                          "entrained_air", "entrained_air_exponent"))
+
+
+def fluid_row(fluid: Fluid, tank_pressure: float) -> tuple[float, ...]:
+    """The oil's properties and the tank pressure in the order of :data:`FLUID`."""
+    return (fluid.bulk_modulus, fluid.density, fluid.kinematic_viscosity, tank_pressure,
+            fluid.air_release_fraction, fluid.entrained_air, fluid.entrained_air_exponent)

@@ -21,18 +21,30 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext
-from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple
+from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns
+from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 
-__all__ = ["FixedPump", "fixed_pump_flow"]
+__all__ = ["FixedPump", "fixed_pump_flow", "fixed_pump_rates"]
+
+#: the nonlinear parameter row (:func:`fixed_pump_rates`)
+COLUMNS = ("displacement_flow", "leak_coefficient", "ripple", "ripple_frequency", "ripple_phase")
+COL = columns("fixed_pump", COLUMNS)
 
 
 def fixed_pump_flow(p_out: float, q_d: float, g_leak: float) -> float:
     """Delivered flow Q_d - G_leak p_out [m^3/s] at outlet pressure p_out [Pa]."""
     return q_d - g_leak * p_out
+
+
+def fixed_pump_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001
+    """The fixed pump's delivery ``Q_d (1 + a sin(2 pi f t + phi)) - G_leak P`` into its node (no states)."""
+    rf = ripple_factor(t, p[COL.ripple], p[COL.ripple_frequency], p[COL.ripple_phase])
+    q = fixed_pump_flow(y[nodes[0]], p[COL.displacement_flow] * rf, p[COL.leak_coefficient])
+    qin[nodes[0]] += q
+    aux[a] = q
 
 
 @dataclass(frozen=True)
@@ -96,6 +108,12 @@ class FixedPump:
     def flow(self, p_out: float) -> float:
         """Delivered flow at outlet pressure ``p_out`` [m^3/s]."""
         return fixed_pump_flow(p_out, self.displacement_flow, self.leak_coefficient)
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row and delivered-flow output for :func:`fixed_pump_rates`."""
+        row = (self.displacement_flow, self.leak_coefficient, self.flow_ripple, self.ripple_frequency,
+               self.ripple_phase)
+        return NonlinearForm(self.ports, row, outputs=("flow",))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """Admittance G_leak at the outlet; exogenous output ``flow`` = -G_leak p."""

@@ -23,12 +23,48 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro import pipeline
-from linhydro.components.base import LinearContext, two_ports
+from linhydro.components.base import FLUID, LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
+from linhydro.pipeline import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 
-__all__ = ["Line"]
+__all__ = ["Line", "line_rates"]
+
+#: the nonlinear parameter row (:func:`line_rates`): per segment
+COLUMNS = ("segments", "inertance", "segment_length", "diameter", "relative_roughness", "unsteady_friction")
+COL = columns("line", COLUMNS)
+
+
+def line_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001
+    """The segmented line (seed Eqs. 2.2.4-2.2.6): per segment ``I dQ/dt = P_a - P_b - dp_f(Q) - dp_u``.
+
+    ``nodes`` the chain from its first port through its joints to its second; states ``Q_1 .. Q_n``,
+    then, with unsteady friction, three states per segment (Zielke's weighting function in
+    Trikha's form, :func:`linhydro.pipeline.unsteady_friction_drop`).  The segments' oil is a
+    compliance at the joints (:meth:`Line.nonlinear`'s volumes).
+    """
+    n = int(p[COL.segments])
+    rho, nu = fluid[FLUID.density], fluid[FLUID.viscosity]
+    w = p[COL.unsteady_friction]
+    ln, d = p[COL.segment_length], p[COL.diameter]
+    for k in range(n):
+        na = nodes[k]
+        nb = nodes[k + 1]
+        q = y[s + k]
+        dp_f = darcy_drop(q, ln, d, rho, nu, p[COL.relative_roughness])
+        j0 = s + n + 3 * k
+        if w > 0.0:
+            dp_f += unsteady_friction_drop(y[j0] + y[j0 + 1] + y[j0 + 2], w, ln, d, rho, nu)
+        dq = (y[na] - y[nb] - dp_f) / p[COL.inertance]
+        dy[s + k] = dq
+        if w > 0.0:
+            r1, r2, r3 = unsteady_friction_rates(y[j0], y[j0 + 1], y[j0 + 2], dq, d, nu)
+            dy[j0] = r1
+            dy[j0 + 1] = r2
+            dy[j0 + 2] = r3
+        qin[na] -= q
+        qin[nb] += q
 
 
 @dataclass(frozen=True)
@@ -97,6 +133,38 @@ class Line:
     def half_wave_frequency(self, beta_fluid: float, density: float) -> float:
         """First resonance of the line blocked (or open) at both ends, c/(2L) [Hz]."""
         return self.wave_speed(beta_fluid, density) / (2.0 * self.length)
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its ``ctx.segments[name]`` segments for :func:`line_rates`: joints ``name#1 ..``, flows, volumes."""
+        fl = ctx.fluid
+        n = int(ctx.segments[self.name])
+        seg = self.length / n
+        a_pipe = pipeline.area(self.inner_diameter)
+        be = self.beta_e(fl.bulk_modulus)
+        interior = tuple(f"{self.name}#{k}" for k in range(1, n))
+        chain = (self.ports[0], *interior, self.ports[1])
+        half = 0.5 * a_pipe * seg
+        vols: dict[str, float] = {}
+        for k in range(n):
+            for node in chain[k:k + 2]:
+                vols[node] = vols.get(node, 0.0) + half
+        states = tuple(f"q{k}" for k in range(n))
+        if self.unsteady_friction > 0:
+            states += tuple(f"uf{k}_{i}" for k in range(n) for i in range(1, 4))
+        row = (float(n), fl.density * seg / a_pipe, seg, self.inner_diameter,
+               self.roughness / self.inner_diameter, self.unsteady_friction)
+        uf = self.unsteady_friction > 0
+        # a segment's flow (and friction states) read its two ends; its ends' pressures its flow alone
+        blocks = tuple(((k, k + 1), (k, *((n + 3 * k, n + 3 * k + 1, n + 3 * k + 2) if uf else ())), (k,), False)
+                       for k in range(n))
+        return NonlinearForm(chain, row, states, (ctx.flow_scale,) * len(states), (), interior,
+                             tuple((nd, v, v / be) for nd, v in vols.items()), blocks)
+
+    def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
+                          ) -> tuple[float, ...]:
+        """Every segment at the line's steady flow ``flow`` (the friction drop is uniform along it)."""
+        n = len(form.ports) - 1
+        return (flow,) * n + (0.0,) * (3 * n if self.unsteady_friction > 0 else 0)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """The lumped segmented model with ``ctx.line_segments[name]`` segments (default 1)."""

@@ -52,19 +52,35 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.commands import Command, Sine, command_from_table
-from linhydro.components.base import LinearContext
+from linhydro.commands import Command, Sine, command_from_table, command_row, command_value
+from linhydro.components.base import FLUID, LinearContext, NonlinearContext, NonlinearForm, columns
+from linhydro.components.control import pid_law
 from linhydro.components.orifice import orifice_conductance, orifice_flow
 from linhydro.errors import LabError
-from linhydro.fluid import Fluid
+from linhydro.fluid import Fluid, entrained_air_excess
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
 __all__ = ["Loadframe", "friction_force", "friction_slope", "valve_max_area", "valve_coefficients", "valve_flows",
-           "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR"]
+           "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR", "loadframe_rates"]
 
 #: Laminar-transition drop of the valve lands [Pa] (0.1 bar).
 VALVE_P_CR = 1e4
+#: The end stops: a stiff spring [N/m] and damper [N s/m] beyond half the stroke (nonlinear model only).
+K_STOP = 1e8
+C_STOP = 1e5
+#: A chamber never shrinks below this fraction of its half-stroke volume (nonlinear model only).
+MIN_CHAMBER = 0.05
+#: Anti-wind-up tracking time constant of the position loop [s]: fast against every loop here.
+TRACKING_TIME = 0.01
+
+#: the nonlinear parameter row (:func:`loadframe_rates`)
+COLUMNS = ("area", "mass", "stroke", "dead_volume", "viscous_friction", "leakage", "k_land", "p_cr", "kp", "ki",
+           "kd", "tau_d", "spool_rate", "k_stop", "c_stop", "command", "c1", "c2", "c3", "c4", "null_opening",
+           "tracking_time", "coulomb", "stribeck", "breakaway_velocity", "specimen_stiffness", "overlap")
+COL = columns("loadframe", COLUMNS)
+#: its states, named as the linear port names them
+STATES = ("x", "v", "pA", "pB", "integral", "derivative", "spool")
 
 
 def friction_force(v: float, b: float, f_c: float, f_s: float, v_brk: float) -> float:
@@ -206,6 +222,60 @@ def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land:
     qb = np.subtract(d_pb, d_bt)
     qs = np.add(d_pa, d_pb)
     return np.array([qa, qb, qs, np.asarray(d_pa, dtype=float)])
+
+
+def loadframe_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):
+    """Valve, chambers, rod and position PID of one loadframe (module docstring), compiled into the kernel.
+
+    ``nodes`` = (supply, return node or -1 for the tank); outputs (supply flow, spool, command).
+    The spool command ``sat(PID(r - x))`` into [-1, 1] (the integral term clamped into it,
+    :func:`linhydro.components.control.pid_law` says why), through the first-order spool if it has one; the
+    four lands :func:`valve_flows`; each chamber's compliance its oil's and entrained air's at its
+    pressure, never below :data:`MIN_CHAMBER` of the half-stroke volume; the rod's friction
+    :func:`friction_force`, the specimen and the end stops (:data:`K_STOP`, :data:`C_STOP`).
+    """
+    x = y[s]
+    v = y[s + 1]
+    pa = y[s + 2]
+    pb = y[s + 3]
+    area = p[COL.area]
+    r = command_value(p[COL.command], p[COL.c1], p[COL.c2], p[COL.c3], p[COL.c4], t, tab_t, tab_v)
+    uc, dz, dd = pid_law(r - x, y[s + 4], y[s + 5], p[COL.kp], p[COL.ki], p[COL.kd], p[COL.tau_d], -1.0, 1.0,
+                         p[COL.tracking_time], True)
+    dy[s + 4] = dz
+    dy[s + 5] = dd
+    if p[COL.spool_rate] > 0.0:
+        us = y[s + 6]
+        dy[s + 6] = p[COL.spool_rate] * (uc - us)
+    else:
+        us = uc
+        dy[s + 6] = -y[s + 6]       # unused when the spool is static: held at 0
+    ps = y[nodes[0]]
+    pt = fluid[FLUID.tank_pressure] if nodes[1] < 0 else y[nodes[1]]
+    qa, qb, q_s, q_r = valve_flows(us, ps, pt, pa, pb, p[COL.k_land], p[COL.p_cr], p[COL.null_opening],
+                                   p[COL.overlap])
+    half = p[COL.stroke] * 0.5
+    v_min = MIN_CHAMBER * area * half + p[COL.dead_volume]
+    va = max(p[COL.dead_volume] + area * (half + x), v_min)
+    vb = max(p[COL.dead_volume] + area * (half - x), v_min)
+    leak = p[COL.leakage] * (pa - pb)
+    beta, x_air, n_air = fluid[FLUID.bulk_modulus], fluid[FLUID.entrained_air], fluid[FLUID.entrained_air_exponent]
+    dy[s + 2] = (qa - area * v - leak) / (va * (1.0 / beta + entrained_air_excess(pa, beta, x_air, n_air)))
+    dy[s + 3] = (qb + area * v + leak) / (vb * (1.0 / beta + entrained_air_excess(pb, beta, x_air, n_air)))
+    f_stop = 0.0
+    if x > half:
+        f_stop = -p[COL.k_stop] * (x - half) - p[COL.c_stop] * v
+    elif x < -half:
+        f_stop = -p[COL.k_stop] * (x + half) - p[COL.c_stop] * v
+    f_fr = friction_force(v, p[COL.viscous_friction], p[COL.coulomb], p[COL.stribeck], p[COL.breakaway_velocity])
+    dy[s + 1] = (area * (pa - pb) - f_fr - p[COL.specimen_stiffness] * x + f_stop) / p[COL.mass]
+    dy[s] = v
+    qin[nodes[0]] -= q_s
+    if nodes[1] >= 0:
+        qin[nodes[1]] += q_r
+    aux[a] = q_s
+    aux[a + 1] = us
+    aux[a + 2] = r
 
 
 @dataclass(frozen=True)
@@ -511,6 +581,32 @@ class Loadframe:
         C = np.zeros((1, A.shape[0]))
         C[0, 0] = 1.0
         return A, bu[:, None], C, np.zeros((1, 1))
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row, states and outputs for :func:`loadframe_rates`; ports (supply, return node or "")."""
+        vals = {"area": self.piston_area, "mass": self.rod_mass, "stroke": self.stroke,
+                "dead_volume": self.dead_volume, "viscous_friction": self.viscous_friction,
+                "leakage": self.leakage_coefficient, "k_land": self.k_land, "p_cr": VALVE_P_CR, "kp": self.kp,
+                "ki": self.ki, "kd": self.kd, "tau_d": self.derivative_time_constant,
+                "spool_rate": 2 * math.pi * self.valve_bandwidth, "k_stop": K_STOP, "c_stop": C_STOP,
+                "null_opening": self.valve_null_opening, "tracking_time": TRACKING_TIME,
+                "coulomb": self.coulomb_friction, "stribeck": self.stribeck_friction,
+                "breakaway_velocity": self.breakaway_velocity, "specimen_stiffness": self.specimen_stiffness,
+                "overlap": self.valve_overlap}
+        vals.update(zip(("command", "c1", "c2", "c3", "c4"), command_row(self.command, ctx.series), strict=True))
+        ps = ctx.pressure_scale
+        scale = (self.stroke, self.stroke * 10, ps, ps, self.stroke / self.ki if self.ki else 1.0,
+                 self.stroke * self.derivative_time_constant, 1.0)
+        return NonlinearForm((self.ports[0], self.return_node or ""), tuple(vals[c] for c in COLUMNS), STATES,
+                             scale, ("flow", "spool", "command"))
+
+    def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
+                          ) -> tuple[float, ...]:
+        """At rest at mid-stroke, both chambers at the mean of its supply and return pressures."""
+        ps = pressure[self.ports[0]]
+        pt = pressure[self.return_node] if self.return_node else pressure["tank"]
+        pm = 0.5 * (ps + pt)
+        return (0.0, 0.0, pm, pm, 0.0, 0.0, 0.0)
 
     def pid(self) -> tuple[np.ndarray, ...]:
         """(A, B, C, D) of the position controller from error [m] to spool fraction."""

@@ -25,7 +25,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext, two_ports
+from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
@@ -39,7 +39,12 @@ __all__ = [
     "orifice_pressure_drop",
     "orifice_resistance",
     "orifice_resistance_turbulent",
+    "orifice_rates",
 ]
+
+#: the nonlinear parameter row (:func:`orifice_rates`): K at full opening, p_cr, the opening schedule
+COLUMNS = ("k", "p_cr", "opening_start", "opening_count")
+COL = columns("orifice", COLUMNS)
 
 
 def flow_coefficient(diameter: float, cd: float, density: float) -> float:
@@ -85,6 +90,20 @@ def orifice_resistance(q0: float, k: float, p_cr: float) -> float:
 def orifice_resistance_turbulent(q0: float, k: float) -> float:
     """The seed's linearised resistance R = 2 Q0 / K^2 (Eq. 3.2.3), no laminar region."""
     return 2.0 * abs(q0) / k**2
+
+
+def orifice_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001
+    """Flow ``a(t) K dp/(dp^2 + p_cr^2)^(1/4)`` from its first node to its second; ``a(t)`` the
+    opening schedule (samples ``tab_*[start : start + count]``), 1 without one."""
+    k = p[COL.k]
+    n = int(p[COL.opening_count])
+    if n > 0:
+        i0 = int(p[COL.opening_start])
+        k *= np.interp(t, tab_t[i0:i0 + n], tab_v[i0:i0 + n])
+    q = orifice_flow(y[nodes[0]] - y[nodes[1]], k, p[COL.p_cr])
+    qin[nodes[0]] -= q
+    qin[nodes[1]] += q
+    aux[a] = q
 
 
 @dataclass(frozen=True)
@@ -145,6 +164,13 @@ class Orifice:
         if a <= 0.0:
             return math.inf
         return orifice_resistance(q0, a * self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity))
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row (K, p_cr, opening schedule) and flow output for :func:`orifice_rates`."""
+        f = ctx.fluid
+        start, count = (0, 0) if self.opening is None else ctx.series(*self.opening.arrays())
+        return NonlinearForm(self.ports, (self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity),
+                                          float(start), float(count)), outputs=("flow",))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """Pure conductance G = 1/R between the two ports."""

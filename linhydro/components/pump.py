@@ -34,19 +34,65 @@ less; ``P(s)`` the delay's Pade approximant (1 without one).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext
-from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple
+from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns
+from linhydro.components.control import pid_law
+from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
-__all__ = ["Pump"]
+__all__ = ["Pump", "pump_rates"]
+
+#: the nonlinear parameter row (:func:`pump_rates`)
+COLUMNS = ("set_pressure", "max_flow", "leak_conductance", "kp", "ki", "kd", "tau_d", "tracking_time",
+           "response_time", "max_flow_rate", "ripple", "ripple_frequency", "ripple_phase", "delay")
+COL = columns("pump", COLUMNS)
+#: its states: the PID's integral and derivative filter, the delay's Pade state, the delivered flow
+STATES = ("integral", "derivative", "delay", "response")
+
+
+def pump_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001 - the kernel's signature
+    """Nonlinear rates of the pressure-compensated pump (module docstring), compiled into the kernel.
+
+    ``q_c = sat(PID(P_set - P))`` into ``[0, Q_max]`` (anti-wind-up on the whole output,
+    :func:`linhydro.components.control.pid_law`); the delay's Pade state ``w``,
+    ``(T_d/2) dw/dt = q_c - w`` and delayed command ``sat(2 w - q_c)``; the swashplate's lag
+    ``dq/dt = R tanh((q_c - q)/(T_r R))``; delivery ``q (1 + a sin(2 pi f t + phi))`` less the case
+    leakage ``G_leak P`` into the outlet node.  Unused states decay to 0.
+    """
+    pn = nodes[0]
+    e = p[COL.set_pressure] - y[pn]
+    qmax = p[COL.max_flow]
+    qp, dz, dd = pid_law(e, y[s], y[s + 1], p[COL.kp], p[COL.ki], p[COL.kd], p[COL.tau_d], 0.0, qmax,
+                         p[COL.tracking_time], False)
+    dy[s] = dz
+    dy[s + 1] = dd
+    td = p[COL.delay]
+    if td > 0.0:
+        dy[s + 2] = (qp - y[s + 2]) * 2.0 / td
+        qp = min(max(2.0 * y[s + 2] - qp, 0.0), qmax)
+    else:
+        dy[s + 2] = -y[s + 2]
+    tr = p[COL.response_time]
+    if tr > 0.0:
+        dq = (qp - y[s + 3]) / tr
+        rate = p[COL.max_flow_rate]
+        if rate > 0.0:
+            dq = rate * math.tanh(dq / rate)
+        dy[s + 3] = dq
+        qp = y[s + 3]
+    else:
+        dy[s + 3] = -y[s + 3]
+    qp *= ripple_factor(t, p[COL.ripple], p[COL.ripple_frequency], p[COL.ripple_phase])
+    qin[pn] += qp - p[COL.leak_conductance] * y[pn]
+    aux[a] = qp
 
 
 @dataclass(frozen=True)
@@ -152,6 +198,30 @@ class Pump:
         eye = np.eye(a.shape[0])
         h = np.array([(c @ np.linalg.solve(sk * eye - a, b))[0, 0] + d[0, 0] if a.size else d[0, 0] for sk in s])
         return h / (self.response_time * s + 1.0)
+
+    @property
+    def tracking_time(self) -> float:
+        """The anti-wind-up's tracking time constant [s]; ``math.inf`` (none) where it is set to 0."""
+        return self.anti_windup_time if self.anti_windup_time > 0.0 else math.inf
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row, states and delivered-flow output for :func:`pump_rates`."""
+        vals = {"set_pressure": self.set_pressure, "max_flow": self.max_flow,
+                "leak_conductance": self.leak_conductance, "kp": self.kp, "ki": self.ki, "kd": self.kd,
+                "tau_d": self.derivative_time_constant, "tracking_time": self.tracking_time,
+                "response_time": self.response_time, "max_flow_rate": self.max_flow_rate,
+                "ripple": self.flow_ripple, "ripple_frequency": self.ripple_frequency,
+                "ripple_phase": self.ripple_phase, "delay": self.compensator_delay}
+        q = self.max_flow
+        return NonlinearForm(self.ports, tuple(vals[c] for c in COLUMNS), STATES,
+                             (q / max(self.ki, 1e-30), q, q, q), ("flow",))
+
+    def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
+                          ) -> tuple[float, ...]:
+        """At rest at the set pressure: the integral, the delay and the lag delivering the leakage."""
+        q = self.leakage
+        return (q / self.ki if self.ki else 0.0, 0.0, q if self.compensator_delay > 0 else 0.0,
+                q if self.response_time > 0 else 0.0)
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """Admittance PID(s)P(s)/(T_r s + 1) + G_leak at the outlet; exogenous output ``flow`` (delivery)."""

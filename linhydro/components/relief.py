@@ -29,13 +29,17 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext, two_ports
+from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
 
-__all__ = ["ReliefValve", "relief_flow", "relief_conductance"]
+__all__ = ["ReliefValve", "relief_flow", "relief_conductance", "relief_rates"]
+
+#: the nonlinear parameter row (:func:`relief_rates`): gain, transition, a constant setting or its schedule
+COLUMNS = ("gain", "transition", "setting", "setting_start", "setting_count")
+COL = columns("relief", COLUMNS)
 
 
 def _softplus(x: float) -> float:
@@ -59,6 +63,19 @@ def relief_conductance(dp: float, setting: float, gain: float, width: float) -> 
         return gain / (1.0 + math.exp(-x))
     e = math.exp(x)
     return gain * e / (1.0 + e)
+
+
+def relief_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  # noqa: ARG001
+    """Flow :func:`relief_flow` from its first node to its second at the setting at time t."""
+    p_set = p[COL.setting]
+    n = int(p[COL.setting_count])
+    if n > 0:
+        i0 = int(p[COL.setting_start])
+        p_set = np.interp(t, tab_t[i0:i0 + n], tab_v[i0:i0 + n])
+    q = relief_flow(y[nodes[0]] - y[nodes[1]], p_set, p[COL.gain], p[COL.transition])
+    qin[nodes[0]] -= q
+    qin[nodes[1]] += q
+    aux[a] = q
 
 
 @dataclass(frozen=True)
@@ -109,6 +126,15 @@ class ReliefValve:
     def flow(self, dp: float, t: float = 0.0) -> float:
         """Flow at drop dp [Pa] and time t [s]."""
         return relief_flow(dp, self.setting_at(t), self.gain, self.transition)
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Its row (gain, transition, setting or schedule) and flow output for :func:`relief_rates`."""
+        if isinstance(self.setting, Schedule):
+            const, (start, count) = 0.0, ctx.series(*self.setting.arrays())
+        else:
+            const, start, count = float(self.setting), 0, 0
+        return NonlinearForm(self.ports, (self.gain, self.transition, const, float(start), float(count)),
+                             outputs=("flow",))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """Conductance dQ/d(dp) at the operating drop and ``ctx.time``."""

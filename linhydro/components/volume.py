@@ -8,7 +8,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro.components.base import LinearContext
+from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
@@ -40,6 +40,11 @@ class Volume:
         """V / beta [m^3/Pa], beta at the node's operating pressure (entrained air)."""
         p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
         return self.volume * ctx.fluid.compressibility(p)
+
+    def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
+        """Oil at its node: no rates of its own, a compliance V/beta the node's equation takes."""
+        return NonlinearForm(self.ports, (), volumes=((self.ports[0], self.volume,
+                                                       self.volume / ctx.fluid.bulk_modulus),))
 
     def linear(self, ctx: LinearContext) -> LinearPort:
         """A pure capacitance at its node."""
