@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
-from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, Volume
+from linhydro.components import Accumulator, Line, Loadframe, Orifice, Volume
 from linhydro.fluid import Fluid
 from linhydro.lab import Analysis, Lab
 from linhydro.params import Param
@@ -100,7 +100,7 @@ def entries(lab: Lab) -> list[Entry]:
     """
     out: list[Entry] = []
     out += _declared("fluid", lab.fluid, Fluid.PARAMS)
-    out += _declared(f"HPU {lab.pump.name}", lab.pump, Pump.PARAMS)
+    out += _declared(f"HPU {lab.pump.name}", lab.pump, type(lab.pump).PARAMS)
     out.append(Entry("tank", _TANK.name, _TANK.description, lab.tank_pressure, _TANK.kind, _TANK.unit))
     out += _declared("analysis", lab.analysis, Analysis.PARAMS)
     if lab.analysis.ripple_frequency is not None:
