@@ -5,7 +5,10 @@ loadframes beyond it (``A |v0|`` each, see :meth:`Loadframe.mean_supply_flow`; `
 speed of the motion the frame makes, a sine tracked as its position loop passes it:
 :meth:`Loadframe.tracked_velocity`).  The pump's
 integral action holds its outlet at the set pressure; each node downstream sits lower by the
-friction drop of its line (Darcy, seed Eqs. 2.2.5-2.2.6) or the drop of its orifice (Eq. 2.2.1).
+friction drop of its line (Darcy, seed Eqs. 2.2.5-2.2.6) or the drop of its orifice (Eq. 2.2.1),
+each at the mean flow it carries.  An orifice's stated ``operating_flow`` sets only the flow its
+small-signal resistance is taken at (Eq. 3.2.3), not its drop: an idle frame's orifice passes
+(almost) nothing and its accumulator sits at the line's pressure, as in the nonlinear run.
 
 A lab with a fixed-displacement pump has no set pressure: what its relief valves, orifices and
 loads pass decides it.  Its operating point is the root of the static network equations at
@@ -83,13 +86,18 @@ def return_tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve,
 
 
 def _drop(b: Line | Orifice, q: float, lab: Lab) -> float:
-    """Steady drop [Pa] of a line (Darcy) or an orifice at flow q."""
+    """Steady drop [Pa] of a line (Darcy) or an orifice at the mean flow q it carries.
+
+    An orifice's stated ``operating_flow`` is not used here: it sets only the flow its small-signal
+    resistance is taken at (:meth:`Orifice.resistance`).  The node pressures are the steady state
+    of the flows the loadframes actually draw; an idle frame's orifice passes nothing and drops
+    nothing, whatever flow its resistance was linearised at.
+    """
     f = lab.fluid
     if isinstance(b, Line):
         return float(pipeline.darcy_pressure_drop(q, b.length, b.inner_diameter, f.density, f.kinematic_viscosity,
                                                   b.roughness / b.inner_diameter))
-    q0 = b.operating_flow if b.operating_flow is not None else q
-    return orifice_pressure_drop(q0, b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity))
+    return orifice_pressure_drop(q, b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity))
 
 
 def operating_point(lab: Lab) -> OperatingPoint:
