@@ -209,12 +209,20 @@ def format_text(res: dict[str, Any]) -> str:
     if res["filters"]:
         L.append("")
         L.append("Filters")
+        isolated = [flt[k] for flt in res["filters"] for k in ("isolated_gas", "isolated_seed") if k in flt]
+        if isolated:
+            L.append("  -3 dB: the exact half-power frequency of the isolated ladder (pressure source at the tap, "
+                     "output open); Eq. 3.2.2: 1/(2 pi R C) with the total R and C (exact for one stage only)")
+        if any(r.get("seed_eq_3_2_6_hz") for r in isolated):
+            L.append("  Eq. 3.2.6: 1/(2 pi sqrt(R1 R2 C1 C2)) is the 2-stage ladder's natural frequency, not a -3 dB "
+                     "point: for equal stages it is 2.672 times the -3 dB frequency (loaded: x^4 + 7x^2 - 1 = 0)")
         for flt in res["filters"]:
             L.append(f"  {flt['loadframe']}: {flt['kind']} from node {flt['tap']}")
             for key, label in (("isolated_gas", "gas-law C"), ("isolated_seed", "seed C = V/beta")):
                 if key in flt:
                     r = flt[key]
-                    extra = f", Eq. 3.2.6 {r['seed_eq_3_2_6_hz']:.4g} Hz" if r.get("seed_eq_3_2_6_hz") else ""
+                    extra = (f", Eq. 3.2.6 natural {r['seed_eq_3_2_6_hz']:.4g} Hz = "
+                             f"{r['eq_3_2_6_over_3db']:.3g} x the -3 dB" if r.get("seed_eq_3_2_6_hz") else "")
                     att = (f", {r['attenuation_at_ripple_db']:.1f} dB at {res['settings']['ripple_frequency_hz']:g} Hz"
                            if "attenuation_at_ripple_db" in r else "")
                     L.append(f"    {label:<16} -3 dB at {r['cutoff_3db_hz']:.4g} Hz (Eq. 3.2.2 "

@@ -17,7 +17,11 @@ For each filter this module gives
 For one stage ``H = 1/(1 + sRC)``: the -3 dB frequency is exactly ``1/(2 pi R C)`` (Eq. 3.2.2).
 For two stages ``H = 1/(s^2 R1 C1 R2 C2 + s (R1 C1 + R2 C2 + R1 C2) + 1)``: Eq. 3.2.6,
 ``1/(2 pi sqrt(R1 R2 C1 C2))``, is the natural frequency, not the -3 dB frequency, which for equal
-stages lies at ``0.374/(2 pi R C)`` (the loading of stage 1 by stage 2 is the ``R1 C2`` term).
+stages lies at ``0.374/(2 pi R C)`` (the loading of stage 1 by stage 2 is the ``R1 C2`` term):
+with ``x = w R C``, ``|H|^2 = 1/((1 - x^2)^2 + 9 x^2) = 1/2`` gives ``x^4 + 7 x^2 - 1 = 0``,
+``x = sqrt((sqrt(53) - 7)/2) = 0.3742``, so Eq. 3.2.6 is ``1/0.3742 = 2.672`` times the -3 dB
+point (:func:`second_order_cutoffs`).  Eq. 3.2.2 applied to the ladder's total R and C,
+``1/(2 pi (R1 + R2)(C1 + C2))``, is 0.25/(2 pi R C) for equal stages, 0.668 times the -3 dB point.
 """
 
 from __future__ import annotations
@@ -34,7 +38,19 @@ from linhydro.network import Network
 from linhydro.operating import tree
 
 __all__ = ["Stage", "Filter", "find_filters", "ladder_response", "cutoff_3db", "rolloff",
-           "analyse_filter", "without_filter"]
+           "second_order_cutoffs", "analyse_filter", "without_filter", "CUTOFF_MEANING"]
+
+#: what each cutoff key of :func:`analyse_filter` is (printed by ``analyze``, kept in its JSON)
+CUTOFF_MEANING = {
+    "cutoff_3db_hz": "exact -3 dB frequency of the isolated ladder (pressure source at the tap, output "
+                     "open): where the filter passes 1/sqrt(2) of the line's pressure ripple",
+    "seed_eq_3_2_2_hz": "seed Eq. 3.2.2, 1/(2 pi R C), with the ladder's total R and total C; exact -3 dB "
+                        "for one stage, an estimate for more",
+    "seed_eq_3_2_6_hz": "seed Eq. 3.2.6, 1/(2 pi sqrt(R1 R2 C1 C2)): the 2-stage ladder's natural "
+                        "frequency (undamped), not a -3 dB point; 2.672 times the -3 dB point for "
+                        "equal stages",
+    "eq_3_2_6_over_3db": "seed Eq. 3.2.6 divided by the exact -3 dB frequency",
+}
 
 
 @dataclass(frozen=True)
@@ -126,6 +142,44 @@ def rolloff(h: callable, fc: float) -> float:
     return 20 * math.log10(b / a)
 
 
+def second_order_cutoffs(r1: float, c1: float, r2: float, c2: float) -> dict[str, float]:
+    """Natural and -3 dB frequencies of a loaded two-stage R-C ladder, in closed form.
+
+    Parameters
+    ----------
+    r1, c1 : float
+        First stage (from the tap): resistance [Pa s/m^3] and capacitance [m^3/Pa], > 0.
+    r2, c2 : float
+        Second stage (at the loadframe), > 0.
+
+    Returns
+    -------
+    dict
+        ``natural_hz`` (Eq. 3.2.6), ``cutoff_3db_hz`` and their ratio ``natural_over_3db``.
+
+    Notes
+    -----
+    ``H(s) = 1 / (a s^2 + b s + 1)``, ``a = R1 C1 R2 C2``, ``b = R1 C1 + R2 C2 + R1 C2`` (stage 2
+    loads stage 1 through ``R1 C2``).  ``|H(jw)|^2 = 1/2`` is the quadratic in ``w^2``
+    ``a^2 w^4 + (b^2 - 2 a) w^2 - 1 = 0``, whose positive root is the -3 dB frequency.  For equal
+    stages ``natural_over_3db = 1/sqrt((sqrt(53) - 7)/2) = 2.672``.
+
+    Examples
+    --------
+    >>> round(second_order_cutoffs(1.0, 1.0, 1.0, 1.0)["natural_over_3db"], 3)
+    2.672
+    """
+    if min(r1, c1, r2, c2) <= 0 or not all(map(math.isfinite, (r1, c1, r2, c2))):
+        raise ValueError("require finite R1, C1, R2, C2 > 0")
+    a = r1 * c1 * r2 * c2
+    b = r1 * c1 + r2 * c2 + r1 * c2
+    p = b * b - 2 * a
+    w2 = (-p + math.sqrt(p * p + 4 * a * a)) / (2 * a * a)
+    f3 = math.sqrt(w2) / (2 * math.pi)
+    fn = 1 / (2 * math.pi * math.sqrt(a))
+    return {"natural_hz": fn, "cutoff_3db_hz": f3, "natural_over_3db": fn / f3}
+
+
 def _stage_values(flt: Filter, ctx: LinearContext) -> tuple[list[float], list[float]]:
     r = [st.orifice.resistance(ctx) for st in flt.stages if st.orifice is not None]
     c = [sum(a.capacitance(ctx) for a in st.accumulators) for st in flt.stages if st.orifice is not None]
@@ -175,6 +229,9 @@ def analyse_filter(net: Network, flt: Filter, ripple_hz: float | None) -> dict[s
                    "seed_eq_3_2_2_hz": 1 / (2 * math.pi * sum(r) * sum(c)),
                    "seed_eq_3_2_6_hz": (1 / (2 * math.pi * math.sqrt(math.prod(r) * math.prod(c))))
                    if len(r) == 2 else None}
+            res["eq_3_2_6_over_3db"] = (res["seed_eq_3_2_6_hz"] / fc if res["seed_eq_3_2_6_hz"]
+                                        and math.isfinite(fc) else None)
+            res["meaning"] = {k: CUTOFF_MEANING[k] for k in CUTOFF_MEANING if res.get(k) is not None}
             if ripple_hz:
                 res["attenuation_at_ripple_db"] = 20 * math.log10(abs(h(np.array([ripple_hz]))[0]))
             out[f"isolated_{label}"] = res
