@@ -6,10 +6,14 @@ Prints one row per case and measure: the seed's value (Tables 3.1, 3.2; section 
 physically consistent ``seed_*`` example, and ours from its ``seed_simscape_*`` twin -- the same lab
 with the two settings the seed's Simscape model left open calibrated to its results (the valve's
 flow, to LF1's 78 gpm, and a pump PID without anti-wind-up; ``tools/calibrate_seed_simscape.py``).
-Pressures of a loadframe behind a filter are read on the filter's line side, where the seed's
-P_LF sits (behind the orifice the drop of LF1's step flow would read far lower); the ripple is
-read at the disturbed loadframe's own node.  The ordering of the methods is a result to read off
-this table, not an assumption.
+Where each pressure is read: at the seed's sensors.  The seed's P_LF1 and P_LF2 sit "at the point
+of connection of the loadframe and the hardline" (section 3.3.1, Fig. 2.21): behind a filter
+that is the filter's line side, the node its first orifice hangs from (:func:`seed_sensor_nodes`;
+without an orifice, close-coupled or bare, the loadframe's own node).  The disturber's peak, the
+minimum and the disturbed loadframe's 20 Hz ripple are all read there, one sensor per loadframe
+(behind the orifice the drop of LF1's step flow would read far lower, and LF2's ripple 3-5 times
+higher, than the seed's sensor saw).  The ordering of the methods is a result to read off this
+table, not an assumption.
 """
 
 from __future__ import annotations
@@ -17,11 +21,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from linhydro.lab import load_lab
-from nonlinear.check import run_check
+from linhydro.filters import find_filters
+from linhydro.lab import Lab, load_lab
+from nonlinear.check import baseline_roles, run_check
+from nonlinear.measures import Traces, ripple_amplitude
 from nonlinear.seed_reference import SEED_RESULTS
 
-__all__ = ["compare", "format_table", "linear_vs_nonlinear", "seed_measures", "simscape_name"]
+__all__ = ["compare", "format_table", "linear_vs_nonlinear", "seed_measures", "seed_sensor_nodes",
+           "simscape_name"]
 
 _PSI = 6894.757293168361
 
@@ -31,15 +38,46 @@ def simscape_name(case: str) -> str:
     return case.replace("seed_", "seed_simscape_", 1)
 
 
+def seed_sensor_nodes(lab: Lab) -> dict[str, str]:
+    """The node each loadframe's seed pressure sensor (P_LF1, P_LF2) reads.
+
+    Parameters
+    ----------
+    lab : Lab
+        The lab.
+
+    Returns
+    -------
+    dict
+        Loadframe name -> node: the line side of its filter (the node its first orifice hangs
+        from) if an orifice stands in front of it, else its own supply node.
+    """
+    out = {lf.name: lf.ports[0] for lf in lab.loadframes}
+    for flt in find_filters(lab):
+        out[flt.loadframe] = flt.tap
+    return out
+
+
 def seed_measures(case: str, rtol: float) -> dict[str, float]:
-    """The seed's measures of one example, from our nonlinear run."""
-    rep, _ = run_check(load_lab(case), rtol=rtol)
+    """The seed's measures of one example, from our nonlinear run, read at the seed's sensors.
+
+    The ripple, the disturber's peak and the minimum are read at :func:`seed_sensor_nodes` (the
+    minimum also at the HPU); the tracking error, settling time and pump flow as
+    :func:`nonlinear.measures.crosstalk_measures` gives them.
+    """
+    lab = load_lab(case)
+    rep, sim = run_check(lab, rtol=rtol)
     m = rep["measures"]
-    # the seed's P_LF1 / P_LF2 sit on the hardline: behind a filter, read its line-side node
+    sensor = seed_sensor_nodes(lab)
     ex = dict(m["excursion"])
     for lf, side in m["line_side_excursion"].items():
         ex[lf] = side
-    return {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": ex[rep["disturber"]]["max"],
+    # the disturbed loadframe's 20 Hz ripple at its sensor, over the same pre-step window and by
+    # the same lock-in as crosstalk_measures' (which reads the loadframe's own node)
+    r0, r1 = m["reference_window"]
+    node = sensor[rep["disturbed"]]
+    ripple = ripple_amplitude(Traces(sim.t, sim.signals), f"{node}.pressure", r0, r1, m["ripple_frequency"])
+    return {"ripple_lf2": ripple, "peak_pressure": ex[rep["disturber"]]["max"],
             "min_pressure": min(e["min"] for e in ex.values()), "error_min": m["tracking_error_min_percent"],
             "error_max": m["tracking_error_max_percent"], "settling_time": m["settling_time"],
             "peak_pump_flow": m["peak_pump_flow"]}
@@ -51,17 +89,22 @@ def compare(rtol: float = 1e-5, simscape: bool = True) -> list[dict[str, Any]]:
     for case, seed in SEED_RESULTS.items():
         ours = seed_measures(case, rtol)
         sim = seed_measures(simscape_name(case), rtol) if simscape else {}
+        lab = load_lab(case)
+        sensor = seed_sensor_nodes(lab)
+        disturber, disturbed, _, _ = baseline_roles(lab)
+        at = {"ripple_lf2": sensor[disturbed], "peak_pressure": sensor[disturber]}
         for key, val in ours.items():
             rows.append({"case": case, "measure": key, "seed": seed.get(key), "ours": val,
-                         "simscape": sim.get(key)})
+                         "simscape": sim.get(key), "at": at.get(key, "")})
     return rows
 
 
 def linear_vs_nonlinear(rows: list[dict[str, Any]]) -> str:
-    """Each design's ripple attenuation at the disturbed loadframe: linear prediction vs nonlinear.
+    """Each design's ripple attenuation at the disturbed loadframe's seed sensor: linear vs nonlinear.
 
     Attenuation = 20 log10(ripple of the design / ripple of the baseline), the linear ripple from
-    :func:`linhydro.ripple.ripple_prediction` at twice the sine frequency.
+    :func:`linhydro.ripple.ripple_prediction` at twice the sine frequency, both read at the node
+    :func:`seed_sensor_nodes` gives (the filter's line side behind an orifice).
     """
     import math
 
@@ -74,7 +117,7 @@ def linear_vs_nonlinear(rows: list[dict[str, Any]]) -> str:
         lab = load_lab(case)
         sine = next(lf for lf in lab.loadframes if hasattr(lf.command, "frequency"))
         pred = [r for r in ripple_prediction(Network(lab)) if r["source"] == sine.name]
-        lin[case] = pred[0]["pressure_amplitude"][sine.ports[0]]
+        lin[case] = pred[0]["pressure_amplitude"][seed_sensor_nodes(lab)[sine.name]]
     base = "seed_baseline"
     out = [f"{'case':<28}{'linear [psi]':>13}{'nonlinear':>11}{'att. lin [dB]':>15}{'att. nl [dB]':>14}"
            f"{'diff [dB]':>11}"]
@@ -91,11 +134,12 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     conv = {"ripple_lf2": (1 / _PSI, "psi"), "peak_pressure": (1 / _PSI, "psi"),
             "min_pressure": (1 / _PSI, "psi"), "peak_pump_flow": (15850.32, "gpm"),
             "error_min": (1.0, "%"), "error_max": (1.0, "%"), "settling_time": (1.0, "s")}
-    out = [f"{'case':<28}{'measure':<16}{'seed':>10}{'ours':>10}{'Simscape':>10}  unit"]
+    out = [f"{'case':<28}{'measure':<16}{'seed':>10}{'ours':>10}{'Simscape':>10}  unit  read at"]
     for r in rows:
         f, unit = conv[r["measure"]]
         cols = ["-" if r.get(k) is None else f"{r[k] * f:.4g}" for k in ("seed", "ours", "simscape")]
-        out.append(f"{r['case']:<28}{r['measure']:<16}" + "".join(f"{c:>10}" for c in cols) + f"  {unit}")
+        out.append((f"{r['case']:<28}{r['measure']:<16}" + "".join(f"{c:>10}" for c in cols)
+                    + f"  {unit:<4}  {r.get('at', '')}").rstrip())
     return "\n".join(out) + "\n"
 
 
