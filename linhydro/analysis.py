@@ -100,7 +100,9 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
     lf_m = stability.loadframe_margins(net)
     pump_m = None if isinstance(lab.pump, FixedPump) else stability.pump_margins(net)   # no pressure loop
     loops = lf_m + ([pump_m] if pump_m else [])
+    poles = stability.network_poles(net)
     warnings = [m.warning for m in loops if m.warning]
+    warnings += [_unstable_warning(u, lab.analysis.max_frequency) for u in poles.unstable]
     for lf in lab.loadframes:
         kq, _, _ = lf.coefficients(net.ctx)
         if hasattr(lf.command, "peak_velocity") and lf.command.peak_velocity() * lf.piston_area > kq:
@@ -134,8 +136,11 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
         "crosstalk": _crosstalk(net, f_r) if f_r else None,
         "pump_ripple": pump_ripple_prediction(net),     # [] unless the pump declares a flow ripple
         "resonances": {
-            "modes": [{"frequency_hz": m.frequency, "damping": m.damping} for m in stability.modes(net)
-                      if m.frequency > 0.01],
+            # complex pole pairs up to max_frequency, and every unstable one whatever its frequency
+            "modes": [m.as_dict() for m in poles.modes],
+            # real poles (decays, no ringing: no damping ratio), up to max_frequency
+            "real_poles": [r.as_dict() for r in poles.real],
+            "unstable": [u.as_dict() for u in poles.unstable],
             "lines": stability.line_resonances(net),
         },
         "margins": [m.as_dict() for m in loops],
@@ -148,6 +153,18 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
     if audit is not None and lab.raw.get("lab", {}).get("reference") == "seed":
         result["audit"] = audit.to_json(audit.audit_seed())
     return result
+
+
+def _unstable_warning(u: stability.Mode | stability.RealPole, f_max: float) -> str:
+    """One sentence naming an unstable pole: its frequency, growth, part and loop."""
+    share = dict(u.participation).get(u.part, 0.0)
+    where = f"{100 * share:.0f} % of its participation is in {u.part}'s states"
+    loop = f", in the {u.loop}" if u.loop else ""
+    if isinstance(u, stability.Mode):
+        above = f", above max_frequency {f_max:g} Hz" if u.frequency > f_max else ""
+        return (f"unstable mode at {u.frequency:.4g} Hz (damping {u.damping:.3g}, grows as exp({u.pole.real:.3g} t)"
+                f"{above}): {where}{loop}.")
+    return f"unstable real pole at +{u.pole:.3g} 1/s (diverges in {1 / u.pole:.3g} s): {where}{loop}."
 
 
 def _fmt_row(cols: list[str], widths: list[int]) -> str:
@@ -253,8 +270,21 @@ def format_text(res: dict[str, Any]) -> str:
                  f"{amps}" + (f"; note: {r['note']}" if "note" in r else ""))
     L.append("")
     L.append("Resonances")
-    for m in res["resonances"]["modes"][:12]:
-        L.append(f"  mode {m['frequency_hz']:8.3f} Hz  damping {m['damping']:.3f}")
+    f_max = res["settings"]["max_frequency_hz"]
+    L.append(f"  modes (complex pole pairs up to {f_max:g} Hz, and every unstable one; part with the largest "
+             "participation, its loop)")
+    for m in res["resonances"]["modes"]:
+        tag = "UNSTABLE " if m["unstable"] else ""
+        loop = f" ({m['loop']})" if m.get("loop") else ""
+        L.append(f"  mode {m['frequency_hz']:8.3f} Hz  damping {m['damping']:6.3f}  {tag}{m['part']}{loop}")
+    rp = res["resonances"].get("real_poles") or []
+    if rp:
+        L.append(f"  real poles (decays, no ringing; corner |p|/2pi up to {f_max:g} Hz)")
+        for r in rp:
+            tau = "at the origin" if r["time_constant_s"] is None else f"tau {r['time_constant_s']:.3g} s"
+            tag = "UNSTABLE " if r["unstable"] else ""
+            loop = f" ({r['loop']})" if r.get("loop") else ""
+            L.append(f"  real {r['corner_frequency_hz']:8.4g} Hz  {tau:<14} {tag}{r['part']}{loop}")
     for ln in res["resonances"]["lines"]:
         L.append(f"  line {ln['line']:<14} quarter-wave {ln['quarter_wave_hz']:.4g} Hz, half-wave "
                  f"{ln['half_wave_hz']:.4g} Hz (c = {ln['wave_speed']:.0f} m/s)")
