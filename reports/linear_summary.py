@@ -93,7 +93,9 @@ def _case_blocks(case: Case) -> list[Any]:
                         f"in the lab at {fmt(f_r)} Hz: at the line tap", "at the loadframe"),
             tuple(fr),
             note="Isolated: the filter alone, fed from a stiff pressure source, output open (the seed's "
-                 "Eqs. 3.2.2, 3.2.6). In the lab: how much less of the loadframe's own flow ripple reaches "
+                 "Eqs. 3.2.2, 3.2.6); the -3 dB columns are its exact half-power points. The seed's Eq. 3.2.6 "
+                 "is a 2-stage filter's natural frequency, not a -3 dB point: 2.67 times it for equal stages. "
+                 "In the lab: how much less of the loadframe's own flow ripple reaches "
                  "the hardline tap, and its own supply node, than with the filter removed."))
     else:
         blocks.append(Paragraph("No filter: no orifice or accumulator in front of any loadframe."))
@@ -116,6 +118,14 @@ def _case_blocks(case: Case) -> list[Any]:
     blocks.append(Table("Loop margins", ("loop", "gain margin", "phase margin", "gain crossover", "closed loop"),
                         tuple(_margin_rows(res)),
                         note="Thin: gain margin under 6 dB or phase margin under 30\u00b0 (the usual servo rule)."))
+    unstable = (res.get("resonances") or {}).get("unstable") or []
+    if unstable:
+        blocks.append(Table("Unstable modes", ("frequency", "damping", "part (largest participation)", "loop"),
+                            tuple((_hz(u.get("frequency_hz", u.get("corner_frequency_hz"))),
+                                   DASH if u.get("damping") is None else f"{u['damping']:.3g}",
+                                   u["part"], u.get("loop") or DASH) for u in unstable),
+                            note="Every unstable pole of the lumped network, whatever its frequency; its loop is "
+                                 "the one whose gains move it most."))
     warnings = res["warnings"]
     blocks.append(Bullets(tuple(warnings)) if warnings else Paragraph("Warnings: none."))
     return blocks
@@ -137,7 +147,8 @@ def linear_section(cases: list[Case]) -> Section:
     sec = Section("linear")
     sec.blocks.append(Paragraph(
         "Small-signal analysis at each lab's operating point: exact distributed lines, gas-law accumulator "
-        "compliance C = V_gas/(n P), orifices linearised at their operating flow."))
+        "compliance C = V_gas/(n P) at the node pressures of the mean flows the loadframes draw, orifices "
+        "linearised at their operating flow."))
     for case in cases:
         sec.blocks += _case_blocks(case)
     return sec
