@@ -24,7 +24,199 @@ from linhydro.network import Network
 from linhydro.ripple import pump_ripple_prediction, ripple_prediction
 from linhydro.units import dual
 
-__all__ = ["analyze", "format_text"]
+__all__ = ["analyze", "format_text", "assumed_defaults", "DEFAULT_SOURCES"]
+
+_OFF = "0 leaves the effect out"
+
+#: where each declared default comes from: ``section.parameter`` -> (role, source).  Role
+#: ``"assumed"``: a number standing in for a property of the lab; ``"off"``: a zero (or none) that
+#: leaves an effect out; ``"derived"``: computed from the rest of the lab when not stated.
+DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
+    "analysis.max_frequency": ("assumed", "linhydro's analysis band (a 10 Hz sine's first harmonics and the "
+                                          "lines' first quarter-waves); sets the line segments"),
+    "analysis.min_frequency": ("assumed", "linhydro: the low end of Bode plots only"),
+    "analysis.segment_error": ("assumed", "linhydro: a 5 % bound on the lumped line's error against the exact "
+                                          "line up to max_frequency"),
+    "analysis.node_volume": ("assumed", "linhydro's estimate of the oil in the tee, manifold block or fittings at "
+                                        "each node (50 cm^3); neither the seed nor a datasheet gives it: state "
+                                        "yours ([analysis] node_volume, [[node]] volume)"),
+    "analysis.time": ("assumed", "linhydro: the lab's schedules are read at t = 0"),
+    "analysis.ripple_frequency": ("derived", "twice the highest sine command frequency (a 4-way valve draws "
+                                             "supply flow at 2f, seed section 2.3)"),
+    "fluid.air_release_fraction": ("assumed", "linhydro's assumption; the nonlinear model only, and only where "
+                                              "a pressure falls below atmospheric"),
+    "fluid.entrained_air": ("off", "air-free oil, as the seed (Table 2.1 gives no air content)"),
+    "fluid.entrained_air_exponent": ("assumed", "adiabatic air, the ratio of specific heats of a diatomic gas; "
+                                                "used only with entrained_air > 0"),
+    "hpu.kind": ("assumed", "a pressure-compensated pump, as the seed's MTS 515.30 (section 2.2.2.1)"),
+    "hpu.leakage": ("off", "no case leakage"),
+    "hpu.kd": ("off", "no D action"),
+    "hpu.derivative_time_constant": ("assumed", "linhydro: the D term's filter; used only with kd > 0"),
+    "hpu.anti_windup_time": ("assumed", "linhydro's tracking time of the back-calculation anti-wind-up (Astrom & "
+                                        "Hagglund 1995, section 3.5); 0 s: none, as Simulink's PID block"),
+    "hpu.response_time": ("off", "no swashplate lag: the flow follows the PID at once"),
+    "hpu.stroke_time": ("off", "no stroking-rate limit"),
+    "hpu.compensator_delay": ("off", "no dead time in the compensator"),
+    "hpu.flow_ripple": ("off", "no pump flow ripple"),
+    "hpu.ripple_frequency": ("off", "no pump flow ripple"),
+    "hpu.ripple_phase": ("off", "no pump flow ripple"),
+    "hpu.leak_coefficient": ("off", "no internal leakage of the fixed pump"),
+    "tank.pressure": ("assumed", "an atmospheric tank (0 Pa gauge)"),
+    "line.kind": ("assumed", "a rigid hardline"),
+    "line.wall_bulk_modulus": ("assumed", "a rigid wall (a hardline); a hose needs its own"),
+    "line.roughness": ("assumed", "drawn tubing, 0.0015 mm (the usual tables of absolute roughness for the "
+                                  "Moody chart)"),
+    "line.unsteady_friction": ("off", "steady wall friction in the nonlinear model (the seed's Eq. 2.2.5); the "
+                                      "linear distributed line has its laminar frequency-dependent friction "
+                                      "regardless"),
+    "orifice.cd": ("assumed", "0.6, the sharp-edged orifice (seed Eq. 2.2.1; pi/(pi + 2) = 0.611 in theory)"),
+    "orifice.re_critical": ("assumed", "12, the critical Reynolds number Simscape's hydraulic orifice blocks "
+                                       "default to (the seed's tool)"),
+    "orifice.operating_flow": ("derived", "the mean flow it carries at the operating point"),
+    "relief_valve.transition": ("derived", "override / 20"),
+    "accumulator.side": ("assumed", "on the pressure side"),
+    "accumulator.polytropic_exponent": ("assumed", "adiabatic nitrogen (n = 1.4, cycling faster than heat "
+                                                   "exchange); 1 for slow, isothermal charging"),
+    "accumulator.min_gas_fraction": ("assumed", "linhydro's bladder dead volume, 2 % of V_T; matters only near "
+                                                "full charge"),
+    "accumulator.port_volume": ("off", "no oil counted in the accumulator's port"),
+    "loadframe.dead_volume": ("off", "no oil beyond the swept volume (the seed gives none): the actuator's "
+                                     "hydraulic frequency is then an upper bound; state the ports' and "
+                                     "manifold's volume"),
+    "loadframe.viscous_friction": ("off", "no seal friction (the seed gives none)"),
+    "loadframe.leakage_coefficient": ("off", "no leakage across the piston"),
+    "loadframe.valve_cd": ("assumed", "0.6, sharp-edged spool lands (pi/(pi + 2) = 0.611 in theory)"),
+    "loadframe.valve_null_opening": ("assumed", "linhydro's assumption: every land open 0.5 % of full at null "
+                                                "(a worn or slightly underlapped spool's null leakage); neither "
+                                                "the seed nor a datasheet gives it: the valve's rated null "
+                                                "leakage sets it"),
+    "loadframe.valve_overlap": ("off", "a critically lapped valve, as the seed"),
+    "loadframe.valve_bandwidth": ("off", "a static valve (no spool dynamics), as the seed"),
+    "loadframe.ki": ("off", "no I action"),
+    "loadframe.kd": ("off", "no D action"),
+    "loadframe.derivative_time_constant": ("assumed", "linhydro: the D term's filter; used only with kd > 0"),
+    "loadframe.coulomb_friction": ("off", "no dry friction"),
+    "loadframe.stribeck_friction": ("off", "no Stribeck friction"),
+    "loadframe.breakaway_velocity": ("assumed", "linhydro; used only with stribeck_friction > 0 (and to smooth "
+                                                "the Coulomb step)"),
+    "loadframe.specimen_stiffness": ("off", "no specimen"),
+    "loadframe.operating_velocity": ("derived", "the mean |v| of the motion the frame tracks "
+                                                "(Loadframe.tracked_velocity)"),
+    "node.volume": ("off", "no oil beyond analysis.node_volume"),
+    "transducer.lag": ("off", "an ideal sensor: no lag"),
+    "transducer.delay": ("off", "an ideal sensor: no delay"),
+}
+
+
+def _declared(lab: Lab) -> list[tuple[str, list[tuple[str, dict[str, Any]]], tuple[Any, ...]]]:
+    """(section, [(component name or "", its table)], declared params) for every table of the lab file."""
+    from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
+    from linhydro.fluid import Fluid
+    from linhydro.lab import Analysis
+    from linhydro.params import Param
+    from linhydro.transducer import Transducer
+
+    raw = lab.raw or {}
+
+    def many(key: str) -> list[tuple[str, dict[str, Any]]]:
+        val = raw.get(key, [])
+        val = [val] if isinstance(val, dict) else val
+        return [(str(t.get("name", t.get("signal", ""))), t) for t in val]
+
+    hpu = FixedPump if isinstance(lab.pump, FixedPump) else Pump
+    kind = Param("kind", "", "dimensionless", "", default="compensated")
+    return [
+        ("analysis", [("", raw.get("analysis", {}))], Analysis.PARAMS),
+        ("fluid", [("", raw.get("fluid", {}))], Fluid.PARAMS),
+        ("hpu", [("", raw.get("hpu", {}))], (*hpu.PARAMS, kind)),
+        ("tank", [("", raw.get("tank", {}))], (Param("pressure", "Pa", "pressure", "", default="0 Pa",
+                                                      inclusive=True),)),
+        ("line", many("line"), (*Line.PARAMS, Param("kind", "", "", "", default="hardline"))),
+        ("orifice", many("orifice"), Orifice.PARAMS),
+        ("relief_valve", many("relief_valve"), ReliefValve.PARAMS),
+        ("accumulator", many("accumulator"), (*Accumulator.PARAMS, Param("side", "", "", "", default="pressure"))),
+        ("loadframe", many("loadframe"), Loadframe.PARAMS),
+        ("node", many("node"), Volume.PARAMS),
+        ("transducer", many("transducer"), Transducer.PARAMS),
+    ]
+
+
+def assumed_defaults(lab: Lab) -> list[dict[str, Any]]:
+    """Every value the lab file did not state that the models take, with where it comes from.
+
+    Parameters
+    ----------
+    lab : Lab
+        A lab loaded from a file (its ``raw`` table); a lab built in code without one reports the
+        defaults of the tables it has none of.
+
+    Returns
+    -------
+    list of dict
+        One entry per (table, parameter) left out: ``path`` (``"loadframe.lf2.valve_null_opening"``),
+        ``section``, ``component`` (``""`` for the single tables), ``parameter``, ``value`` (as
+        declared: ``"0.05 L"``, ``0.005``; for a derived value, what it is computed from),
+        ``value_si`` (SI float, None where derived or not a number), ``unit`` (SI), ``role``
+        (``"assumed"``, ``"off"``, ``"derived"``) and ``source``.
+
+    Notes
+    -----
+    The declarations are the components' own ``PARAMS`` (:mod:`linhydro.params`), so a parameter
+    added there appears here without a change; its source is :data:`DEFAULT_SOURCES`, or, for one
+    not yet listed there, "linhydro's declared default".
+    """
+    from linhydro.params import REQUIRED
+
+    out: list[dict[str, Any]] = []
+
+    def add(section: str, comp: str, name: str, value: Any, si: float | None, unit: str, role: str | None = None,
+            source: str | None = None) -> None:
+        known = DEFAULT_SOURCES.get(f"{section}.{name}")
+        r = role or (known[0] if known else ("off" if si == 0 else "assumed"))
+        src = source or (known[1] if known else "linhydro's declared default (no other source recorded)")
+        out.append({"path": ".".join(x for x in (section, comp, name) if x), "section": section, "component": comp,
+                    "parameter": name, "value": value, "value_si": si, "unit": unit, "role": r, "source": src})
+
+    for section, tables, params in _declared(lab):
+        for comp, table in tables:
+            for prm in params:
+                if prm.default is REQUIRED or prm.name in table:
+                    continue
+                numeric = bool(prm.unit) or not isinstance(prm.default, str)     # not "compensated"
+                si = prm.parse(prm.default, section) if numeric else None
+                add(section, comp, prm.name, prm.default, si, prm.unit)
+            if section == "line" and "wall_bulk_modulus" not in table and table.get("kind", "hardline") == "hardline":
+                add(section, comp, "wall_bulk_modulus", "rigid", math.inf, "Pa")
+            if section == "orifice" and "operating_flow" not in table:
+                add(section, comp, "operating_flow", "mean flow at the operating point", None, "m^3/s")
+            if section == "relief_valve" and "transition" not in table:
+                add(section, comp, "transition", "override / 20", None, "Pa")
+            if section == "loadframe" and "operating_velocity" not in table:
+                add(section, comp, "operating_velocity", "tracked mean |v|", None, "m/s")
+            if section == "analysis" and "ripple_frequency" not in table:
+                f_r = lab.ripple_frequency()
+                add(section, comp, "ripple_frequency", "2 x the highest sine frequency" if f_r else
+                    "none (no sine command)", f_r, "Hz")
+    return out
+
+
+def _defaults_text(defaults: list[dict[str, Any]]) -> list[str]:
+    """The defaults grouped by (parameter, value): one line each, the components that take it."""
+    groups: dict[tuple[str, str, str, str], list[str]] = {}
+    for d in defaults:
+        key = (d["role"], f"{d['section']}.{d['parameter']}", str(d["value"]), d["source"])
+        groups.setdefault(key, []).append(d["component"])
+    lines: list[str] = []
+    for role, head in (("assumed", "assumed values"), ("derived", "computed from the lab"),
+                       ("off", "effects left out (0 or none)")):
+        rows = [(k, v) for k, v in groups.items() if k[0] == role]
+        if not rows:
+            continue
+        lines.append(f"  {head}:")
+        for (_, name, value, source), comps in rows:
+            who = f" ({', '.join(c for c in comps if c)})" if any(comps) else ""
+            lines.append(f"    {name} = {value}{who}: {source}")
+    return lines
 
 
 def _components(net: Network) -> list[dict[str, Any]]:
@@ -145,6 +337,7 @@ def analyze(lab: Lab, seed_capacitance: bool = False, model: str = "distributed"
         },
         "margins": [m.as_dict() for m in loops],
         "warnings": warnings,
+        "defaults": assumed_defaults(lab),
     }
     try:
         from linhydro import audit
@@ -191,6 +384,10 @@ def format_text(res: dict[str, Any]) -> str:
         for c in res["choices"]:
             L.append(f"  - {c.get('parameter')}: seed {c.get('seed')} -> {c.get('chosen')}")
             L.append(f"      why: {c.get('reason')}")
+    if res.get("defaults"):
+        L.append("")
+        L.append("Defaults this lab file did not state (value: where it comes from)")
+        L += _defaults_text(res["defaults"])
     L.append("")
     L.append("Operating point")
     for n, p in res["operating_point"]["pressure"].items():

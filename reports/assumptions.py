@@ -21,7 +21,7 @@ from linhydro.lab import Lab
 from reports.document import Bullets, Paragraph, Preformatted, Section, Subheading, Table
 
 __all__ = ["plain", "docstring_bullets", "assumptions_section", "calibration_section", "choices_section",
-           "calibrated_choices"]
+           "calibrated_choices", "defaults_table"]
 
 
 def plain(rst: str) -> str:
@@ -80,6 +80,34 @@ def _components_present(lab: Lab) -> list[ModuleType]:
     return mods
 
 
+def defaults_table(lab: Lab) -> Table:
+    """Every value the lab file did not state, with its source (:func:`linhydro.analysis.assumed_defaults`).
+
+    Parameters
+    ----------
+    lab : Lab
+        The lab (read from its file's tables).
+
+    Returns
+    -------
+    Table
+        One row per (parameter, value), the components that take it, its role and source.
+    """
+    from linhydro.analysis import assumed_defaults
+
+    groups: dict[tuple[str, str, str, str], list[str]] = {}
+    for d in assumed_defaults(lab):
+        key = (f"{d['section']}.{d['parameter']}", str(d["value"]), d["role"], d["source"])
+        groups.setdefault(key, []).append(d["component"])
+    order = {"assumed": 0, "derived": 1, "off": 2}
+    rows = tuple((name, value, ", ".join(c for c in comps if c) or "-", role, source)
+                 for (name, value, role, source), comps in sorted(groups.items(), key=lambda kv: order[kv[0][2]]))
+    return Table("Defaults the lab file did not state", ("parameter", "value", "components", "role", "source"),
+                 rows, note="assumed: a number standing in for a property of the lab (state yours to replace it); "
+                            "derived: computed from the rest of the lab; off: 0 or none, the effect left out. "
+                            "linhydro analyze prints the same list.")
+
+
 def assumptions_section(lab: Lab) -> Section:
     """Each component's model as its module states it, then the nonlinear model's own choices.
 
@@ -97,6 +125,7 @@ def assumptions_section(lab: Lab) -> Section:
         "Quoted from the models' own documentation, so that this list is the code's. The linear analysis "
         "uses each component's linear form at the operating point; the time-domain runs use the same "
         "components' nonlinear equations.")])
+    sec.blocks.append(defaults_table(lab))
     for mod in _components_present(lab):
         head, body = _module_doc(mod)
         sec.blocks.append(Subheading(head))
