@@ -57,11 +57,7 @@ class Mode:
     part: str = ""
     loop: str | None = None
     participation: tuple[tuple[str, float], ...] = ()
-
-    @property
-    def unstable(self) -> bool:
-        """Re(p) > 0."""
-        return self.pole.real > 0
+    unstable: bool = False   # Re(p) above the marginal tolerance of :func:`classify_poles`
 
     def as_dict(self) -> dict[str, object]:
         """Plain dict for JSON."""
@@ -79,11 +75,7 @@ class RealPole:
     part: str = ""
     loop: str | None = None
     participation: tuple[tuple[str, float], ...] = ()
-
-    @property
-    def unstable(self) -> bool:
-        """p > 0."""
-        return self.pole > 0
+    unstable: bool = False    # p above the marginal tolerance of :func:`classify_poles`
 
     @property
     def time_constant(self) -> float:
@@ -174,9 +166,9 @@ def classify_poles(A: np.ndarray, parts: list[str], loops: dict[str, str] | None
         if not unstable and f_max is not None and f > f_max:
             continue
         if abs(p.imag) <= tol_im:
-            real.append(RealPole(f, float(p.real) if unstable or p.real < 0 else 0.0, part, loop, top))
+            real.append(RealPole(f, float(p.real), part, loop, top, bool(unstable)))
         else:
-            modes.append(Mode(f, -p.real / abs(p), complex(p), part, loop, top))
+            modes.append(Mode(f, -p.real / abs(p), complex(p), part, loop, top, bool(unstable)))
     return Poles(tuple(sorted(modes, key=lambda m: m.frequency)),
                  tuple(sorted(real, key=lambda r: r.corner_frequency)))
 
@@ -204,7 +196,7 @@ def _state_parts(net: Network) -> tuple[list[str], dict[str, str]]:
     return parts, loops
 
 
-def network_poles(net: Network, f_max: float | None = None) -> Poles:
+def network_poles(net: Network, f_max: float | None = None, attribute: bool = True) -> Poles:
     """Modes and real poles of the lab's lumped network (see module docstring).
 
     Parameters
@@ -214,6 +206,9 @@ def network_poles(net: Network, f_max: float | None = None) -> Poles:
     f_max : float, optional
         Stable poles above this [Hz] are left out (default ``analysis.max_frequency``); unstable
         poles are always listed.
+    attribute : bool
+        Put each unstable pole in the loop whose gains move it most (one more network per loop);
+        False leaves the participation's loop.
     """
     f_max = f_max or net.lab.analysis.max_frequency
     lumped = _lumped(net)
@@ -222,7 +217,7 @@ def network_poles(net: Network, f_max: float | None = None) -> Poles:
     if len(parts) != sys.nstates:           # pragma: no cover - the state space's own ordering
         raise RuntimeError("state names and parts disagree")
     poles = classify_poles(sys.A, parts, loops, f_max)
-    if not poles.unstable:
+    if not poles.unstable or not attribute:
         return poles
     drive = _driving_loops(lumped, [complex(u.pole) for u in poles.unstable])
     fix = {id(u): d for u, d in zip(poles.unstable, drive, strict=True) if d}
@@ -354,7 +349,8 @@ def pump_margins(net: Network, freqs: np.ndarray | None = None) -> LoopMargins:
     # unstable poles with the compensator (Z) against those without it (P): Z - P is the Nyquist
     # encirclement count of this loop.  And no unstable mode may belong to the pump's states.
     closed = network_poles(Network(lab, "lumped", net.seed_capacitance, net.segments))
-    open_ = network_poles(Network(lab.replace(pump=bare), "lumped", net.seed_capacitance, net.segments))
+    open_ = network_poles(Network(lab.replace(pump=bare), "lumped", net.seed_capacitance, net.segments),
+                          attribute=False)
     added = _n_unstable(closed) - _n_unstable(open_)
     own = [m for m in closed.unstable if m.loop == "pump pressure loop"]
     return _margins("pump pressure loop", loop, added <= 0 and not own)

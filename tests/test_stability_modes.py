@@ -52,6 +52,18 @@ def test_modes_real_poles_and_unstable_modes_from_closed_forms():
     assert p.unstable == (m362,)
 
 
+def test_a_pole_at_the_origin_is_marginal_and_a_positive_real_pole_unstable():
+    # a sealed chamber at null leaves a pole at (numerically about) 0: marginal, not unstable; a
+    # real pole at +2000 1/s (318 Hz, above f_max) diverges and is listed
+    A = _blocks(_second_order(50.0, 0.2), np.array([[1e-10]]), np.array([[2000.0]]))
+    p = classify_poles(A, ["m", "m", "z", "d"], f_max=100.0)
+    by_part = {r.part: r for r in p.real}
+    assert not by_part["z"].unstable
+    assert by_part["d"].unstable and by_part["d"].pole == pytest.approx(2000.0)
+    assert by_part["d"].corner_frequency == pytest.approx(2000 / (2 * math.pi))
+    assert p.unstable == (by_part["d"],)
+
+
 def test_participation_is_shared_and_independent_of_state_units():
     # A = [[a, b], [b, a]]: eigenvectors (1, 1) and (1, -1), so each pole is half in each state;
     # rescaling a state (Pa instead of MPa, say: D A D^-1) changes the eigenvectors, not the shares
