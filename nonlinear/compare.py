@@ -151,7 +151,8 @@ def main() -> None:
     rows = compare(args.rtol, simscape=not args.no_simscape)
     print(format_table(rows), end="")
     print()
-    print("Ripple at the disturbed loadframe, 20 Hz: linear prediction against the nonlinear run")
+    print("Ripple at the disturbed loadframe's seed sensor (read at, above), 20 Hz: linear prediction against "
+          "the nonlinear run")
     print(linear_vs_nonlinear(rows), end="")
 
 
