@@ -130,7 +130,7 @@ def classify_poles(A: np.ndarray, parts: list[str], loops: dict[str, str] | None
     >>> wn, z = 2 * math.pi * 50.0, 0.2          # a 50 Hz mode, damping 0.2, and a real pole at -3 1/s
     >>> A = np.array([[0, 1, 0], [-wn**2, -2 * z * wn, 0], [0, 0, -3.0]])
     >>> p = classify_poles(A, ["m", "m", "r"])
-    >>> round(p.modes[0].frequency, 6), round(p.modes[0].damping, 6), p.real[0].pole, p.real[0].part
+    >>> float(round(p.modes[0].frequency, 6)), float(round(p.modes[0].damping, 6)), p.real[0].pole, p.real[0].part
     (50.0, 0.2, -3.0, 'r')
     """
     A = np.asarray(A, dtype=float)
