@@ -154,8 +154,11 @@ class Network:
 
     # ---- frequency response ----------------------------------------------------------------
     def _port_response(self, comp: object, lp: LinearPort, s: np.ndarray) -> np.ndarray:
-        if self.model == "distributed" and isinstance(comp, Line):
-            return comp.distributed_response(s, self.ctx)
+        if isinstance(comp, Line):
+            if self.model == "distributed":
+                return comp.distributed_response(s, self.ctx)
+            if comp.unsteady_friction == 0:     # the same lumped line as a cascade: no dense solve
+                return comp.lumped_response(s, self.ctx)
         return lp.response(s)
 
     def _assemble(self, s: np.ndarray) -> tuple[np.ndarray, ...]:

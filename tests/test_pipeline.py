@@ -533,3 +533,19 @@ def test_segments_for_error_unreachable_for_dissipative_line_through_resonances(
     # lightly damped lumped peaks cannot come within 5 % for any n
     with pytest.raises(ValueError, match="no n <= 400"):
         P.segments_for_error(8.0, D, RHO, NU, BETA, 200.0, 0.05, n_freq=200)
+
+
+def test_a_lines_cascade_response_is_its_state_space_response():
+    # Line.lumped_response (pi-section cascade) and Line.linear(ctx).response (the state space the
+    # network assembles) are one system; a 12 m line at 239 segments, where the dense solve is slow.
+    from linhydro.components import Line
+    from linhydro.components.base import LinearContext
+    from linhydro.fluid import Fluid
+
+    fl = Fluid(density=870.0, bulk_modulus=1.5e9, kinematic_viscosity=32e-6)
+    ln = Line.from_table("run", {"from": "a", "to": "b", "length": "12 m", "inner_diameter": "1 in"}, "line[0]")
+    ctx = LinearContext(fl, {"a": 2e7, "b": 2e7}, {}, line_segments={"run": 239})
+    s = 2j * np.pi * np.array([0.5, 7.0, 55.0, 180.0])
+    fast = ln.lumped_response(s, ctx)
+    dense = ln.linear(ctx).response(s)
+    assert np.allclose(fast, dense, rtol=1e-7, atol=1e-7 * np.abs(dense).max())

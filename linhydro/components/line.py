@@ -174,6 +174,21 @@ class Line:
                                     f.kinematic_viscosity, self.beta_e(self.oil_modulus(ctx)), n,
                                     unsteady=self.unsteady_friction)
 
+    def lumped_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
+        """2x2 admittance of :meth:`linear` at each s, shape (n, 2, 2), without its dense solve.
+
+        The same segmented line as a cascade of pi sections (:func:`linhydro.pipeline.lumped_line_abcd`):
+        O(log n) per frequency where :meth:`linear`'s state space costs a (2n-1)-state solve -- a 12 m
+        line at 200 Hz has 239 segments.  Steady friction only; with unsteady friction use :meth:`linear`.
+        """
+        if self.unsteady_friction > 0:
+            raise ValueError("lumped_response: the cascade has no unsteady-friction states; use linear()")
+        f = ctx.fluid
+        n = int(ctx.line_segments.get(self.name, 1))
+        t = pipeline.lumped_line_abcd(s, self.length, self.inner_diameter, f.density, f.kinematic_viscosity,
+                                      self.beta_e(self.oil_modulus(ctx)), n)
+        return pipeline.abcd_to_admittance(t)
+
     def distributed_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
         """Exact 2x2 admittance of the dissipative distributed line at each s, shape (n, 2, 2)."""
         f = ctx.fluid
