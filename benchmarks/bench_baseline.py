@@ -11,12 +11,21 @@ The baseline's step comes at 5 s, so "5 s of the baseline" is timed as the 5 s a
 (4-9 s: a run to 9 s less a run to 4 s) as well as the first 5 s (the sine alone).
 
     python benchmarks/bench_baseline.py [--seconds 10] [--plain-seconds 10] [--rtol 1e-5] [--repeat 3]
+                                        [--against CHECKOUT]
+
+``--against`` times another checkout of linhydro in the same run, with the same script (a git
+worktree of an earlier commit: ``git worktree add /tmp/old COMMIT``): its figures print first,
+then this checkout's, so a kernel change is judged side by side on one machine at one time.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 from linhydro.lab import load_lab
 from nonlinear.check import run_check
@@ -38,7 +47,17 @@ def main() -> None:
     ap.add_argument("--plain-seconds", type=float, default=10.0)
     ap.add_argument("--rtol", type=float, default=1e-5)
     ap.add_argument("--repeat", type=int, default=3, help="runs per figure; the fastest is printed")
+    ap.add_argument("--against", type=Path, help="another linhydro checkout, timed first in the same run")
     a = ap.parse_args()
+    if a.against is not None:
+        old = a.against.resolve()
+        if not (old / "nonlinear" / "kernel.py").is_file():
+            sys.exit(f"bench_baseline: --against {old}: not a linhydro checkout (no nonlinear/kernel.py there).")
+        args = [sys.executable, str(Path(__file__).resolve()), "--seconds", str(a.seconds), "--plain-seconds",
+                str(a.plain_seconds), "--rtol", str(a.rtol), "--repeat", str(a.repeat)]
+        print(f"== {old} ==", flush=True)
+        subprocess.run(args, cwd=old, env={**os.environ, "PYTHONPATH": str(old)}, check=True)
+        print(f"== {Path(__file__).resolve().parents[1]} (this checkout) ==", flush=True)
     lab = load_lab("seed_baseline")
     t0 = time.perf_counter()
     simulate(lab, 0.01)
