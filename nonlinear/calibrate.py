@@ -217,6 +217,25 @@ def _fitted_signals(meas: Measurements) -> list[str]:
     return [n for n in meas.signals if not n.endswith(".command")]
 
 
+#: a fit "ends at" an end of its range within this fraction of the range (in the fit's own coordinate:
+#: log10 for a range spanning a decade or more): the solver stops short of a bound by its xtol, which
+#: is relative to the value, so an absolute tolerance missed an exponent at 1.69998 of 1.0-1.7
+AT_BOUND = 1e-3
+
+
+def bound_reached(x: float, lo: float, hi: float) -> str:
+    """Which end of ``[lo, hi]`` the fitted coordinate ``x`` ended at: ``"lower"``, ``"upper"`` or ``""``.
+
+    Within :data:`AT_BOUND` of the range's width of an end counts as at it.
+    """
+    tol = AT_BOUND * (hi - lo)
+    if x - lo <= tol:
+        return "lower"
+    if hi - x <= tol:
+        return "upper"
+    return ""
+
+
 def _covariance(J: np.ndarray, r: np.ndarray, sizes: list[int], n_params: int) -> np.ndarray:
     """Covariance of the least-squares estimate with each signal's own residual variance.
 
@@ -348,8 +367,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         params[p] = {"value": float(from_x(x_best)[i]), "ci95": [float(lo95), float(hi95)],
                      "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
                      # which end of its range a fit ended at ("" for neither)
-                     "at_bound": ("lower" if abs(x_best[i] - lo[i]) < 1e-6 else
-                                  "upper" if abs(x_best[i] - hi[i]) < 1e-6 else "")}
+                     "at_bound": bound_reached(float(x_best[i]), float(lo[i]), float(hi[i]))}
         if not math.isfinite(sd) or (hi95 / lo95 > 10 if logs[i] else hi95 - lo95 > math.pi):
             warnings.append(f"{p} is not identifiable from these data (95 % interval "
                             f"{lo95:.3g} .. {hi95:.3g} {param_decl(p).unit}).")

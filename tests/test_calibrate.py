@@ -100,3 +100,13 @@ def test_a_fit_that_ends_at_its_range_says_which_end():
     assert res.params[path]["at_bound"] == "upper"
     assert res.params[path]["value"] == pytest.approx(8e6, rel=1e-5)
     assert any("edge of its range" in w for w in res.warnings)
+
+
+def test_an_end_of_the_range_is_reached_within_a_thousandth_of_it():
+    # the exponent at 1.69998 of a 1.0-1.7 range (a real ZeMA fit) is at the upper end; 1.69 is not
+    from nonlinear.calibrate import bound_reached
+
+    assert bound_reached(1.69998, 1.0, 1.7) == "upper"
+    assert bound_reached(1.0003, 1.0, 1.7) == "lower"
+    assert bound_reached(1.69, 1.0, 1.7) == ""
+    assert bound_reached(6.0, 5.0, 8.0) == ""
