@@ -1,6 +1,8 @@
 """The seed thesis's published results (Tables 3.1, 3.2 and section 2.3), to compare against.
 
-These are the thesis's numbers as printed (SI), not ours; :mod:`nonlinear.check` puts our
+These are the thesis's numbers as printed (SI), not ours -- Table 3.2's, and the text's for what
+the table has no column for (settling times, peak pump flows; 3A's pump flow is the text's 21 gpm,
+though the next paragraph beside Fig. 3.23 says 20.3 gpm); :mod:`nonlinear.check` puts our
 nonlinear results beside them value by value.
 """
 
@@ -31,7 +33,10 @@ SEED_RESULTS: dict[str, dict[str, float | None]] = {
     "seed_second_order_3a": {"ripple_lf2": 1 * _PSI, "peak_pressure": 3035 * _PSI, "min_pressure": 2914 * _PSI,
                              "error_min": -0.4, "error_max": 0.17, "settling_time": 1.2,
                              "peak_pump_flow": 21 * 6.309019640e-5, "cost": 1600},
+    # Table 3.2 gives 3B no settling time or pump flow; the text does: "a settling time of 1.2 seconds
+    # to return to operating pressure" (section 3.3.3, Fig. 3.21) and "the pump flow rate increases to
+    # 1.9e-3 m^3/s (30gpm) which is the maximum flow rating of the pump" (Fig. 3.23)
     "seed_second_order_3b": {"ripple_lf2": 8 * _PSI, "peak_pressure": 3127 * _PSI, "min_pressure": 2826 * _PSI,
-                             "error_min": -1.3, "error_max": 0.8, "settling_time": None,
-                             "peak_pump_flow": None, "cost": 1600},
+                             "error_min": -1.3, "error_max": 0.8, "settling_time": 1.2,
+                             "peak_pump_flow": 30 * 6.309019640e-5, "cost": 1600},
 }
