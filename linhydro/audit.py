@@ -368,6 +368,26 @@ def _derived_items() -> list[AuditItem]:
               f"half the 167.6 mm stroke = {half_stroke:.5g} m",
               "The 76.2 mm (3 in) step is 91 % of the half-stroke: the piston stops 7.6 mm short "
               "of its end stop, not 'at the end of its stroke'; the flow demand is unaffected."))
+    add(_item("step_time", "2.3.1 vs 3.3.1-3.3.3", "time of LF1's step", "6", 6.0, 5.0, "s",
+              "2.3.1 (baseline, Fig. 2.22): 'at 5 seconds is given a step command'; 3.3.1-3.3.3 (the "
+              "mitigation cases, Figs. 3.11, 3.20, 3.23): 'at 6 seconds'",
+              "The baseline steps at 5 s, the mitigation cases at 6 s, so their traces are 1 s apart; "
+              "the examples step at 5 s throughout and every measure is taken from the step, so the "
+              "cases compare as the seed means them.", nominal=True))
+    c_wave = math.sqrt(_BETA / _RHO)
+    l_lf2 = _si("13 m", "m")                        # pump to LF2: 1.5 m hose + 6.5 m + 5 m (2.2.2.6)
+    n_rule = l_lf2 / (0.15 * c_wave / _si("10 Hz", "Hz"))
+    f_quarter = c_wave / (4.0 * l_lf2)
+    add(_item("segment_rule_13m", "Eqs. 2.2.2-2.2.3; 2.2.2.6", "segments of the 13 m pump-LF2 line by "
+              "the seed's rule", "1", 1.0, n_rule, "segments",
+              f"N = L/(0.15 lambda), lambda = c/f (Eqs. 2.2.2-2.2.3): L = 13 m, c = sqrt(beta/rho) = "
+              f"{c_wave:.0f} m/s, f = 10 Hz (the command, the seed's characteristic frequency)",
+              f"The rule gives N = {n_rule:.2f} < 1 for the whole 13 m (each of its three lines less): "
+              f"one segment at most, while the line's quarter wave, c/(4L) = {f_quarter:.1f} Hz, sits next "
+              "to the 20 Hz ripple the study is about. Taken at the ripple's 20 Hz instead of the "
+              "command's 10 Hz the rule still gives 1.5; linhydro segments for analysis.max_frequency "
+              "and bounds the lumped line's error against the exact one (pipeline.segments_for_error).",
+              nominal=True))
     x_err = 1e-5 * _si("0.167 m", "m")
     add(_item("x_solver_error", "2.2.2.7", "allowed position error", "1.6e-3",
               _si("1.6e-3 mm", "m"), x_err, "m",
@@ -396,21 +416,24 @@ def _derived_items() -> list[AuditItem]:
     # -- piston area, Table 2.1 ----------------------------------------------------------------
     a_p = 5.148e-4
     a_force = _si("100 kN", "N") / p_s
-    a_peak = q_peak / (omega * x_cmd)
-    a_mean = math.pi * q_mean / (2.0 * omega * x_cmd)
+    # the flows the seed reports are those of the motion LF2 makes, 2.23 mm of its 3 mm (Fig. 2.27)
+    a_peak = q_peak / (omega * x_tracked)
+    a_mean = math.pi * q_mean / (2.0 * omega * x_tracked)
     a_slip = 10.0 * a_p
     add(_item("piston_area_force", "Table 2.1; Table 2.3 vs 2.2.2.4", "piston area", "5.148e-4",
               a_p, a_force, "m^2", "A = F/P_s = 100 kN (Landmark 370.10 rating) / 3000 psi",
               f"5.148e-4 m^2 at 3000 psi makes {a_p * p_s / 1e3:.1f} kN, a tenth of the 100 kN "
               f"frame; 5.148e-3 m^2 (a decimal slip) makes {a_slip * p_s / 1e3:.0f} kN."))
     add(_item("piston_area_peak_flow", "Table 2.1 vs 2.3.1", "piston area", "5.148e-4", a_p,
-              a_peak, "m^2", "A = Q_peak/(omega X): 12 gpm peak LF2 flow, 10 Hz, X = 3 mm",
+              a_peak, "m^2", "A = Q_peak/(omega X): 12 gpm peak LF2 flow, 10 Hz, X = 2.23 mm tracked "
+              "(Fig. 2.27; the command's 3 mm gives 6.2e-3 m^2)",
               f"With 5.148e-4 m^2 the 3 mm 10 Hz sine draws {_gpm(a_p * omega * x_cmd):.1f} gpm "
               f"peak, not 12; 5.148e-3 m^2 draws {_gpm(a_slip * omega * x_cmd):.1f} gpm at 3 mm "
               f"and {_gpm(a_slip * omega * x_tracked):.1f} gpm at the 2.23 mm tracked "
               "(Fig. 2.27)."))
     add(_item("piston_area_mean_flow", "Table 2.1 vs 3.2.2", "piston area", "5.148e-4", a_p,
-              a_mean, "m^2", "A = pi Q_mean/(2 omega X): 8 gpm mean LF2 flow, 10 Hz, X = 3 mm",
+              a_mean, "m^2", "A = pi Q_mean/(2 omega X): 8 gpm mean LF2 flow, 10 Hz, X = 2.23 mm tracked "
+              "(Fig. 2.27)",
               f"With 5.148e-4 m^2 the mean |flow| would be "
               f"{_gpm(2 / math.pi * a_p * omega * x_cmd):.2f} gpm, not 8; 5.148e-3 m^2 gives "
               f"{_gpm(2 / math.pi * a_slip * omega * x_tracked):.1f} gpm at the 2.23 mm "
@@ -463,8 +486,8 @@ def _derived_items() -> list[AuditItem]:
             add(_item(f"gas_C_{g.replace('.', 'p')}gal_n{str(n).replace('.', 'p')}",
                       "Table 3.3; Eq. 3.2.4", f"capacitance of {g} gal, gas-charged, n = {n}",
                       text, float(text), cg, "m^3/Pa",
-                      f"C = V_gas/(n P), V_gas = V (P_pre/P)^(1/n) = {vg:.4g} m^3: {g} gal, "
-                      f"1000 psi precharge, 3000 psi, n = {n}",
+                      f"C = V_gas/(n P) + (V - V_gas)/beta, V_gas = V (P_pre/P)^(1/n) = {vg:.4g} m^3: "
+                      f"{g} gal, 1000 psi precharge, 3000 psi, n = {n}, beta 1.207 GPa (the oil it holds)",
                       f"V/beta treats the accumulator as oil; its nitrogen gives {cg:.3g} m^3/Pa, "
                       f"{cg / c[g]:.1f}x more: every seed capacitance and RC cutoff is off by "
                       "this factor."))

@@ -190,7 +190,8 @@ def test_valve_area(items: dict[str, AuditItem]) -> None:
 
 
 def test_piston_area(items: dict[str, AuditItem]) -> None:
-    w, x = 2 * math.pi * 10, 0.003
+    # the flows are the tracked motion's: 2.23 mm of the 3 mm command (Fig. 2.27)
+    w, x = 2 * math.pi * 10, 0.00223
     assert items["piston_area_force"].recomputed == pytest.approx(1e5 / (3000 * PSI))
     assert items["piston_area_peak_flow"].recomputed == pytest.approx(12 * GPM / (w * x))
     assert items["piston_area_mean_flow"].recomputed == pytest.approx(
@@ -317,3 +318,28 @@ def test_costs(items: dict[str, AuditItem]) -> None:
     assert not items["cost_cc_2p0gal"].consistent
     assert items["cost_cc_2p0gal_single"].seed_value < 3200
     assert not items["cost_cc_2p0gal_single"].consistent
+
+
+def test_the_seeds_segment_rule_and_the_quarter_wave(items: dict[str, AuditItem]) -> None:
+    # Eqs. 2.2.2-2.2.3 at the 10 Hz command: N = L f / (0.15 c) for the 13 m pump-LF2 line, < 1;
+    # its quarter wave c/(4 L) = 22.5 Hz beside the 20 Hz ripple
+    c = math.sqrt(1.207e9 / 880.0)
+    it = items["segment_rule_13m"]
+    assert it.recomputed == pytest.approx(13.0 * 10.0 / (0.15 * c))
+    assert it.recomputed < 1 and not it.consistent
+    assert "22.5 Hz" in it.note
+
+
+def test_the_step_time_differs_between_chapters(items: dict[str, AuditItem]) -> None:
+    it = items["step_time"]
+    assert (it.seed_value, it.recomputed) == (6.0, 5.0) and not it.consistent
+
+
+def test_the_gas_capacitance_formula_names_the_oil_term(items: dict[str, AuditItem]) -> None:
+    # the printed formula is the one the value comes from: V_gas/(nP) + (V - V_gas)/beta
+    it = items["gas_C_0p5gal_n1p4"]
+    assert "(V - V_gas)/beta" in it.how
+    v = 0.5 * 3.785411784e-3
+    p, p0, n = 3000 * PSI, 1000 * PSI, 1.4
+    vg = v * (p0 / p) ** (1 / n)
+    assert it.recomputed == pytest.approx(vg / (n * p) + (v - vg) / 1.207e9, rel=1e-9)
