@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import os
 import sys
 import tempfile
 import types
@@ -139,8 +140,11 @@ def _clear_stale_caches(digest: str, where: Path) -> None:
         for root in roots:
             for f in (root / "__pycache__").glob("*.nb[ic]"):
                 f.unlink()
-        for f in where.glob("*.nb[ic]"):
+        for f in [*where.glob("*.nb[ic]"), *where.glob("__pycache__/*.nb[ic]")]:
             f.unlink()
+        for f in where.glob("assembled_kernel_*.py"):      # earlier kernels' sources
+            if digest not in f.name:
+                f.unlink()
         stamp.write_text(digest)
     except OSError:     # a read-only install: numba compiles in memory
         pass
@@ -167,7 +171,10 @@ def _assembled() -> types.ModuleType:
     path = where / f"assembled_kernel_{digest}.py"
     src = kernel_source()
     if not path.is_file() or path.read_text() != src:
-        path.write_text(src)
+        # written whole or not at all: another process (a test worker) may be reading it
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src)
+        os.replace(tmp, path)
     name = f"linhydro_assembled_kernel_{digest}"
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
