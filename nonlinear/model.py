@@ -1,8 +1,9 @@
 """Build the nonlinear model of a lab from the same component objects as the linear analysis.
 
-:func:`build_plant` turns a :class:`linhydro.lab.Lab` into flat arrays (nodes, line segments,
-orifices, accumulators, pump, loadframes) for the kernel in :mod:`nonlinear.kernel`;
-:func:`simulate` integrates it and returns :class:`nonlinear.measures.Traces`.
+:func:`build_plant` places every component of a :class:`linhydro.lab.Lab` in one state vector from
+its own nonlinear form (``component.nonlinear(ctx)``: its parameter row, states, outputs and the
+oil it holds), grouped by kind for the kernel in :mod:`nonlinear.kernel`; the plant reads states
+and outputs back by component and name.  :func:`simulate` integrates it and returns the signals.
 
 Where the nonlinear model needs what the linear one does not, it says so here:
 

@@ -20,7 +20,7 @@ stopped: slicing does not change a single step.
 
 The right-hand side is called by global name, ``_fun(t, y, dy, aux, *args)``.
 :func:`make_advance` binds it: the lab kernel's binding is compiled once and cached on disk
-(:data:`ADVANCE_KERNEL`); any other RHS (tests on closed forms) is compiled in memory.
+(:func:`nonlinear.kernel.advance`); any other RHS (tests on closed forms) is compiled in memory.
 """
 
 from __future__ import annotations
@@ -407,7 +407,7 @@ def make_advance(fun: Callable[..., None], cache: bool = False) -> Callable[...,
         The right-hand side, writing dy/dt into ``dy``.
     cache : bool
         Cache the compiled integrator on disk.  Only for the lab kernel's binding
-        (:data:`ADVANCE_KERNEL`): numba keys its cache on this file and the function's name, so
+        (:func:`nonlinear.kernel.advance`): numba keys its cache on this file and the function's name, so
         two cached bindings would share one cache entry.
     """
     import numba
