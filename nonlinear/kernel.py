@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from linhydro.components.base import FLUID
 from linhydro.components.registry import RATE_KINDS
 from linhydro.fluid import entrained_air_excess, release_compliance
 from nonlinear.radau import make_advance
@@ -51,10 +52,10 @@ def node_rates(y: np.ndarray, dy: np.ndarray, qin: np.ndarray, cap: np.ndarray, 
                fluid: np.ndarray, tank_node: int) -> None:
     """The network's node equation (module docstring): ``dP/dt = sum Q_in / C(P)`` at every node.
 
-    ``fluid`` in the order of :data:`linhydro.components.base.FLUID`: entrained air's fraction
-    and exponent at columns 5, 6, the air release fraction at 4, the bulk modulus at 0.
+    ``fluid`` is the oil's row (:data:`linhydro.components.base.FLUID`).
     """
-    beta, alpha, x_air, n_air = fluid[0], fluid[4], fluid[5], fluid[6]
+    beta, alpha = fluid[FLUID.bulk_modulus], fluid[FLUID.air_release]
+    x_air, n_air = fluid[FLUID.entrained_air], fluid[FLUID.entrained_air_exponent]
     for n in range(cap.shape[0]):
         c = cap[n]
         if x_air > 0.0:
