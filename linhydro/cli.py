@@ -107,15 +107,18 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
 @click.option("--t-end", type=float, default=None, help="Simulated time [s] (default: step + 5 s).")
 @click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
-@click.option("--target", type=float, default=1.0, show_default=True,
-              help="Pass if the disturbed loadframe's tracking error stays under this many %.")
+@click.option("--target", "target_text", default=None,
+              help='The judged loadframe and what it must meet, as for `design`: "frameC error < 1 %", '
+                   '"lf2 ripple < 10 psi"; a bare number N means "<first sine frame> error < N %" '
+                   '(default 1).  Every sine frame\'s measures are reported.')
 @click.option("--traces", type=click.Path(dir_okay=False), default=None, help="Save time traces (CSV).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Save a plot of the traces (png/svg).")
 @click.option("--overwrite", is_flag=True, help="Replace existing output files.")
-def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: float, target: float,
+def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: float, target_text: str | None,
           traces: str | None, plot: str | None, overwrite: bool) -> None:
     """Nonlinear time-domain check: the seed's crosstalk measures, pass/fail against a target."""
-    from nonlinear.check import run_check, write_traces
+    from designer.targets import judge, judgeable, parse_target
+    from nonlinear.check import baseline_roles, run_check, sine_frames, write_traces
 
     for opt, val in (("--traces", traces), ("--plot", plot)):
         if val and Path(val).exists() and not overwrite:
@@ -138,7 +141,11 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
             click.echo(f"  rise (10-90 %) {fmt(report['rise_time'])} (seed 0.11 s), 2 % settling "
                        f"{fmt(report['settling_time'])} (seed 0.13 s)")
         return
-    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, target_error=target)
+    baseline_roles(the_lab)            # a lab the baseline scenario cannot run is refused before the target
+    target = parse_target(target_text or "1", the_lab, default_loadframe=sine_frames(the_lab)[0])
+    judgeable(target, the_lab, reference=False)
+    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, judged=target.loadframe)
+    judge(target, report)
     if traces:
         write_traces(sim, Path(traces), overwrite=True)
     if plot:

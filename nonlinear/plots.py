@@ -45,8 +45,15 @@ def format_check(rep: dict[str, Any]) -> str:
     s = rep["solver"]
     L.append(f"  solver: {s['method']} rtol {rep['rtol']:g}, {s['nfev']} RHS evaluations, "
              f"{s['wall_time_s']:.2f} s wall for {rep['t_end']:g} s simulated")
+    for name, fr in rep.get("frames", {}).items():
+        if name != rep["disturbed"]:
+            L.append(f"  {name} (also a sine, same run): ripple ({fr['ripple_frequency']:g} Hz) "
+                     f"{dual(fr['ripple_amplitude'], 'pressure')}, tracking error "
+                     f"{fr['tracking_error_min_percent']:+.2f} % / {fr['tracking_error_max_percent']:+.2f} %")
     verdict = "PASS" if rep["pass"] else "FAIL"
-    L.append(f"  {verdict}: target |error| < {rep['target']['max_abs_error_percent']:g} %")
+    t = rep["target"]
+    got = (dual(t["measured"], "pressure") if t.get("kind") == "ripple" else f"{t['measured']:.3g} %")
+    L.append(f"  {verdict}: target '{t['text']}': {t['loadframe']} measures {got}")
     return "\n".join(L) + "\n"
 
 
