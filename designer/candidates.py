@@ -4,7 +4,11 @@ A design is a list of stages per loadframe, from the hardline tap to the loadfra
 optional orifice diameter and an accumulator volume.  ``[(None, V)]`` is close-coupled
 accumulation, ``[(d, V)]`` an RC filter, ``[(d1, V1), (d2, V2)]`` a 2nd-order RC filter with
 independently sized parts (the seed sized them equally and names unequal sizing as future work).
-The design replaces the accumulators already on the loadframe's node.
+The design replaces the accumulators already on the loadframe's node, except that a stage whose
+accumulator is the size of one the lab already has there keeps that accumulator (its name, its
+precharge and every other field as the user wrote them): an RC stage of the owned size is "keep
+the accumulator, add an orifice in front of it".  :func:`enumerate_designs` offers that candidate
+for every orifice on offer (``owned``).
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from typing import Any
 from linhydro.errors import LabError
 from linhydro.lab import Lab, lab_from_dict
 
-__all__ = ["Stage", "Design", "apply_design", "build", "enumerate_designs", "METHODS"]
+__all__ = ["Stage", "Design", "apply_design", "build", "enumerate_designs", "owned_volumes", "METHODS"]
 
 METHODS = ("close-coupled", "rc", "rc2", "rc3")
 
@@ -66,6 +70,7 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
         old = [a for a in accs if a.get("node") == node and a.get("side", "pressure") == "pressure"]
         pre = precharge or (old[0]["precharge"] if old else "1000 psi")
         n = old[0].get("polytropic_exponent", 1.4) if old else 1.4
+        owned = {a.name: a.volume for a in base.accumulators}
         accs[:] = [a for a in accs if a not in old]
         feeding = [x for x in lines + ors if x.get("to") == node]
         if any(st.diameter for st in stages):
@@ -82,8 +87,14 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
             if st.diameter is not None:
                 ors.append({"name": f"orifice_{lf_name}_{k + 1}", "from": prev, "to": here,
                             "diameter": _fmt(st.diameter, "m"), "cd": cd})
-            accs.append({"name": f"acc_{lf_name}_{k + 1}", "node": here, "volume": _fmt(st.volume, "m^3"),
-                         "precharge": pre, "polytropic_exponent": n})
+            same = [a for a in old if here == node and precharge is None
+                    and abs(owned.get(a.get("name"), -1.0) - st.volume) <= 1e-9 * st.volume]
+            if same:                       # the lab's own accumulator stays, as the user wrote it
+                old.remove(same[0])
+                accs.append(same[0])
+            else:
+                accs.append({"name": f"acc_{lf_name}_{k + 1}", "node": here, "volume": _fmt(st.volume, "m^3"),
+                             "precharge": pre, "polytropic_exponent": n})
             prev = here
     meta = doc.setdefault("lab", {})
     meta["name"] = f"{base.name}: {design.label()}"
@@ -97,9 +108,49 @@ def build(base: Lab, design: Design) -> Lab:
     return lab_from_dict(apply_design(base, design), source=f"{base.source}#design")
 
 
+def owned_volumes(lab: Lab, loadframes: Sequence[str]) -> dict[str, float]:
+    """Loadframe -> volume [m^3] of the one pressure-side accumulator on its node, for those that have exactly one."""
+    out = {}
+    for name in loadframes:
+        node = lab.loadframe(name).ports[0]
+        accs = [a for a in lab.accumulators if a.side == "pressure" and a.ports[0] == node]
+        if len(accs) == 1:
+            out[name] = accs[0].volume
+    return out
+
+
 def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
-                      diameters: Sequence[float]) -> Iterator[Design]:
-    """Every catalogue combination of the given methods, the same filter at each loadframe."""
+                      diameters: Sequence[float], owned: dict[str, float] | None = None) -> Iterator[Design]:
+    """Every catalogue combination of the given methods, the same filter at each loadframe.
+
+    Parameters
+    ----------
+    loadframes : sequence of str
+        Where filters go.
+    methods : sequence of str
+        Any of :data:`METHODS`.
+    volumes, diameters : sequence of float
+        Accumulator volumes [m^3] and orifice diameters [m] on offer.
+    owned : dict, optional
+        Loadframe -> volume of the accumulator the lab already has there (:func:`owned_volumes`).
+        With an RC method, each diameter on offer is also tried in front of those accumulators,
+        kept as they are (frames without one are left alone by these candidates).
+
+    Yields
+    ------
+    Design
+        Each candidate once.
+    """
+    seen: set[str] = set()
+    for d in _enumerate(loadframes, methods, volumes, diameters, owned or {}):
+        if d.label() not in seen:
+            seen.add(d.label())
+            yield d
+
+
+def _enumerate(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
+               diameters: Sequence[float], owned: dict[str, float]) -> Iterator[Design]:
+    keep = {lf: v for lf, v in owned.items() if lf in loadframes}
     for method in methods:
         if method not in METHODS:
             raise LabError("--methods", f"unknown method {method!r}; expected {', '.join(METHODS)}.")
@@ -111,3 +162,6 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
             stage_sets = itertools.product(pairs, repeat=n)
         for stages in stage_sets:
             yield Design(method, {lf: tuple(stages) for lf in loadframes})
+        if method == "rc" and keep:
+            for d in diameters:
+                yield Design("rc", {lf: (Stage(d, v),) for lf, v in keep.items()})

@@ -2,7 +2,9 @@
 
 The built-in catalogue (``designer/data/catalogue.toml``) starts from the seed's prices; a user's
 own TOML file of the same form replaces it.  Costs of a design are the catalogue prices of the
-accumulators and orifices it has that the reference lab (its baseline) does not.
+accumulators and orifices it has that the lab it starts from (its baseline) does not own: an
+owned part is matched by where it sits and its size (and an accumulator's precharge), not by
+name (:func:`design_cost`).
 """
 
 from __future__ import annotations
@@ -13,6 +15,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from linhydro.components.accumulator import Accumulator
+from linhydro.components.orifice import Orifice
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.units import to_si
@@ -85,22 +89,74 @@ def load_catalogue(path: str | Path | None = None) -> Catalogue:
                      _parts(doc, "orifice", "diameter", "m", str(p)), str(p))
 
 
-def _signature(lab: Lab) -> list[tuple[str, str, float]]:
-    parts = [("accumulator", a.name, a.volume) for a in lab.accumulators if a.side == "pressure"]
-    return parts + [("orifice", o.name, o.diameter) for o in lab.orifices]
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) <= _SIZE_RTOL * max(abs(a), abs(b))
+
+
+#: relative tolerance within which two sizes or precharges are the same part
+_SIZE_RTOL = 1e-6
+
+
+def _acc_same(a: Accumulator, b: Accumulator) -> bool:
+    return (a.side == b.side and a.ports == b.ports and _same(a.volume, b.volume)
+            and _same(a.precharge, b.precharge))
+
+
+def _part(kind: str, x: Accumulator | Orifice) -> dict[str, object]:
+    where = x.ports[0] if kind == "accumulator" else f"{x.ports[0]} -> {x.ports[1]}"
+    return {"kind": kind, "name": x.name, "node": where, "size": x.volume if kind == "accumulator" else x.diameter}
 
 
 def design_cost(design: Lab, baseline: Lab, catalogue: Catalogue) -> dict[str, object]:
-    """Cost of the parts ``design`` installs: every accumulator and orifice that is not the
-    baseline's own part (same name and size), at catalogue price.
+    """Cost of the parts ``design`` installs beyond what ``baseline`` (the lab as it stands) owns.
 
-    This is the seed's rule (Table 3.2): a close-coupled design that replaces the baseline's
-    0.25 gal accumulators pays for its new ones in full.  Returns the total [$] and the parts.
+    Parameters
+    ----------
+    design : Lab
+        The designed lab.
+    baseline : Lab
+        The lab the design starts from; its parts cost nothing.
+    catalogue : Catalogue
+        Prices of the parts bought.
+
+    Returns
+    -------
+    dict
+        ``"total"`` [$]; ``"parts"``: the parts bought, each with its catalogue ``"cost"``;
+        ``"kept"``: the baseline's parts the design keeps (cost 0); ``"removed"``: the baseline's
+        parts the design takes out.
+
+    Notes
+    -----
+    A pressure-side accumulator is the baseline's own when one of its accumulators sits on the same
+    node with the same volume and precharge (whatever either is called); an orifice when one has the
+    same diameter and either the same two nodes or the same name (a filter added in front of it
+    moves its downstream end onto a new tap; it is still the part the lab owns).  Each owned part
+    is matched once.  The seed's Table 3.2 instead charges a design for every accumulator, even one
+    identical to the baseline's (its case 3A: $1600 where the two 0.25 gal accumulators at the
+    loadframes are already in the lab, $1000 here).  Return-side accumulators are not costed.
     """
-    kept = {(k, n, round(s, 12)) for k, n, s in _signature(baseline)}
-    added = [(k, n, s) for k, n, s in _signature(design) if (k, n, round(s, 12)) not in kept]
-    items = [{"kind": k, "name": n, "size": s, "cost": catalogue.price(k, s)} for k, n, s in added]
-    return {"total": float(sum(i["cost"] for i in items)), "parts": items}
+    own_accs = [a for a in baseline.accumulators if a.side == "pressure"]
+    own_ors = list(baseline.orifices)
+    bought: list[dict[str, object]] = []
+    kept: list[dict[str, object]] = []
+    for a in (a for a in design.accumulators if a.side == "pressure"):
+        match = next((b for b in own_accs if _acc_same(a, b)), None)
+        if match is not None:
+            own_accs.remove(match)
+            kept.append(_part("accumulator", a))
+        else:
+            bought.append({**_part("accumulator", a), "cost": catalogue.price("accumulator", a.volume)})
+    for o in design.orifices:
+        match = next((b for b in own_ors if _same(o.diameter, b.diameter) and b.ports == o.ports), None)
+        match = match or next((b for b in own_ors if _same(o.diameter, b.diameter) and b.name == o.name), None)
+        if match is not None:
+            own_ors.remove(match)
+            kept.append(_part("orifice", o))
+        else:
+            bought.append({**_part("orifice", o), "cost": catalogue.price("orifice", o.diameter)})
+    removed = [_part("accumulator", a) for a in own_accs] + [_part("orifice", o) for o in own_ors]
+    return {"total": float(sum(i["cost"] for i in bought)), "parts": bought, "kept": kept, "removed": removed}
 
 
 def sizes(parts: Iterable[Part]) -> list[float]:

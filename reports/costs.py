@@ -1,8 +1,9 @@
 """What each design costs: the catalogue price of the parts it adds to the base lab.
 
-:func:`designer.catalogue.design_cost` applies the seed's rule (Table 3.2): every accumulator and
-orifice of the design that is not the base lab's own part (same name and size) is paid for at
-catalogue price.
+:func:`designer.catalogue.design_cost`: every accumulator and orifice of the design that is not the
+base lab's own part is paid for at catalogue price; an owned part is one at the same place with the
+same size (and an accumulator's precharge), whatever it is called.  The seed's Table 3.2 charges
+for renamed owned parts too (its case 3A).
 """
 
 from __future__ import annotations
@@ -78,8 +79,8 @@ def cost_section(cases: list[Case], costs: dict[str, dict[str, Any]], catalogue_
               else "the built-in catalogue, which starts from the seed's prices")
     sec.blocks.append(Paragraph(
         f"Installed cost of the parts each design adds to {cases[0].name} ({source}). Parts the base lab "
-        "already has, same name and size, cost nothing; a design that replaces an accumulator by a larger one "
-        "pays for the new one in full, as the seed's Table 3.2 does."))
+        "already has (same node, size and precharge, whatever their names) cost nothing; a design that replaces "
+        "an accumulator by a larger one pays for the new one in full, as the seed's Table 3.2 does."))
     totals, parts = [], []
     for c in designs:
         cost = costs[c.name]
