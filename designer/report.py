@@ -9,7 +9,7 @@ from typing import Any
 import tomli_w
 
 from designer.candidates import apply_design
-from designer.search import SearchResult
+from designer.search import SearchResult, measure_key, peak_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.units import dual
@@ -42,8 +42,17 @@ def _clean(x: Any) -> Any:
 
 
 def result_json(result: SearchResult) -> dict[str, Any]:
-    """JSON-ready result: the target, the best design, the Pareto front, every confirmed run."""
-    return {"target": result.target.text, "interrupted": result.interrupted, "notes": result.notes,
+    """JSON-ready result: the target, the verdict, the best design, the Pareto front, every confirmed run.
+
+    ``"nothing_to_buy"`` is true when the lab as it stands meets the target; ``"base_measured"``
+    is the target's measure on it (|error| %, ripple Pa or attenuation dB) and ``"base_margin"``
+    how far inside the target that is (negative: outside).
+    """
+    measured = result.base_measured
+    return {"target": result.target.text, "loadframe": result.target.loadframe,
+            "interrupted": result.interrupted, "notes": result.notes,
+            "nothing_to_buy": result.nothing_to_buy, "base_measured": measured,
+            "base_margin": None if measured is None else result.target.margin(measured),
             "base": result.base.summary(),
             "best": result.best.summary() if result.best else None,
             "pareto_front": [e.summary() for e in result.pareto_front()],
@@ -51,23 +60,42 @@ def result_json(result: SearchResult) -> dict[str, Any]:
             "screened": len(result.screened)}
 
 
+def _part_text(p: dict[str, Any]) -> str:
+    size = f"{p['size'] / 3.785411784e-3:.3g} gal" if p["kind"] == "accumulator" else f"{p['size'] * 1e3:.3g} mm"
+    cost = f", ${p['cost']:.0f}" if "cost" in p else ""
+    return f"{p['name']} ({p['kind']} {size} at {p['node']}{cost})"
+
+
 def result_text(result: SearchResult) -> str:
-    """A table a lab engineer reads: cost, error, ripple, orifice drops, settling, pass/fail."""
-    rows = [result.base] + sorted(result.confirmed, key=lambda e: e.cost)
-    L = [f"linhydro design: target '{result.target.text}'"]
+    """A table a lab engineer reads: cost, error, ripple, orifice drop at peak flow, settling, pass/fail."""
+    t = result.target
+    L = [f"linhydro design: target '{t.text}' (judged at {t.loadframe})"]
     L += [f"  {n}" for n in result.notes]
-    L.append(f"  {'design':<58}{'cost':>7}{'error %':>9}{'ripple':>12}{'max drop':>12}{'settle':>8}  ok")
+    if result.nothing_to_buy:
+        L.append(f"  nothing to buy: the lab as it stands meets '{t.text}': {t.describe(result.base_measured)}")
+        return "\n".join(L) + "\n"
+    rows = [result.base] + sorted(result.confirmed, key=lambda e: e.cost)
+    att = t.kind == "attenuation"
+    L.append(f"  {'design':<58}{'cost':>7}{'error %':>9}{'ripple':>12}" + (f"{'atten.':>9}" if att else "")
+             + f"{'drop @ peak flow':>18}{'settle':>8}  ok")
     for e in rows:
         nl = e.nonlinear or {}
-        drop = max((v["peak_drop"] for v in e.linear.get("orifice_drops", {}).values()), default=0.0)
         label = e.design.label() if e.design else "base lab (as it is)"
         st = nl.get("settling_time")
         L.append(f"  {label[:58]:<58}{e.cost:>7.0f}{nl.get('max_abs_error_percent', math.nan):>9.2f}"
-                 f"{nl.get('ripple_amplitude', math.nan) / 6894.757:>9.1f} psi{drop / 6894.757:>8.0f} psi"
+                 f"{nl.get('ripple_amplitude', math.nan) / 6894.757:>9.1f} psi"
+                 + (f"{nl.get('attenuation_db', math.nan):>6.1f} dB" if att else "")
+                 + f"{peak_drop(e) / 6894.757:>14.0f} psi"
                  f"{(st if st is not None else math.nan):>8.2f}  {'yes' if e.meets else 'no'}")
+    L.append("  (error and ripple at the judged loadframe; drop @ peak flow: the largest steady drop across a new "
+             "orifice at its loadframe's peak flow, the quantity --max-drop limits)")
     if result.best:
         b = result.best
         L.append(f"  cheapest design meeting the target: {b.design.label()}, ${b.cost:.0f}")
+        L.append(f"    {t.loadframe}: {t.describe(b.nonlinear[measure_key(t)])}")
+        for key, verb in (("parts", "buys"), ("kept", "keeps (owned, $0)"), ("removed", "removes (owned)")):
+            if b.parts.get(key):
+                L.append(f"    {verb}: " + "; ".join(_part_text(p) for p in b.parts[key]))
         for name, d in b.linear.get("orifice_drops", {}).items():
             L.append(f"    {name}: steady drop {dual(d['mean_drop'], 'pressure', 3)} at the mean flow "
                      f"{dual(d['mean_flow'], 'flow', 3)}, {dual(d['peak_drop'], 'pressure', 3)} at the peak "

@@ -8,7 +8,15 @@ that ripple against the base lab, a crosstalk proxy -- the peak over 0.1-30 Hz o
 from the disturber's command to the disturbed loadframe's supply pressure -- and the steady drop
 across each new orifice at the loadframe's mean and peak flow.  Candidates on the (cost, proxy)
 Pareto front are then run through the nonlinear checker (:mod:`nonlinear.check`) in order of
-cost.  Both stages run on all local cores (a process pool) or on a Dask cluster's executor.
+cost, each judged at the frame its target names.  Both stages run on all local cores (a process
+pool) or on a Dask cluster's executor.
+
+The lab as it stands is run first: when it already meets the target the answer is "nothing to
+buy" (:attr:`SearchResult.nothing_to_buy`) and no candidate is screened.  Parts the lab owns cost
+nothing (:func:`designer.catalogue.design_cost`).
+
+The drop limit (``max_drop``) and the drop the table shows are one quantity: the steady drop
+across a new orifice at the peak flow its loadframe draws (:func:`peak_flow`).
 """
 
 from __future__ import annotations
@@ -22,17 +30,19 @@ from typing import Any
 
 import numpy as np
 
-from designer.candidates import Design, build, enumerate_designs
+from designer.candidates import Design, build, enumerate_designs, owned_volumes
 from designer.catalogue import Catalogue, design_cost
-from designer.targets import Target
+from designer.targets import Target, judgeable
 from linhydro.commands import Sine, Step
+from linhydro.components.loadframe import Loadframe
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.network import Network, choose_segments
 from linhydro.ripple import ripple_prediction
 
-__all__ = ["Evaluation", "SearchResult", "screen", "confirm", "search", "pareto"]
+__all__ = ["Evaluation", "SearchResult", "screen", "confirm", "search", "pareto", "peak_flow", "peak_drop",
+           "measure_key"]
 
 PROXY_FREQS = np.logspace(-1, math.log10(30.0), 40)
 
@@ -47,11 +57,13 @@ class Evaluation:
     linear: dict[str, Any]
     nonlinear: dict[str, Any] | None = None
     meets: bool | None = None
+    parts: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary."""
         return {"design": self.design.label() if self.design else "base lab", "cost": self.cost,
-                "linear": self.linear, "nonlinear": self.nonlinear, "meets_target": self.meets}
+                "parts": self.parts, "linear": self.linear, "nonlinear": self.nonlinear,
+                "meets_target": self.meets}
 
 
 @dataclass
@@ -66,9 +78,20 @@ class SearchResult:
     interrupted: bool = False
     notes: list[str] = field(default_factory=list)
 
+    @property
+    def nothing_to_buy(self) -> bool:
+        """The lab as it stands meets the target (confirmed by the nonlinear checker)."""
+        return bool(self.base.meets)
+
+    @property
+    def base_measured(self) -> float | None:
+        """The target's measure on the lab as it stands (None before its nonlinear run)."""
+        nl = self.base.nonlinear
+        return None if nl is None else nl[measure_key(self.target)]
+
     def pareto_front(self) -> list[Evaluation]:
         """Confirmed designs not beaten on both cost and the target's measure."""
-        key = _measure_key(self.target)
+        key = measure_key(self.target)
         pts = [e for e in self.confirmed if e.nonlinear is not None]
         return pareto(pts, lambda e: (e.cost, _sign(self.target) * e.nonlinear[key]))
 
@@ -77,7 +100,8 @@ def _sign(t: Target) -> float:
     return -1.0 if t.kind == "attenuation" else 1.0
 
 
-def _measure_key(t: Target) -> str:
+def measure_key(t: Target) -> str:
+    """The key of an evaluation's ``nonlinear`` dict that ``t`` judges."""
     return {"error": "max_abs_error_percent", "ripple": "ripple_amplitude", "attenuation": "attenuation_db"}[t.kind]
 
 
@@ -97,6 +121,42 @@ def _roles(lab: Lab, target: Target) -> tuple[str, str]:
     dist = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
     steps = [lf.name for lf in lab.loadframes if lf.name in dist and isinstance(lf.command, Step)]
     return (steps or dist or [target.loadframe])[0], target.loadframe
+
+
+def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
+    """Peak flow [m^3/s] a loadframe draws through an orifice in front of it.
+
+    Parameters
+    ----------
+    lab : Lab
+        The lab (set pressure, tank pressure).
+    lf : Loadframe
+        The loadframe behind the orifice.
+    k, p_cr : float
+        The orifice's flow coefficient and laminar-turbulent transition pressure
+        (:meth:`linhydro.components.orifice.Orifice.k`, ``p_cr``).
+
+    Returns
+    -------
+    float
+        For a sine, the command's peak flow ``A omega X``; for any other command (a step slews
+        the valve fully open) and as a cap on the sine's, the flow of the fully open servovalve
+        in series with the orifice from the set pressure to tank at no load: the ``q`` at which
+        ``dp_orifice(q) + dp_rated (q / q_rated)^2 = p_set - p_tank``.  The drop at this flow is
+        therefore never more than the supply can give.
+    """
+    from scipy.optimize import brentq
+
+    dp = lab.pump.set_pressure - lab.tank_pressure
+    q_open = lf.valve_rated_flow * math.sqrt(dp / lf.valve_rated_pressure_drop)   # valve alone
+
+    def excess(q: float) -> float:
+        return orifice_pressure_drop(q, k, p_cr) + lf.valve_rated_pressure_drop * (q / lf.valve_rated_flow) ** 2 - dp
+
+    q_series = brentq(excess, 0.0, q_open, xtol=1e-12, rtol=1e-10)
+    if isinstance(lf.command, Sine):
+        return min(lf.piston_area * lf.command.peak_velocity(), q_series)
+    return q_series
 
 
 def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue, base: Lab,
@@ -122,32 +182,42 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
                           or o.ports[1].startswith(x.ports[0] + "_f") or o.ports[1] == x.ports[0]]
             lfo = downstream[0] if downstream else lf
             q_mean = net.op.flow[lfo.name]       # what it draws as it tracks (the linear operating point)
-            q_peak = (lfo.piston_area * lfo.command.peak_velocity() if isinstance(lfo.command, Sine)
-                      else lfo.valve_rated_flow * math.sqrt(lab.pump.set_pressure / lfo.valve_rated_pressure_drop))
             k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
+            q_peak = peak_flow(lab, lfo, k, pcr)
             drops[o.name] = {"mean_flow": q_mean, "mean_drop": orifice_pressure_drop(q_mean, k, pcr),
                              "peak_flow": q_peak, "peak_drop": orifice_pressure_drop(q_peak, k, pcr)}
     lin["orifice_drops"] = drops
-    cost = design_cost(lab, base, catalogue)["total"] if design is not None else 0.0
-    return Evaluation(design, lab, cost, lin)
+    parts = design_cost(lab, base, catalogue) if design is not None else {"total": 0.0, "parts": [], "kept": [],
+                                                                          "removed": []}
+    return Evaluation(design, lab, parts["total"], lin, parts=parts)
+
+
+def peak_drop(ev: Evaluation) -> float:
+    """The largest steady drop [Pa] across a new orifice of ``ev`` at its loadframe's peak flow (0 without one)."""
+    return max((v["peak_drop"] for v in ev.linear.get("orifice_drops", {}).values()), default=0.0)
 
 
 def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) -> Evaluation:
     """Run the nonlinear checker on one candidate and judge it against the target."""
     from nonlinear.check import run_check
 
-    rep, _ = run_check(ev.lab)
+    rep, _ = run_check(ev.lab, judged=target.loadframe)
     m = rep["measures"]
-    err = max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
-    nl = {"max_abs_error_percent": err, "tracking_error_min_percent": m["tracking_error_min_percent"],
-          "tracking_error_max_percent": m["tracking_error_max_percent"],
-          "ripple_amplitude": m["ripple_amplitude"], "settling_time": m["settling_time"],
-          "peak_pressure": m["peak_pressure"], "min_pressure": m["min_pressure"],
-          "orifice_pressure_drop": m["orifice_pressure_drop"], "warnings": rep["warnings"]}
-    if base_ripple:
-        nl["attenuation_db"] = -20 * math.log10(m["ripple_amplitude"] / base_ripple)
+    fr = rep["frames"][target.loadframe]
+    nl = {"loadframe": target.loadframe, "max_abs_error_percent": fr["max_abs_error_percent"],
+          "tracking_error_min_percent": fr["tracking_error_min_percent"],
+          "tracking_error_max_percent": fr["tracking_error_max_percent"],
+          "ripple_amplitude": fr["ripple_amplitude"], "ripple_frequency": fr["ripple_frequency"],
+          "settling_time": m["settling_time"], "peak_pressure": m["peak_pressure"], "min_pressure": m["min_pressure"],
+          "orifice_pressure_drop": m["orifice_pressure_drop"], "frames": rep["frames"], "warnings": rep["warnings"]}
+    # the lab the design starts from is its own reference: 0 dB
+    ref = base_ripple if base_ripple else fr["ripple_amplitude"]
+    if target.kind == "attenuation":
+        nl["attenuation_db"] = target.measure(rep["frames"], ref)
+    elif fr["ripple_amplitude"] > 0:
+        nl["attenuation_db"] = 20.0 * math.log10(ref / fr["ripple_amplitude"])
     ev.nonlinear = nl
-    ev.meets = target.met(nl[_measure_key(target)])
+    ev.meets = target.met(nl[measure_key(target)])
     return ev
 
 
@@ -215,7 +285,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     max_confirm : int
         Nonlinear runs at most.
     max_drop : float, optional
-        Largest steady drop [Pa] a new orifice may take at its loadframe's mean flow.
+        Largest steady drop [Pa] a new orifice may take at its loadframe's peak flow
+        (:func:`peak_flow`; the "drop @ peak flow" column).
     executor : concurrent.futures.Executor, optional
         Where nonlinear runs go (default: a process pool over all local cores).
     progress : bool
@@ -228,13 +299,19 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         base.loadframe(name)
     if max_confirm < 1:
         raise LabError("--confirm", "at least one nonlinear confirmation is needed.")
+    judgeable(target, base, reference=True)
     segments = choose_segments(base)
     vols = [p.size for p in catalogue.accumulators]
     dias = [p.size for p in catalogue.orifices]
     base_ev = screen(base, None, target, catalogue, base, segments)
     base_ripple = base_ev.linear["ripple_amplitude"]
-    designs = list(enumerate_designs(loadframes, methods, vols, dias))
+    designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes)))
     result = SearchResult(target, base_ev, [], [], None)
+    # the lab as it stands first: if it meets the target there is nothing to buy
+    result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target)
+    if result.base.meets:
+        result.notes.append("no candidate screened: the lab as it stands meets the target (nonlinear check).")
+        return result
     infeasible = 0
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
@@ -247,19 +324,16 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
                 evs, bad = f.result()
                 infeasible += bad
                 for ev in evs:
-                    if max_drop is None or all(v["mean_drop"] <= max_drop
-                                               for v in ev.linear["orifice_drops"].values()):
+                    if max_drop is None or peak_drop(ev) <= max_drop:
                         result.screened.append(ev)
                 bar.update(len(job))
         front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
                                                    if target.kind == "error" else e.linear["ripple_amplitude"]))
         todo = front[:max_confirm]
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
-                            f"starves behind the orifice), {len(result.screened)} within the drop limit, "
+                            f"starves behind the orifice), {len(result.screened)} within the drop limit at peak flow, "
                             f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
-        base_nl = confirm(Evaluation(None, base, 0.0, base_ev.linear), target)
-        result.base = base_nl
-        ref = base_nl.nonlinear["ripple_amplitude"]
+        ref = result.base.nonlinear["ripple_amplitude"]
         futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
         for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
             result.confirmed.append(f.result())

@@ -94,7 +94,7 @@ def run_wizard() -> None:
         return out
 
     at = _ask("Put filters at", ",".join(names), where)
-    drop = _ask("Largest steady drop across a new orifice (or none)", "none",
+    drop = _ask("Largest drop across a new orifice at its loadframe's peak flow (or none)", "none",
                 lambda v: None if v.strip().lower() == "none" else to_si(v, "Pa", "max drop"))
     click.echo("Screening every catalogue combination, then confirming the best in the nonlinear checker ...")
     res = search(lab, target, load_catalogue(), ms, at, 6, drop, progress=True)
@@ -103,6 +103,8 @@ def run_wizard() -> None:
         res.best = min(within, key=lambda e: e.cost) if within else None
         res.notes.append(f"budget ${limit:.0f}: " + ("a design fits." if res.best else "no passing design fits."))
     click.echo(result_text(res), nl=False)
+    if res.nothing_to_buy:
+        return
     if res.best is None:
         click.echo("No design met the target; nothing to write.")
         return

@@ -173,7 +173,9 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
 @click.option("--at", "at_lfs", default=None, help="Comma-separated loadframes to filter (default: all).")
 @click.option("--catalog", "catalog", default=None, type=click.Path(dir_okay=False),
               help="Your parts catalogue (TOML); default: the built-in one from the seed's prices.")
-@click.option("--max-drop", default=None, help='Largest steady drop a new orifice may take, e.g. "300 psi".')
+@click.option("--max-drop", default=None,
+              help='Largest steady drop a new orifice may take at its loadframe\'s peak flow (the '
+                   '"drop @ peak flow" column), e.g. "300 psi".')
 @click.option("--confirm", "n_confirm", default=6, show_default=True, type=int,
               help="Nonlinear confirmations at most.")
 @click.option("--scheduler", default=None, help="Dask scheduler address for the nonlinear runs.")
@@ -225,7 +227,9 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
         click.echo(result_text(res), nl=False)
         if out and res.best is not None:
             click.echo(f"wrote {out}")
-    if res.best is None:
+        elif out and res.nothing_to_buy:
+            click.echo(f"nothing to buy, so no design file written ({out})")
+    if res.best is None and not res.nothing_to_buy:
         sys.exit(1)
 
 

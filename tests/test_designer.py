@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -73,10 +74,11 @@ def test_search_finds_the_cheapest_confirmed_design(result, small_catalogue):
     assert not result.base.meets                              # the lab as it is fails (1.4 %)
     cheaper = [e for e in result.confirmed if e.cost < result.best.cost]
     assert all(not e.meets for e in cheaper)
-    # the cost is the catalogue's: an orifice and an accumulator at each of the two loadframes
+    # the cost is the catalogue's for what the lab does not own: each orifice, and each accumulator
+    # but one the size of the 0.25 gal (at 1000 psi) the seed baseline already has at that loadframe
     parts = [(st.diameter, st.volume) for sts in result.best.design.stages.values() for st in sts]
     expect = sum(small_catalogue.price("orifice", d) if d else 0 for d, _ in parts) + sum(
-        small_catalogue.price("accumulator", v) for _, v in parts)
+        small_catalogue.price("accumulator", v) for _, v in parts if abs(v - 0.25 * GAL) > 1e-9)
     assert result.best.cost == pytest.approx(expect)
     # each confirmed design carries its filters' cutoffs: an RC stage's -3 dB is 1/(2 pi R C), with
     # R taken at the loadframe's mean flow (LF1, a step, has none: its orifice is nearly transparent)
@@ -161,3 +163,176 @@ def test_an_interrupted_search_keeps_what_it_found(base, small_catalogue):
     assert res.interrupted and any("interrupted" in n for n in res.notes)
     assert len(res.screened) > 0            # the chunks screened before Ctrl-C are kept
     assert res.best is None and res.confirmed == []
+
+
+# ---- a lab of one's own: three frames, the judged one last (tests/labs/three_frames.toml) --------
+
+THREE = Path(__file__).parent / "labs" / "three_frames.toml"
+PSI = 6894.757293168361
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "linhydro.cli", *args], capture_output=True, text=True, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def parts(tmp_path_factory):
+    p = tmp_path_factory.mktemp("parts") / "parts.toml"
+    p.write_text("\n".join([
+        '[[accumulator]]\nvolume = "0.25 gal"\ncost = 300',
+        '[[accumulator]]\nvolume = "0.5 gal"\ncost = 1100',
+        '[[orifice]]\ndiameter = "3 mm"\ncost = 140',
+        '[[orifice]]\ndiameter = "5 mm"\ncost = 90', ""]))
+    return p
+
+
+@pytest.fixture(scope="module")
+def three(tmp_path_factory, parts):
+    """design (frameC error < 0.6 %) and check of the same lab, and the design file's own check."""
+    tmp = tmp_path_factory.mktemp("three")
+    out = tmp / "d.toml"
+    target = "frameC error < 0.6 %"
+    d = _cli("design", str(THREE), "--target", target, "--methods", "close-coupled,rc", "--catalog", str(parts),
+             "--confirm", "3", "--json", "-o", str(out))
+    assert d.returncode == 0, d.stderr
+    c = _cli("check", str(THREE), "--target", target, "--json")
+    cd = _cli("check", str(out), "--target", target, "--json")
+    return json.loads(d.stdout), json.loads(c.stdout), json.loads(cd.stdout), out
+
+
+def test_design_judges_the_frame_its_target_names(three):
+    res, chk, _, _ = three
+    base = res["base"]["nonlinear"]
+    assert res["loadframe"] == "frameC" and base["loadframe"] == "frameC"
+    # the lab as it stands: the check's frameC figures (same lab, same run), not frameB's
+    c, b = chk["frames"]["frameC"], chk["frames"]["frameB"]
+    assert base["max_abs_error_percent"] == pytest.approx(c["max_abs_error_percent"], abs=1e-6)
+    assert base["ripple_amplitude"] == pytest.approx(c["ripple_amplitude"], rel=1e-6)
+    assert abs(b["max_abs_error_percent"] - c["max_abs_error_percent"]) > 0.1
+    assert res["base_measured"] == pytest.approx(c["max_abs_error_percent"], abs=1e-6) and not res["nothing_to_buy"]
+    # every confirmed design is judged at frameC and meets the target exactly when frameC's error is under it
+    for e in res["confirmed"]:
+        nl = e["nonlinear"]
+        assert nl["max_abs_error_percent"] == pytest.approx(nl["frames"]["frameC"]["max_abs_error_percent"])
+        assert e["meets_target"] == (nl["max_abs_error_percent"] < 0.6)
+
+
+def test_the_design_file_gives_the_design_its_own_figures(three):
+    res, _, chk_design, _ = three
+    assert chk_design["disturbed"] == "frameC" and chk_design["pass"]
+    assert chk_design["target"]["measured"] == pytest.approx(res["best"]["nonlinear"]["max_abs_error_percent"],
+                                                             rel=1e-3)
+
+
+def test_what_the_lab_owns_is_kept_and_costs_nothing(three):
+    res, _, _, out = three
+    # "keep the accumulator, add an orifice in front of it" is among the candidates: frameA's 1 gal
+    # and frameB's 0.25 gal stay (names, sizes and precharges as written), only orifices are bought
+    keep = [e for e in res["confirmed"] if sorted(p["name"] for p in e["parts"]["kept"]) == ["acc_a", "acc_b"]
+            and all(p["kind"] == "orifice" for p in e["parts"]["parts"])]
+    assert keep, [e["design"] for e in res["confirmed"]]
+    price = {0.003: 140, 0.005: 90}
+    for e in keep:
+        assert e["parts"]["removed"] == []
+        assert e["cost"] == pytest.approx(sum(price[round(p["size"], 6)] for p in e["parts"]["parts"]))
+    # the cheapest design that meets the target keeps them here, and its file still has them
+    best = res["best"]
+    assert best["cost"] == min(e["cost"] for e in res["confirmed"] if e["meets_target"])
+    text = out.read_text()
+    for name, size in (("acc_a", "1 gal"), ("acc_b", "0.25 gal")):
+        if name in [p["name"] for p in best["parts"]["kept"]]:
+            assert f'name = "{name}"' in text and f'volume = "{size}"' in text
+
+
+def test_nothing_to_buy_when_the_lab_already_meets_the_target(three, tmp_path):
+    _, chk, _, _ = three
+    c = chk["frames"]["frameC"]["max_abs_error_percent"]            # about 0.99 %
+    r = _cli("design", str(THREE), "--target", "frameC error < 2 %", "--json")
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert res["nothing_to_buy"] and res["best"] is None and res["confirmed"] == [] and res["screened"] == 0
+    assert res["base_margin"] == pytest.approx(2.0 - c, abs=1e-6)
+    out = tmp_path / "d.toml"
+    r = _cli("design", str(THREE), "--target", "frameC error < 2 %", "-o", str(out))
+    assert r.returncode == 0 and "nothing to buy" in r.stdout and "$" not in r.stdout
+    assert f"{2.0 - c:.3g} percentage points to spare" in r.stdout and not out.exists()
+    # one that fails is not "nothing to buy"
+    assert not json.loads(_cli("design", str(THREE), "--target", "frameC error < 0.6 %", "--confirm", "1",
+                               "--methods", "rc", "--json").stdout)["nothing_to_buy"]
+
+
+def test_peak_flow_is_the_open_valve_in_series_with_the_orifice():
+    import math
+
+    from designer.search import peak_flow
+    from linhydro.components.orifice import orifice_pressure_drop
+
+    lab = load_lab(THREE)
+    fl = lab.fluid
+    a = lab.loadframe("frameA")                  # steps: the valve slews fully open
+    c = lab.loadframe("frameC")                  # a sine: A omega X, unless the series path caps it
+    dp = lab.pump.set_pressure - lab.tank_pressure
+    for d in (0.002, 0.003, 0.005, 0.008):
+        o = build(load_lab(THREE), Design("rc", {"frameA": (Stage(d, 0.25 * GAL),)})).orifices[0]
+        k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
+        q = peak_flow(lab, a, k, pcr)
+        # turbulent orifice and valve in series: dp = q^2 (1/k^2 + dp_rated/q_rated^2)
+        q_series = math.sqrt(dp / (1 / k**2 + a.valve_rated_pressure_drop / a.valve_rated_flow**2))
+        assert pcr < 0.01 * dp and q == pytest.approx(q_series, rel=1e-3)
+        assert orifice_pressure_drop(q, k, pcr) < dp            # never more than the supply gives
+        assert peak_flow(lab, c, k, pcr) == pytest.approx(
+            min(c.piston_area * c.command.peak_velocity(), math.sqrt(
+                dp / (1 / k**2 + c.valve_rated_pressure_drop / c.valve_rated_flow**2))), rel=1e-3)
+
+
+def test_the_drop_limit_is_the_drop_the_table_shows(parts):
+    limit = 300 * PSI
+    r = _cli("design", str(THREE), "--target", "frameC error < 0.6 %", "--methods", "close-coupled,rc",
+             "--catalog", str(parts), "--confirm", "3", "--max-drop", "300 psi", "--json")
+    res = json.loads(r.stdout)
+    assert res["confirmed"], r.stderr
+    for e in res["confirmed"]:
+        for name, d in e["linear"]["orifice_drops"].items():
+            assert d["peak_drop"] <= limit, (e["design"], name)
+    # a 5 mm orifice in front of frameA's step takes < 1 psi at its mean flow, but about 870 psi at
+    # the 22 gpm its open valve draws: over the limit, so not a candidate
+    assert not any("frameA: 5 mm" in e["design"] for e in res["confirmed"])
+    r = _cli("design", str(THREE), "--target", "frameC error < 0.6 %", "--methods", "close-coupled,rc",
+             "--catalog", str(parts), "--confirm", "3", "--max-drop", "300 psi")
+    lines = r.stdout.splitlines()
+    assert "drop @ peak flow" in next(ln for ln in lines if "cost" in ln and "ok" in ln)
+    h = _cli("design", "--help").stdout
+    assert "peak flow" in " ".join(h.split())
+
+
+# ---- every target the README documents runs end to end -------------------------------------------
+
+def test_readme_ripple_target_with_rc2_and_a_drop_limit(small_catalogue):
+    r = _cli("design", "seed_baseline", "--target", "lf2 ripple < 10 psi", "--methods", "rc,rc2",
+             "--catalog", small_catalogue.path, "--max-drop", "300 psi", "--confirm", "2", "--json")
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
+    res = json.loads(r.stdout)
+    assert res["confirmed"]
+    for e in res["confirmed"]:
+        assert e["meets_target"] == (e["nonlinear"]["ripple_amplitude"] < 10 * PSI)
+        assert all(d["peak_drop"] <= 300 * PSI for d in e["linear"]["orifice_drops"].values())
+
+
+def test_readme_attenuation_target(small_catalogue):
+    import math
+
+    r = _cli("design", "seed_baseline", "--target", "lf2 attenuation >= 20 dB at 20 Hz", "--methods", "rc",
+             "--catalog", small_catalogue.path, "--confirm", "2", "--json")
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
+    res = json.loads(r.stdout)
+    base = res["base"]["nonlinear"]
+    assert base["attenuation_db"] == 0.0 and not res["base"]["meets_target"]     # the lab against itself
+    assert res["confirmed"]
+    for e in res["confirmed"]:
+        nl = e["nonlinear"]
+        want = 20 * math.log10(base["ripple_amplitude"] / nl["ripple_amplitude"])
+        assert nl["attenuation_db"] == pytest.approx(want, rel=1e-9)
+        assert e["meets_target"] == (want >= 20.0)
+    # the ripple of LF2's 10 Hz sine is at 20 Hz; at 30 Hz there is none to attenuate
+    r = _cli("design", "seed_baseline", "--target", "lf2 attenuation >= 20 dB at 30 Hz", "--json")
+    assert r.returncode == 2 and "20 Hz" in r.stderr and "--target" in r.stderr and "Traceback" not in r.stderr

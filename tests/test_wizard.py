@@ -40,7 +40,7 @@ def test_wizard_designs_and_writes_the_file(tmp_path):
     w.sendline("rc")
     w.expect(r"Put filters at \[lf1,lf2\]: ")
     w.sendline("")
-    w.expect(r"Largest steady drop.*\[none\]: ")
+    w.expect(r"Largest drop across a new orifice at its loadframe.s peak flow.*\[none\]: ")
     w.sendline("")
     w.expect("cheapest design meeting the target")
     w.expect(r"Write the design as a lab file\? \[Y/n\]: ")
