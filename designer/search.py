@@ -312,7 +312,7 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     if result.base.meets:
         result.notes.append("no candidate screened: the lab as it stands meets the target (nonlinear check).")
         return result
-    infeasible = 0
+    infeasible = same = 0
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
     try:
@@ -324,14 +324,17 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
                 evs, bad = f.result()
                 infeasible += bad
                 for ev in evs:
-                    if max_drop is None or peak_drop(ev) <= max_drop:
+                    if not ev.parts["parts"] and not ev.parts["removed"]:
+                        same += 1            # buys and removes nothing: the lab as it stands, already run
+                    elif max_drop is None or peak_drop(ev) <= max_drop:
                         result.screened.append(ev)
                 bar.update(len(job))
         front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
                                                    if target.kind == "error" else e.linear["ripple_amplitude"]))
         todo = front[:max_confirm]
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
-                            f"starves behind the orifice), {len(result.screened)} within the drop limit at peak flow, "
+                            f"starves behind the orifice; {same} the lab as it stands), "
+                            f"{len(result.screened)} within the drop limit at peak flow, "
                             f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
         ref = result.base.nonlinear["ripple_amplitude"]
         futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]

@@ -72,6 +72,9 @@ def test_search_finds_the_cheapest_confirmed_design(result, small_catalogue):
     assert result.best is not None and result.best.meets
     assert result.best.nonlinear["max_abs_error_percent"] < 1.0
     assert not result.base.meets                              # the lab as it is fails (1.4 %)
+    # "close-coupled 0.25 gal" is the baseline's own two accumulators: not a candidate, not charged
+    assert all(e.parts["parts"] or e.parts["removed"] for e in result.screened)
+    assert not any("close-coupled (lf1: 0.25 gal; lf2: 0.25 gal)" == e.design.label() for e in result.screened)
     cheaper = [e for e in result.confirmed if e.cost < result.best.cost]
     assert all(not e.meets for e in cheaper)
     # the cost is the catalogue's for what the lab does not own: each orifice, and each accumulator
