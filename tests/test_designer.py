@@ -339,3 +339,16 @@ def test_readme_attenuation_target(small_catalogue):
     # the ripple of LF2's 10 Hz sine is at 20 Hz; at 30 Hz there is none to attenuate
     r = _cli("design", "seed_baseline", "--target", "lf2 attenuation >= 20 dB at 30 Hz", "--json")
     assert r.returncode == 2 and "20 Hz" in r.stderr and "--target" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_readme_attenuation_target_on_a_dask_scheduler(small_catalogue):
+    """The README's ``design ... --target "lf2 attenuation >= 20 dB at 20 Hz" --scheduler tcp://...``."""
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        r = _cli("design", "seed_baseline", "--target", "lf2 attenuation >= 20 dB at 20 Hz", "--methods", "rc",
+                 "--catalog", small_catalogue.path, "--confirm", "1", "--json", "--scheduler",
+                 cluster.scheduler_address)
+    assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
+    res = json.loads(r.stdout)
+    assert len(res["confirmed"]) == 1 and res["confirmed"][0]["nonlinear"]["attenuation_db"] > 0
