@@ -49,7 +49,11 @@ PROXY_FREQS = np.logspace(-1, math.log10(30.0), 40)
 
 @dataclass
 class Evaluation:
-    """One candidate: its lab, cost, linear screening figures and (when run) nonlinear measures."""
+    """One candidate: its lab, cost, linear screening figures and (when run) nonlinear measures.
+
+    ``parts`` is :func:`designer.catalogue.design_cost`'s breakdown: the parts bought (with their
+    prices), the owned parts kept (free) and the owned parts removed.
+    """
 
     design: Design | None
     lab: Lab
@@ -198,7 +202,24 @@ def peak_drop(ev: Evaluation) -> float:
 
 
 def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) -> Evaluation:
-    """Run the nonlinear checker on one candidate and judge it against the target."""
+    """Run the nonlinear checker on one candidate and judge it at the target's loadframe.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        The candidate (its ``nonlinear`` and ``meets`` are filled in and it is returned).
+    target : Target
+        What the frame it names must meet.
+    base_ripple : float, optional
+        That frame's ripple amplitude [Pa] in the lab as it stands, the reference of the
+        attenuation; None for the lab as it stands itself (0 dB against itself).
+
+    Returns
+    -------
+    Evaluation
+        ``ev``, with ``nonlinear`` holding the judged frame's error, ripple and attenuation, the
+        pressure excursions and ``"frames"`` (every sine frame's own measures).
+    """
     from nonlinear.check import run_check
 
     rep, _ = run_check(ev.lab, judged=target.loadframe)
@@ -291,6 +312,13 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         Where nonlinear runs go (default: a process pool over all local cores).
     progress : bool
         Show progress bars on stderr.
+
+    Returns
+    -------
+    SearchResult
+        The lab as it stands is run first; if it meets the target, ``nothing_to_buy`` is true,
+        ``best`` is None and nothing is screened.  Otherwise ``best`` is the cheapest confirmed
+        design that meets it (None if none does).
     """
     from tqdm import tqdm
 
