@@ -73,20 +73,35 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
         owned = {a.name: a.volume for a in base.accumulators}
         accs[:] = [a for a in accs if a not in old]
         feeding = [x for x in lines + ors if x.get("to") == node]
+        owned_or = {o.name: o.diameter for o in base.orifices}
+        in_place: dict[str, Any] | None = None
         if any(st.diameter for st in stages):
             if len(feeding) != 1:
                 raise LabError("design", f"{lf_name}'s node {node!r} must be fed by exactly one line to add a filter.")
-            tap = f"{node}_tap"
-            feeding[0]["to"] = tap
-            for x in lines + ors:          # lines leaving the loadframe's node leave the hardline tap
-                if x.get("from") == node:
-                    x["from"] = tap
-            prev = tap
+            if any(feeding[0] is o for o in ors):
+                # an orifice the lab owns feeds the loadframe (an RC filter is there): the design's
+                # first orifice takes its place, rather than a second one in series with no
+                # accumulator between them
+                in_place = feeding[0]
+                ors[:] = [o for o in ors if o is not in_place]
+                prev = in_place["from"]
+            else:
+                tap = f"{node}_tap"
+                feeding[0]["to"] = tap
+                for x in lines + ors:          # lines leaving the loadframe's node leave the hardline tap
+                    if x.get("from") == node:
+                        x["from"] = tap
+                prev = tap
         for k, st in enumerate(stages):
             here = node if k == len(stages) - 1 else f"{node}_f{k + 1}"
             if st.diameter is not None:
-                ors.append({"name": f"orifice_{lf_name}_{k + 1}", "from": prev, "to": here,
-                            "diameter": _fmt(st.diameter, "m"), "cd": cd})
+                d_own = owned_or.get(in_place.get("name")) if in_place is not None else None
+                if d_own is not None and abs(d_own - st.diameter) <= 1e-9 * st.diameter:
+                    ors.append({**in_place, "to": here})      # the owned orifice, as the user wrote it
+                else:
+                    ors.append({"name": f"orifice_{lf_name}_{k + 1}", "from": prev, "to": here,
+                                "diameter": _fmt(st.diameter, "m"), "cd": cd})
+                in_place = None
             same = [a for a in old if here == node and precharge is None
                     and abs(owned.get(a.get("name"), -1.0) - st.volume) <= 1e-9 * st.volume]
             if same:                       # the lab's own accumulator stays, as the user wrote it

@@ -360,9 +360,10 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
                                                    if target.kind == "error" else e.linear["ripple_amplitude"]))
         todo = front[:max_confirm]
+        kept = (f"{len(result.screened)} within the drop limit at peak flow" if max_drop is not None
+                else f"{len(result.screened)} left (no drop limit)")
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
-                            f"starves behind the orifice; {same} the lab as it stands), "
-                            f"{len(result.screened)} within the drop limit at peak flow, "
+                            f"starves behind the orifice; {same} the lab as it stands), {kept}, "
                             f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
         ref = result.base.nonlinear["ripple_amplitude"]
         futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]

@@ -352,3 +352,28 @@ def test_readme_attenuation_target_on_a_dask_scheduler(small_catalogue):
     assert r.returncode in (0, 1) and "Traceback" not in r.stderr, r.stderr
     res = json.loads(r.stdout)
     assert len(res["confirmed"]) == 1 and res["confirmed"][0]["nonlinear"]["attenuation_db"] > 0
+
+
+def test_a_filter_on_a_lab_that_has_one_takes_its_orifice_place(small_catalogue):
+    """seed_rc_filter already has 4 mm + 0.5 gal at each frame: a design's orifice replaces that one
+    (before, it went in series with it, with no accumulator between, and the filter analysis divided
+    by zero) and the identical design is the lab itself."""
+    from designer.catalogue import design_cost
+    from designer.search import filter_figures, screen
+    from linhydro.network import choose_segments
+
+    rc = load_lab("seed_rc_filter")
+    same = build(rc, Design("rc", {"lf1": (Stage(0.004, 0.5 * GAL),), "lf2": (Stage(0.004, 0.5 * GAL),)}))
+    assert sorted((o.name, o.ports) for o in same.orifices) == sorted((o.name, o.ports) for o in rc.orifices)
+    cost = design_cost(same, rc, small_catalogue)
+    assert cost["total"] == 0 and cost["parts"] == [] and cost["removed"] == []
+    other = build(rc, Design("rc", {"lf1": (Stage(0.008, 0.5 * GAL),), "lf2": (Stage(0.008, 0.5 * GAL),)}))
+    for lf in ("lf1", "lf2"):                     # one orifice feeds each frame, from the hardline's tap
+        feed = [o for o in other.orifices if o.ports[1] == lf]
+        assert len(feed) == 1 and feed[0].diameter == pytest.approx(0.008)
+        assert feed[0].ports[0] == {o.ports[1]: o.ports[0] for o in rc.orifices}[lf]
+    cost = design_cost(other, rc, small_catalogue)
+    assert cost["total"] == 2 * 60 and sorted(p["name"] for p in cost["removed"]) == ["orifice_lf1", "orifice_lf2"]
+    t = parse_target("lf2 error < 0.2 %", rc)
+    ev = screen(other, Design("rc", {}), t, small_catalogue, rc, choose_segments(other))
+    assert {f["kind"] for f in filter_figures(ev)} == {"RC"}
