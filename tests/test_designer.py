@@ -377,3 +377,28 @@ def test_a_filter_on_a_lab_that_has_one_takes_its_orifice_place(small_catalogue)
     t = parse_target("lf2 error < 0.2 %", rc)
     ev = screen(other, Design("rc", {}), t, small_catalogue, rc, choose_segments(other))
     assert {f["kind"] for f in filter_figures(ev)} == {"RC"}
+
+
+def test_a_big_accumulator_the_lab_owns_is_kept_and_an_orifice_put_in_front(base, small_catalogue):
+    """The issue's case: 2 gal at LF2 (0.9 % error) asked for < 0.3 %.  Before, every candidate
+    replaced the 2 gal by a catalogue size and none met the target; "keep it, add an orifice" is
+    now a candidate, costs only its orifices, and is the answer."""
+    import tomllib
+
+    from linhydro.lab import example_path, lab_from_dict
+
+    text = example_path("seed_baseline").read_text().replace(
+        'name = "acc_lf2"\nnode = "lf2"\nvolume = "0.25 gal"', 'name = "acc_lf2"\nnode = "lf2"\nvolume = "2 gal"')
+    lab = lab_from_dict(tomllib.loads(text))
+    assert lab.component("acc_lf2").volume == pytest.approx(2 * GAL)
+    res = search(lab, parse_target("lf2 error < 0.3 %", lab), small_catalogue, methods=("close-coupled", "rc"),
+                 max_confirm=4)
+    assert not res.base.meets and res.best is not None
+    best = res.best
+    assert sorted(p["name"] for p in best.parts["kept"]) == ["acc_lf1", "acc_lf2"] and best.parts["removed"] == []
+    assert best.cost == pytest.approx(sum(small_catalogue.price("orifice", p["size"]) for p in best.parts["parts"]))
+    assert all(p["kind"] == "orifice" for p in best.parts["parts"])
+    # a candidate that does swap the 2 gal for a catalogue size says it removes it
+    for e in res.confirmed:
+        if abs(e.design.stages["lf2"][0].volume - 2 * GAL) > 1e-9:
+            assert "acc_lf2" in [p["name"] for p in e.parts["removed"]]
