@@ -336,7 +336,12 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes)))
     result = SearchResult(target, base_ev, [], [], None)
     # the lab as it stands first: if it meets the target there is nothing to buy
-    result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target)
+    try:
+        result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target)
+    except KeyboardInterrupt:
+        result.interrupted = True
+        result.notes.append("interrupted while running the lab as it stands; nothing screened.")
+        return result
     if result.base.meets:
         result.notes.append("no candidate screened: the lab as it stands meets the target (nonlinear check).")
         return result

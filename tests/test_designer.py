@@ -402,3 +402,16 @@ def test_a_big_accumulator_the_lab_owns_is_kept_and_an_orifice_put_in_front(base
     for e in res.confirmed:
         if abs(e.design.stages["lf2"][0].volume - 2 * GAL) > 1e-9:
             assert "acc_lf2" in [p["name"] for p in e.parts["removed"]]
+
+
+def test_ctrl_c_while_the_lab_as_it_stands_runs_keeps_the_search_result(base, small_catalogue, monkeypatch):
+    import nonlinear.check
+    from designer.report import result_json, result_text
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(nonlinear.check, "run_check", interrupted)
+    res = search(base, parse_target("lf2 error < 1 %", base), small_catalogue, methods=("rc",), max_confirm=1)
+    assert res.interrupted and res.best is None and not res.nothing_to_buy and res.screened == []
+    assert "interrupted" in result_text(res) and result_json(res)["base_measured"] is None
