@@ -5,27 +5,47 @@ Everything inside linhydro is SI (Pa, m^3/s, m, m^3, kg, s).  Users write quanti
 dimension against what the field expects and returns the SI magnitude.  Output shows SI with the
 US customary unit the seed thesis uses beside it (:func:`dual`).
 
-The registry is created once and never modified after import (no global mutable state is exposed).
+The registry is created once, on first use (:func:`registry`: importing pint and building its
+registry take about a second, which ``linhydro --help`` and a missing lab file need not pay), and
+never modified afterwards (no global mutable state is exposed).  ``UREG`` is that registry.
 """
 
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache, lru_cache
+from typing import TYPE_CHECKING, Any
 
-import pint
+if TYPE_CHECKING:
+    import pint
 
-__all__ = ["UREG", "to_si", "from_si", "dual", "DISPLAY"]
+    UREG: pint.UnitRegistry       # module __getattr__ returns registry()
+
+__all__ = ["UREG", "registry", "to_si", "from_si", "dual", "DISPLAY"]
 
 
-def _make_registry() -> pint.UnitRegistry:
+@cache
+def registry() -> pint.UnitRegistry:
+    """The unit registry, built on the first call: pint's, with ``gpm`` and ``lpm`` defined.
+
+    Returns
+    -------
+    pint.UnitRegistry
+        The same registry on every call.
+    """
+    import pint
+
     ureg = pint.UnitRegistry()
     ureg.define("gpm = US_liquid_gallon / minute")
     ureg.define("lpm = liter / minute")
     return ureg
 
 
-UREG = _make_registry()
+def __getattr__(name: str) -> Any:
+    if name == "UREG":           # the registry, built when first asked for
+        return registry()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 #: How each kind of quantity is shown: (SI display unit, US display unit).
 DISPLAY: dict[str, tuple[str, str]] = {
@@ -48,7 +68,8 @@ DISPLAY: dict[str, tuple[str, str]] = {
 
 @lru_cache(maxsize=256)
 def _dimensionality(unit: str) -> pint.util.UnitsContainer:
-    return UREG.Unit(unit).dimensionality if unit else UREG.dimensionless.dimensionality
+    ureg = registry()
+    return ureg.Unit(unit).dimensionality if unit else ureg.dimensionless.dimensionality
 
 
 def to_si(value: object, unit: str, field: str) -> float:
@@ -87,15 +108,18 @@ def to_si(value: object, unit: str, field: str) -> float:
             )
         mag = float(value)
     elif isinstance(value, str):
+        import pint
+
+        ureg = registry()
         text = value.strip()
         try:
-            q = UREG.Quantity(text)
+            q = ureg.Quantity(text)
         except pint.errors.UndefinedUnitError as exc:
             raise LabError(field, f"unknown unit in {value!r} ({exc}); expected {unit or 'no unit'}.") from None
         except Exception:
             raise LabError(field, f"cannot read {value!r} as a quantity; expected e.g. \"10 {unit}\".") from None
         if not isinstance(q, pint.Quantity):
-            q = UREG.Quantity(float(q), "")
+            q = ureg.Quantity(float(q), "")
         if q.dimensionality != _dimensionality(unit):
             raise LabError(
                 field,
@@ -113,7 +137,7 @@ def to_si(value: object, unit: str, field: str) -> float:
 
 def from_si(value: float, si_unit: str, unit: str) -> float:
     """Convert an SI magnitude in ``si_unit`` to ``unit``."""
-    return float(UREG.Quantity(value, si_unit).to(unit).magnitude)
+    return float(registry().Quantity(value, si_unit).to(unit).magnitude)
 
 
 _SI_OF_KIND = {
