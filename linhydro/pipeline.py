@@ -26,7 +26,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import special
 
 from linhydro.linear import LinearPort
 
@@ -401,6 +400,8 @@ def _viscous_factor_series(t: NDArray[np.complex128]) -> NDArray[np.complex128]:
 
 def _viscous_factor(s: NDArray[np.complex128], d: float, nu: float) -> NDArray[np.complex128]:
     """``F(s) = x^2 J0(x) / (8 J2(x))``, x = j r sqrt(s/nu); F -> 1 as s -> 0."""
+    from scipy import special  # here, not at import: a lab loads without scipy (0.3 s)
+
     r = d / 2.0
     x = 1j * r * np.sqrt(s / nu)
     small = np.abs(x) < BESSEL_SERIES_LIMIT
