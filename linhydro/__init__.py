@@ -6,11 +6,36 @@ The public API a notebook user calls directly (the CLI is a thin layer over it):
     lab = load_lab("seed_baseline")          # a built-in example or a TOML path
     net = Network(lab)                        # linear network at the operating point
     z = net.impedance("lf2", [20.0])          # input impedance at LF2 at 20 Hz [Pa s/m^3]
+
+The names are imported when first used (PEP 562): ``import linhydro`` alone, and so
+``linhydro --help``, loads neither the network (python-control, scipy.signal) nor the lab loader.
 """
 
-from linhydro.errors import LabError
-from linhydro.lab import Lab, list_examples, load_lab
-from linhydro.network import Network
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from linhydro.errors import LabError
+    from linhydro.lab import Lab, list_examples, load_lab
+    from linhydro.network import Network
 
 __all__ = ["Lab", "LabError", "Network", "list_examples", "load_lab"]
 __version__ = "0.1.0"
+
+#: the module each public name lives in
+_HOME = {"Lab": "linhydro.lab", "LabError": "linhydro.errors", "Network": "linhydro.network",
+         "list_examples": "linhydro.lab", "load_lab": "linhydro.lab"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOME:
+        value = getattr(import_module(_HOME[name]), name)
+        globals()[name] = value            # later look-ups do not come here again
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
