@@ -1,16 +1,27 @@
-"""The ``linhydro`` command: a thin layer over the API (``linhydro --help``)."""
+"""The ``linhydro`` command: a thin layer over the API (``linhydro --help``).
+
+Start-up stays light: this module imports click and nothing heavy.  Each command imports what it
+needs in its body, and a command that takes a lab reads and checks it first (:func:`_loads_lab`),
+so ``--help``, ``--version``, ``examples`` and a wrong lab file never import python-control,
+scipy.signal or numba (``tests/test_startup.py`` checks the import graph).
+"""
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from linhydro.errors import LabError
-from linhydro.lab import Lab
+
+if TYPE_CHECKING:
+    from linhydro.lab import Lab
 
 __all__ = ["main"]
 
@@ -21,9 +32,29 @@ def _fail(msg: str) -> None:
 
 
 def _lab(ref: str) -> Lab:
+    """The lab ``ref`` names, read once per command (:func:`_loads_lab` may have read it already)."""
     from linhydro.lab import load_lab
 
-    return load_lab(ref)
+    ctx = click.get_current_context(silent=True)
+    labs: dict[str, Lab] = ctx.meta.setdefault("linhydro.labs", {}) if ctx is not None else {}
+    if ref not in labs:
+        labs[ref] = load_lab(ref)
+    return labs[ref]
+
+
+def _loads_lab(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Read and check the command's ``lab`` argument before its body imports the models.
+
+    A wrong lab file is then reported at the cost of the lab loader alone, not of python-control,
+    scipy.signal and numba, which the commands' bodies import first; the body's own ``_lab(lab)``
+    gets the same, already checked, object.
+    """
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if isinstance(kwargs.get("lab"), str):
+            _lab(kwargs["lab"])
+        return command(*args, **kwargs)
+    return wrapper
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -38,11 +69,15 @@ def cli() -> None:
 @cli.command()
 def examples() -> None:
     """List the built-in example labs."""
-    from linhydro.lab import list_examples, load_lab
+    import tomllib
+
+    from linhydro.lab import example_path, list_examples
 
     for name in list_examples():
-        lab = load_lab(name)
-        click.echo(f"{name:<28} {lab.description}")
+        # the description only: building every example's components needs pint (about 1 s)
+        doc = tomllib.loads(example_path(name).read_text(encoding="utf-8"))
+        meta = doc.get("lab", {})
+        click.echo(f"{name:<28} {meta.get('description', '') if isinstance(meta, dict) else ''}")
 
 
 @cli.command()
@@ -52,6 +87,7 @@ def examples() -> None:
               help="Accumulators as C = V/beta (the seed's Eq. 3.2.4) instead of the gas law.")
 @click.option("--model", type=click.Choice(["distributed", "lumped"]), default="distributed",
               show_default=True, help="Line model for frequency responses.")
+@_loads_lab
 def analyze(lab: str, as_json: bool, seed_capacitance: bool, model: str) -> None:
     """Linear analysis: R and C of each part, filter cutoffs, crosstalk, resonances, margins."""
     from linhydro.analysis import analyze as run
@@ -72,6 +108,7 @@ def analyze(lab: str, as_json: bool, seed_capacitance: bool, model: str) -> None
               help="Image file (.png or .svg).")
 @click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
 @click.option("--seed-capacitance", is_flag=True, help="Accumulators as C = V/beta.")
+@_loads_lab
 def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitance: bool) -> None:
     """Bode plot of one path through the lab, filter cutoffs marked."""
     from linhydro.filters import analyse_filter, find_filters
@@ -112,6 +149,7 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
 @click.option("--traces", type=click.Path(dir_okay=False), default=None, help="Save time traces (CSV).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Save a plot of the traces (png/svg).")
 @click.option("--overwrite", is_flag=True, help="Replace existing output files.")
+@_loads_lab
 def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: float, target: float,
           traces: str | None, plot: str | None, overwrite: bool) -> None:
     """Nonlinear time-domain check: the seed's crosstalk measures, pass/fail against a target."""
@@ -174,6 +212,7 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="Write the chosen design as a lab file.")
 @click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
+@_loads_lab
 def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog: str | None,
            max_drop: str | None, n_confirm: int, scheduler: str | None, as_json: bool, out: str | None,
            overwrite: bool) -> None:
@@ -242,6 +281,7 @@ def wizard() -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file to write.")
 @click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
+@_loads_lab
 def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: float, seed: int, out: str,
           overwrite: bool) -> None:
     """Write synthetic "measured" data: the model with hidden changes, seen through real sensors."""
@@ -301,6 +341,7 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
               help="Also write the report calibration.html and/or calibration.pdf into the -o folder: errors "
                    "before and after, the effects found, the residuals' evidence (--report alone: both).")
 @click.option("--overwrite", is_flag=True, help="Replace files in the output folder.")
+@_loads_lab
 def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weighting: str, sensors: bool, do_trace: bool,
               as_json: bool, out_dir: str | None, report_formats: str | None, overwrite: bool) -> None:
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
@@ -446,6 +487,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False), help="Report folder.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing report in the folder.")
 @click.option("--linear-only", is_flag=True, help="Skip the nonlinear runs (faster, no time traces).")
+@_loads_lab
 def report(lab: str, designs: tuple[str, ...], formats: str, out_dir: str, overwrite: bool, linear_only: bool) -> None:
     """A report for a lab manager: parameters, Bode plots, time traces, seed tables, costs, audit."""
     from reports import build_report
@@ -511,10 +553,16 @@ def demo(out_dir: str) -> None:
 
 def main() -> None:
     """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
+    import os
+
     from threadpoolctl import threadpool_limits
 
+    # small dense systems: one BLAS thread (several spin against each other on a busy machine).
+    # numpy and scipy are imported later, by the command that needs them: their BLAS reads these
+    # when it loads; threadpool_limits covers one loaded already (main() called from Python).
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     try:
-        # small dense systems: one BLAS thread (several spin against each other on a busy machine)
         with threadpool_limits(limits=1):
             cli.main(standalone_mode=False)
     except LabError as exc:
