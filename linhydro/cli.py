@@ -551,31 +551,105 @@ def demo(out_dir: str) -> None:
     click.echo(f"Done. Open {files.get('html', next(iter(files.values())))} in a browser.")
 
 
-def main() -> None:
-    """Entry point: bad input ends with one sentence and exit code 2, never a traceback."""
+class _Interrupt:
+    """Ctrl-C as main() sees it: whether it came, and which process is the command's own."""
+
+    received = False
+    pid = 0
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    """SIGINT: note it and raise KeyboardInterrupt, as Python's own handler does.
+
+    A terminal sends Ctrl-C to every process of the command, process-pool workers too; a worker
+    forked from the command ends at once and quietly (its traceback would only bury the answer,
+    and its task would hold the command's end back): the command itself reports.
+    """
     import os
 
+    if os.getpid() != _Interrupt.pid:
+        os._exit(130)
+    _Interrupt.received = True
+    raise KeyboardInterrupt
+
+
+def _catch_interrupts() -> None:
+    """Install :func:`_on_sigint` unless SIGINT is ignored (a background job) or handled otherwise."""
+    import os
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        _Interrupt.pid = os.getpid()
+        _Interrupt.received = False
+        signal.signal(signal.SIGINT, _on_sigint)
+
+
+def _from_ctrl_c(exc: BaseException) -> bool:
+    """Whether ``exc`` stands for a Ctrl-C: one came, or it was raised while handling one."""
+    seen: set[int] = set()
+    e: BaseException | None = exc
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return _Interrupt.received
+
+
+def _dispatch() -> None:
+    """Run the command line; bad input ends with one sentence and exit code 2, never a traceback."""
     from threadpoolctl import threadpool_limits
+
+    try:
+        with threadpool_limits(limits=1):
+            cli.main(standalone_mode=False)
+    except click.exceptions.Abort as exc:  # click turns Ctrl-C, and the end of input at a prompt, into Abort
+        if _from_ctrl_c(exc):
+            raise KeyboardInterrupt from None
+        _fail("no answer: the input ended.")
+    except LabError as exc:
+        _fail(str(exc))
+    except RuntimeError as exc:         # e.g. the PDF renderer's system library is missing
+        if _from_ctrl_c(exc):           # e.g. a process pool whose workers Ctrl-C ended
+            raise KeyboardInterrupt from None
+        _fail(str(exc))
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+
+
+def main() -> None:
+    """Entry point: bad input ends with one sentence and exit code 2, never a traceback; Ctrl-C with
+    "linhydro: interrupted" and exit code 130 (128 + SIGINT, as a shell reports it).
+
+    A command may catch the KeyboardInterrupt to keep and print what it has done so far (``design``
+    does); it still ends with exit code 130, so a script can tell an interrupted run from a failed one.
+    """
+    import os
 
     # small dense systems: one BLAS thread (several spin against each other on a busy machine).
     # numpy and scipy are imported later, by the command that needs them: their BLAS reads these
     # when it loads; threadpool_limits covers one loaded already (main() called from Python).
     for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")
+    _catch_interrupts()
     try:
-        with threadpool_limits(limits=1):
-            cli.main(standalone_mode=False)
-    except LabError as exc:
-        _fail(str(exc))
-    except RuntimeError as exc:         # e.g. the PDF renderer's system library is missing
-        _fail(str(exc))
-    except click.exceptions.Abort:
-        _fail("aborted.")
-    except click.ClickException as exc:
-        exc.show()
-        sys.exit(exc.exit_code)
-    except click.exceptions.Exit as exc:
-        sys.exit(exc.exit_code)
+        _dispatch()
+    except KeyboardInterrupt:
+        pass
+    except SystemExit:
+        if not _Interrupt.received:
+            raise
+    else:
+        if not _Interrupt.received:
+            return
+    click.echo("linhydro: interrupted", err=True)
+    sys.exit(130)
 
 
 if __name__ == "__main__":
