@@ -143,3 +143,15 @@ def test_a_command_reads_its_lab_once(monkeypatch):
     r = CliRunner().invoke(cli, ["analyze", "seed_baseline", "--json"])
     assert r.exit_code == 0, r.output
     assert calls == ["seed_baseline"]
+
+
+def test_the_reports_names_are_imported_on_first_use():
+    code = ("import sys, reports.pdf\nassert 'reports.build' not in sys.modules\n"
+            "assert 'matplotlib' not in sys.modules\n"
+            "from reports import FILE_NAMES, FORMATS, SECTION_TITLES, build_report, section_titles\n"
+            "import reports.build, reports.document\n"
+            "assert build_report is reports.build.build_report and FORMATS is reports.build.FORMATS\n"
+            "assert SECTION_TITLES is reports.document.SECTION_TITLES\n"
+            "assert set(reports.__all__) <= set(dir(reports))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
