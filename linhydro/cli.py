@@ -14,7 +14,7 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import click
 
@@ -551,6 +551,11 @@ def demo(out_dir: str) -> None:
     click.echo(f"Done. Open {files.get('html', next(iter(files.values())))} in a browser.")
 
 
+#: seconds a command has after Ctrl-C to end by itself (``design`` prints what it has found) before
+#: main() ends it: a safety net for an interrupt that is lost or a clean-up that hangs
+GRACE = 3.0
+
+
 class _Interrupt:
     """Ctrl-C as main() sees it: whether it came, and which process is the command's own."""
 
@@ -558,19 +563,71 @@ class _Interrupt:
     pid = 0
 
 
+def _end_interrupted() -> NoReturn:
+    """Say so and end with 130 at once.
+
+    ``os._exit``, not ``sys.exit``: Python's own finalisation takes a further 0.3 s with numba
+    loaded, and when the Ctrl-C landed in code run by ``exec`` (dataclasses, numpy's and scipy's
+    imports do that) CPython ends the process by SIGINT instead of this exit code (its flag for an
+    unhandled KeyboardInterrupt, bpo-1054041, stays set although main() handled it).
+    """
+    import os
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os.write(2, b"linhydro: interrupted\n")
+    os._exit(130)
+
+
+def _end_after_grace() -> None:
+    import time
+
+    time.sleep(GRACE)
+    _end_interrupted()
+
+
 def _on_sigint(signum: int, frame: object) -> None:
     """SIGINT: note it and raise KeyboardInterrupt, as Python's own handler does.
 
     A terminal sends Ctrl-C to every process of the command, process-pool workers too; a worker
     forked from the command ends at once and quietly (its traceback would only bury the answer,
-    and its task would hold the command's end back): the command itself reports.
+    and its task would hold the command's end back): the command itself reports.  The first
+    Ctrl-C also starts the :data:`GRACE` timer (a bare thread: the handler may run while the
+    threading module holds its own locks).
     """
+    import _thread
     import os
 
     if os.getpid() != _Interrupt.pid:
         os._exit(130)
-    _Interrupt.received = True
+    if not _Interrupt.received:
+        _Interrupt.received = True
+        _thread.start_new_thread(_end_after_grace, ())
     raise KeyboardInterrupt
+
+
+def _interrupt_main_soon() -> None:
+    import _thread
+    import signal
+    import time
+
+    time.sleep(0.01)                 # the main thread is back in the code the callback interrupted
+    _thread.interrupt_main(signal.SIGINT)
+
+
+def _on_unraisable(info: Any) -> None:
+    """A KeyboardInterrupt Python had to drop (raised in a weakref callback or ``__del__``, e.g.
+    importlib's module-lock clean-up during start-up): not shown; raised again in the main thread,
+    from another thread (raised here, it would be dropped again)."""
+    import _thread
+
+    if isinstance(info.exc_value, KeyboardInterrupt) and _Interrupt.received:
+        _thread.start_new_thread(_interrupt_main_soon, ())
+        return
+    sys.__unraisablehook__(info)
 
 
 def _catch_interrupts() -> None:
@@ -585,6 +642,7 @@ def _catch_interrupts() -> None:
         _Interrupt.pid = os.getpid()
         _Interrupt.received = False
         signal.signal(signal.SIGINT, _on_sigint)
+        sys.unraisablehook = _on_unraisable
 
 
 def _from_ctrl_c(exc: BaseException) -> bool:
@@ -648,8 +706,7 @@ def main() -> None:
     else:
         if not _Interrupt.received:
             return
-    click.echo("linhydro: interrupted", err=True)
-    sys.exit(130)
+    _end_interrupted()
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ as a user's Ctrl-C does.  How long each takes to end is measured and reported by
 asserted here: a loaded machine would make any bound flaky.
 """
 
+import subprocess
 import sys
 import time
 
@@ -18,13 +19,23 @@ def _spawn(cwd, *args: str) -> pexpect.spawn:
                          codec_errors="replace", timeout=600, dimensions=(40, 200))
 
 
+def _end(child: pexpect.spawn) -> str:
+    """Wait for the end; the output after the last expect.
+
+    ``wait()`` before ``close()``: closing while the child still exits would hang up its terminal and
+    send it SIGHUP and SIGINT, a second Ctrl-C the test did not mean.
+    """
+    child.expect(pexpect.EOF)
+    out = child.before
+    child.wait()
+    child.close()
+    return out
+
+
 def _interrupt(child: pexpect.spawn) -> str:
     """Send Ctrl-C, wait for the end; the output after the last expect."""
     child.sendintr()
-    child.expect(pexpect.EOF)
-    out = child.before
-    child.close()
-    return out
+    return _end(child)
 
 
 def _assert_interrupted(child: pexpect.spawn, out: str) -> None:
@@ -40,6 +51,21 @@ def test_ctrl_c_in_check(tmp_path, delay):
     time.sleep(delay)
     if not child.isalive():
         pytest.skip(f"check ended within {delay} s, before the interrupt")
+    out = _interrupt(child)
+    _assert_interrupted(child, out)
+
+
+def test_ctrl_c_in_calibrate(tmp_path):
+    data = tmp_path / "data.csv"
+    r = subprocess.run([sys.executable, "-m", "linhydro.cli", "synth", "seed_baseline", "--hidden",
+                        "accumulator.acc_lf2.precharge=1400 psi", "-o", str(data)], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    child = _spawn(tmp_path, "calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit",
+                   "accumulator.acc_lf2.precharge")
+    time.sleep(4.0)                                        # fitting: simulations one after another
+    if not child.isalive():
+        pytest.skip("calibrate ended within 4 s, before the interrupt")
     out = _interrupt(child)
     _assert_interrupted(child, out)
 
@@ -92,8 +118,32 @@ def test_end_of_input_at_a_wizard_prompt_is_one_sentence(tmp_path):
     child = _spawn(tmp_path, "wizard")
     child.expect(r"Lab .*: ")
     child.sendeof()
-    child.expect(pexpect.EOF)
-    out = child.before
-    child.close()
+    out = _end(child)
     assert child.exitstatus == 2, out
     assert "linhydro: error: no answer: the input ended." in out and "Traceback" not in out
+
+
+def _run_python(code: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+
+
+def test_an_interrupt_python_drops_is_raised_again():
+    """A Ctrl-C landing in a weakref callback (importlib's, during start-up) is not lost, nor shown."""
+    r = _run_python(
+        "import os, signal, weakref\nfrom linhydro import cli\ncli._catch_interrupts()\n"
+        "class A:\n    pass\na = A()\n"
+        "def cb(ref):\n    os.kill(os.getpid(), signal.SIGINT)\n    for _ in range(1000):\n        pass\n"
+        "r = weakref.ref(a, cb)\n"
+        "try:\n    del a\n    for _ in range(10**9):\n        pass\n    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n    print('interrupted in the main code')\n")
+    assert r.stdout.strip() == "interrupted in the main code", r.stdout + r.stderr
+    assert "Exception ignored" not in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_command_that_does_not_end_is_ended_after_the_grace():
+    r = _run_python(
+        "import os, signal, time\nfrom linhydro import cli\ncli.GRACE = 0.5\ncli._catch_interrupts()\n"
+        "try:\n    os.kill(os.getpid(), signal.SIGINT)\n    time.sleep(600)\n"
+        "except KeyboardInterrupt:\n    time.sleep(600)               # a clean-up that hangs\n")
+    assert r.returncode == 130, r.stderr
+    assert r.stderr.strip() == "linhydro: interrupted"
