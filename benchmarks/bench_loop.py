@@ -16,8 +16,8 @@ import argparse
 import time
 
 from linhydro.lab import load_lab
-from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, candidates, trace
-from nonlinear.synth import synthesize
+from nonlinear.calibration.effects import LIBRARY, SENSOR_EFFECTS, candidates, trace
+from nonlinear.calibration.synth import synthesize
 
 SIGNALS = ["hpu.pressure", "lf1.pressure", "lf2.pressure", "lf1.position", "lf2.position", "lf1.command",
            "lf2.command"]

@@ -3,7 +3,7 @@ with the nonlinear checker, return the cheapest design that meets the target and
 cost-versus-performance Pareto front.
 
 Screening (fast, linear, :mod:`linhydro`): for each candidate its cost (catalogue), the predicted
-ripple at the disturbed loadframe (:func:`linhydro.ripple.ripple_prediction`), the attenuation of
+ripple at the disturbed loadframe (:func:`linhydro.ripple_prediction.ripple_prediction`), the attenuation of
 that ripple against the base lab, a crosstalk proxy -- the peak over 0.1-30 Hz of the transfer
 from the disturber's command to the disturbed loadframe's supply pressure -- and the steady drop
 across each new orifice at the loadframe's mean and peak flow.  Candidates on the (cost, proxy)
@@ -39,7 +39,7 @@ from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.network import Network, choose_segments
-from linhydro.ripple import ripple_prediction
+from linhydro.ripple_prediction import ripple_prediction
 
 __all__ = ["Evaluation", "SearchResult", "screen", "confirm", "search", "pareto", "peak_flow", "peak_drop",
            "measure_key"]

@@ -16,7 +16,7 @@ import click
 
 from designer.candidates import METHODS
 from designer.catalogue import load_catalogue
-from designer.report import result_text, write_design
+from designer.output import result_text, write_design
 from designer.search import search
 from designer.targets import parse_target
 from linhydro.commands import Sine, Step

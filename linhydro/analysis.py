@@ -14,14 +14,15 @@ from typing import Any
 
 import numpy as np
 
-from linhydro import pipeline, stability
+from linhydro import lines as pipeline
+from linhydro import stability
 from linhydro.components import FixedPump
 from linhydro.components.accumulator import capacitance_seed
 from linhydro.components.loadframe import VALVE_P_CR, valve_jacobian
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
-from linhydro.ripple import pump_ripple_prediction, ripple_prediction
+from linhydro.ripple_prediction import pump_ripple_prediction, ripple_prediction
 from linhydro.units import dual
 
 __all__ = ["analyze", "format_text", "assumed_defaults", "DEFAULT_SOURCES"]

@@ -227,7 +227,7 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
            overwrite: bool) -> None:
     """Size crosstalk filters: screen the catalogue linearly, confirm nonlinearly, pick the cheapest."""
     from designer.catalogue import load_catalogue
-    from designer.report import result_json, result_text, write_design
+    from designer.output import result_json, result_text, write_design
     from designer.search import search
     from designer.targets import parse_target
     from linhydro.analysis import to_json_ready
@@ -297,8 +297,8 @@ def synth(lab: str, hidden: tuple[str, ...], signals: str, t_end: float, rate: f
           overwrite: bool) -> None:
     """Write synthetic "measured" data: the model with hidden changes, seen through real sensors."""
     from linhydro.units import to_si
-    from nonlinear.params import param_decl
-    from nonlinear.synth import synthesize, write_csv
+    from nonlinear.calibration.paths import param_decl
+    from nonlinear.calibration.synth import synthesize, write_csv
 
     if Path(out).exists() and not overwrite:
         _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
@@ -357,8 +357,8 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
               as_json: bool, out_dir: str | None, report_formats: str | None, overwrite: bool) -> None:
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
     lacks, and report the error before and after."""
-    from nonlinear.calibrate import fit, parse_fit_spec
-    from nonlinear.data import read_measurements
+    from nonlinear.calibration.data import read_measurements
+    from nonlinear.calibration.fit import fit, parse_fit_spec
 
     report_files: dict[str, Path] = {}
     if report_formats is not None:
@@ -398,7 +398,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
     states = None
     final_lab = res.lab
     if do_trace:
-        from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, trace
+        from nonlinear.calibration.effects import LIBRARY, SENSOR_EFFECTS, trace
         from reports.calibration import model_states
 
         tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting)
@@ -466,7 +466,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
                        f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
         eff = rep.get("effects")
         if eff is not None:
-            from nonlinear.effects import BIC_MARGIN
+            from nonlinear.calibration.effects import BIC_MARGIN
 
             if eff["accepted"]:
                 for a in eff["accepted"]:
@@ -526,7 +526,7 @@ def _fresh_dir(base: Path) -> Path:
 def demo(out_dir: str) -> None:
     """The whole chain on the seed's lab: analysis, design, nonlinear confirmation, report."""
     from designer.catalogue import load_catalogue
-    from designer.report import result_text, write_design
+    from designer.output import result_text, write_design
     from designer.search import search
     from designer.targets import parse_target
     from linhydro.analysis import analyze as run_analysis

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from linhydro import pipeline
+from linhydro import lines as pipeline
 from linhydro.components import TANK, Line, Loadframe
 from linhydro.errors import LabError
 from linhydro.lab import Lab

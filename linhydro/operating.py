@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from linhydro import pipeline
+from linhydro import lines as pipeline
 from linhydro.components import TANK, FixedPump, Line, LinearContext, Orifice, ReliefValve
 from linhydro.components.orifice import orifice_flow, orifice_pressure_drop
 from linhydro.errors import LabError

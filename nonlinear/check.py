@@ -20,7 +20,7 @@ from linhydro.commands import Sine, Step
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
 from linhydro.lab import Lab
-from nonlinear.data import write_signals_csv
+from nonlinear.calibration.data import write_signals_csv
 from nonlinear.measures import Traces, crosstalk_measures, excursion, rise_time, settling_time
 from nonlinear.model import COMPILED_RADAU, SimResult, simulate
 

@@ -103,13 +103,13 @@ def linear_vs_nonlinear(rows: list[dict[str, Any]]) -> str:
     """Each design's ripple attenuation at the disturbed loadframe's seed sensor: linear vs nonlinear.
 
     Attenuation = 20 log10(ripple of the design / ripple of the baseline), the linear ripple from
-    :func:`linhydro.ripple.ripple_prediction` at twice the sine frequency, both read at the node
+    :func:`linhydro.ripple_prediction.ripple_prediction` at twice the sine frequency, both read at the node
     :func:`seed_sensor_nodes` gives (the filter's line side behind an orifice).
     """
     import math
 
     from linhydro.network import Network
-    from linhydro.ripple import ripple_prediction
+    from linhydro.ripple_prediction import ripple_prediction
 
     nl = {r["case"]: r["ours"] for r in rows if r["measure"] == "ripple_lf2"}
     lin = {}

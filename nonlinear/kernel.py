@@ -108,7 +108,8 @@ def _fingerprint() -> str:
     """A digest of the kernel's source, every law it compiles in, and the integrator's source."""
     from nonlinear import radau
 
-    text = kernel_source() + "".join(inspect.getsource(f) for f in _laws()) + inspect.getsource(radau)
+    laws = "".join(f"{f.__module__}\n{inspect.getsource(f)}" for f in _laws())   # a moved law recompiles too
+    text = kernel_source() + laws + inspect.getsource(radau)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

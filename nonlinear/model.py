@@ -31,7 +31,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.sparse import lil_matrix
 
-from linhydro import pipeline
+from linhydro import lines as pipeline
 from linhydro.components import TANK, FixedPump
 from linhydro.components.base import NonlinearContext, NonlinearForm, fluid_row
 from linhydro.components.registry import RATE_KINDS

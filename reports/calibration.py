@@ -14,11 +14,11 @@ stylesheet and printing: :mod:`reports.document`, :mod:`reports.html`, :mod:`rep
 * what the residual still carries that no effect of the library explains.
 
 The models compared are re-simulated here (:func:`model_states`) with
-:func:`nonlinear.calibrate.simulate_like`: the lab file, the lab with the fitted parameters, and
+:func:`nonlinear.calibration.fit.simulate_like`: the lab file, the lab with the fitted parameters, and
 the fitted lab with the accepted effects added one at a time, each at the value of the final
 joint fit (the loop refits every effect it has accepted together each round; the last of these
 models is the loop's own).  Each signal is compared on its own time base
-(:meth:`nonlinear.data.Measurements.time_of`).
+(:meth:`nonlinear.calibration.data.Measurements.time_of`).
 """
 
 from __future__ import annotations
@@ -40,11 +40,11 @@ from threadpoolctl import threadpool_limits
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.params import Param
-from nonlinear.calibrate import FitResult, simulate_like
-from nonlinear.data import Measurements
-from nonlinear.effects import BIC_MARGIN, LIBRARY, TraceResult
-from nonlinear.params import param_decl, with_params
-from nonlinear.residuals import residual_report
+from nonlinear.calibration.data import Measurements
+from nonlinear.calibration.effects import BIC_MARGIN, LIBRARY, TraceResult
+from nonlinear.calibration.fit import FitResult, simulate_like
+from nonlinear.calibration.paths import param_decl, with_params
+from nonlinear.calibration.residuals import residual_report
 from reports.build import BLAS_THREADS, FORMATS, _check_arguments, _write_text
 from reports.document import Bullets, Figure, Paragraph, Section, Subheading, Table
 from reports.formatting import DASH, GPM, PSI, figure_data_uri, num, si_and_us, si_us
@@ -100,7 +100,7 @@ class ModelState:
     model : dict of str to ndarray
         Its outputs for each measured, non-command signal, on that signal's time base.
     reports : dict of str to dict
-        :func:`nonlinear.residuals.residual_report` of each of those signals.
+        :func:`nonlinear.calibration.residuals.residual_report` of each of those signals.
     effect : dict or None
         The accepted effect this step adds (an entry of ``TraceResult.accepted``), or None.
     """
@@ -158,9 +158,9 @@ def model_states(lab: Lab, meas: Measurements, fit_result: FitResult,
     meas : Measurements
         The measured data.
     fit_result : FitResult
-        :func:`nonlinear.calibrate.fit` of ``lab`` to ``meas``.
+        :func:`nonlinear.calibration.fit.fit` of ``lab`` to ``meas``.
     trace_result : TraceResult or None
-        :func:`nonlinear.effects.trace` started from the fitted lab, or None if it was not run.
+        :func:`nonlinear.calibration.effects.trace` started from the fitted lab, or None if it was not run.
 
     Returns
     -------
@@ -421,13 +421,13 @@ def _effects_section(lab: Lab, trace_result: TraceResult | None) -> Section:
 
 
 def _spectrum(e: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """The residual's amplitude spectrum as :func:`nonlinear.residuals.spectrum_peaks` computes it."""
+    """The residual's amplitude spectrum as :func:`nonlinear.calibration.residuals.spectrum_peaks` computes it."""
     spec = np.abs(np.fft.rfft((e - e.mean()) * np.hanning(e.size))) * 2 / e.size * 2
     return np.fft.rfftfreq(e.size, 1.0 / rate), spec
 
 
 def _acf(e: np.ndarray, h: int) -> np.ndarray:
-    """Autocorrelation at lags 0..h, as :func:`nonlinear.residuals.whiteness` computes it."""
+    """Autocorrelation at lags 0..h, as :func:`nonlinear.calibration.residuals.whiteness` computes it."""
     e = e - e.mean()
     f = np.fft.rfft(e, 2 * e.size)
     ac = np.fft.irfft(f * np.conj(f))[: h + 1]
@@ -615,11 +615,11 @@ def build_calibration_report(lab: Lab, meas: Measurements, fit_result: FitResult
     lab : Lab
         The lab as its file says (the fit's starting point).
     meas : Measurements
-        The measured data (:func:`nonlinear.data.read_measurements`).
+        The measured data (:func:`nonlinear.calibration.data.read_measurements`).
     fit_result : FitResult
-        :func:`nonlinear.calibrate.fit` of ``lab`` to ``meas``.
+        :func:`nonlinear.calibration.fit.fit` of ``lab`` to ``meas``.
     trace_result : TraceResult or None
-        :func:`nonlinear.effects.trace` started from the fitted lab; None if it was not run.
+        :func:`nonlinear.calibration.effects.trace` started from the fitted lab; None if it was not run.
     out_dir : Path
         Folder for ``calibration.html`` and ``calibration.pdf``; created if missing.
     formats : sequence of {"html", "pdf"}
@@ -650,10 +650,10 @@ def build_calibration_report(lab: Lab, meas: Measurements, fit_result: FitResult
     """
     fmts = _check_arguments(lab, [], formats)
     if not isinstance(fit_result, FitResult):
-        raise LabError("fit_result", f"expected a FitResult (nonlinear.calibrate.fit), got "
+        raise LabError("fit_result", f"expected a FitResult (nonlinear.calibration.fit.fit), got "
                        f"{type(fit_result).__name__}.")
     if trace_result is not None and not isinstance(trace_result, TraceResult):
-        raise LabError("trace_result", f"expected a TraceResult (nonlinear.effects.trace) or None, got "
+        raise LabError("trace_result", f"expected a TraceResult (nonlinear.calibration.effects.trace) or None, got "
                        f"{type(trace_result).__name__}.")
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():

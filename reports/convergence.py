@@ -2,7 +2,7 @@
 
 The report's time-domain results are run at ``rtol = 1e-5`` (:func:`nonlinear.check.run_check`'s
 default); this module runs the base lab once more at ``1e-3`` and shows how far each measure
-moves.  ``python benchmarks/convergence.py`` carries the full study (1e-3 ... 1e-8).
+moves.  ``python benchmarks/bench_convergence.py`` carries the full study (1e-3 ... 1e-8).
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def convergence_section(base: Case) -> Section:
         + (" -- the results do not depend on the solver tolerance at the precision reported."
            if worst < 0.01 else "; read them to that precision.")
         + f" Wall time {walls[0]:.2f} s and {walls[1]:.2f} s for {base.check['t_end']:g} s simulated. "
-        "The full study (rtol 1e-3 to 1e-8) is benchmarks/convergence.py."))
+        "The full study (rtol 1e-3 to 1e-8) is benchmarks/bench_convergence.py."))
     sec.blocks.append(Table(f"{base.name}: measures at two solver tolerances",
                             ("measure", f"rtol {fine_rtol:g}", f"rtol {LOOSE_RTOL:g}", "relative difference [%]"),
                             tuple(rows)))

@@ -5,10 +5,10 @@ import pytest
 
 from linhydro.errors import LabError
 from linhydro.lab import load_lab
-from nonlinear.calibrate import fit, parse_fit_spec
-from nonlinear.params import get_param, with_params
-from nonlinear.residuals import fit_metrics, spectrum_peaks, whiteness
-from nonlinear.synth import synthesize
+from nonlinear.calibration.fit import fit, parse_fit_spec
+from nonlinear.calibration.paths import get_param, with_params
+from nonlinear.calibration.residuals import fit_metrics, spectrum_peaks, whiteness
+from nonlinear.calibration.synth import synthesize
 
 SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
 
@@ -43,7 +43,7 @@ def test_planted_precharge_is_recovered():
     # The precharge sets the gas volume at 3000 psi and so the 20 Hz ripple at LF2: recovered
     # within 1 % (the noise floor of a 0.05 %-noise pressure sensor over 1000 samples), the truth
     # inside the 95 % interval, and the fitted model as close to the data as the true model is.
-    from nonlinear.calibrate import simulate_like
+    from nonlinear.calibration.fit import simulate_like
 
     lab = load_lab("seed_baseline")
     path, true = "accumulator.acc_lf2.precharge", 1400 * 6894.757
@@ -65,7 +65,7 @@ def test_weakly_identifiable_friction_is_reported_as_such():
     # synthetic sensors carry offsets (0.1 bar, 5 um), so they are fitted too: without them this
     # weak parameter soaks up the offsets' misfit (session 3: 11 kN s/m, 95 % 7.3-17.5).  With
     # them, at the fit's rtol 1e-6 and each signal's own residual variance: 8.2 k, 4.2-16.0.
-    from nonlinear.synth import DEFAULT_SENSORS
+    from nonlinear.calibration.synth import DEFAULT_SENSORS
 
     lab = load_lab("seed_baseline")
     path = "loadframe.lf2.viscous_friction"
@@ -104,7 +104,7 @@ def test_a_fit_that_ends_at_its_range_says_which_end():
 
 def test_an_end_of_the_range_is_reached_within_a_thousandth_of_it():
     # the exponent at 1.69998 of a 1.0-1.7 range (a real ZeMA fit) is at the upper end; 1.69 is not
-    from nonlinear.calibrate import bound_reached
+    from nonlinear.calibration.fit import bound_reached
 
     assert bound_reached(1.69998, 1.0, 1.7) == "upper"
     assert bound_reached(1.0003, 1.0, 1.7) == "lower"

@@ -69,7 +69,7 @@ def test_writes_the_report_beside_the_json_and_says_so(calibrated: dict[str, obj
 def test_the_loop_found_the_hidden_effect(calibrated: dict[str, object]) -> None:
     # the precharge, and beside it only the synthetic sensors' own offsets (0.1 bar on each
     # pressure, 5 um on the position), each within its interval widened by 1 kPa / 1 um
-    from nonlinear.synth import DEFAULT_SENSORS
+    from nonlinear.calibration.synth import DEFAULT_SENSORS
 
     rep = calibrated["json"]
     assert isinstance(rep, dict)
@@ -173,8 +173,8 @@ def test_without_the_trace_the_report_says_so(data: Path, tmp_path: Path) -> Non
 
 def test_api_refuses_to_overwrite_and_bad_formats(data: Path, tmp_path: Path) -> None:
     from linhydro.lab import load_lab
-    from nonlinear.calibrate import fit, parse_fit_spec
-    from nonlinear.data import read_measurements
+    from nonlinear.calibration.data import read_measurements
+    from nonlinear.calibration.fit import fit, parse_fit_spec
     from reports.calibration import build_calibration_report
 
     lab = load_lab("seed_baseline")

@@ -6,7 +6,7 @@ from scipy.io import savemat
 
 from linhydro.errors import LabError
 from linhydro.lab import load_lab
-from nonlinear.data import read_measurements
+from nonlinear.calibration.data import read_measurements
 
 PSI = 6894.757293168361
 LAB = load_lab("seed_baseline")

@@ -6,7 +6,7 @@ import pytest
 
 from linhydro.errors import LabError
 from linhydro.lab import load_lab
-from nonlinear.data import read_measurements
+from nonlinear.calibration.data import read_measurements
 
 LAB = load_lab("seed_baseline")          # nodes hpu, wall, lf1, lf2; loadframes lf1, lf2; lines, no orifice
 LPM = 1e-3 / 60                           # 1 l/min in m^3/s
@@ -213,7 +213,7 @@ def test_a_missing_description_is_named(tmp_path):
 
 def _own_bases(meas, step, *names):
     """``meas`` with ``names`` moved onto time bases of their own (every ``step``-th sample)."""
-    from nonlinear.data import Measurements
+    from nonlinear.calibration.data import Measurements
 
     sig = dict(meas.signals)
     for n in names:
@@ -222,8 +222,8 @@ def _own_bases(meas, step, *names):
 
 
 def test_simulate_like_samples_each_signal_at_its_own_times_to_the_latest():
-    from nonlinear.calibrate import FIT_RTOL, simulate_like
-    from nonlinear.data import Measurements
+    from nonlinear.calibration.data import Measurements
+    from nonlinear.calibration.fit import FIT_RTOL, simulate_like
     from nonlinear.model import simulate
 
     t_main = np.arange(0, 0.5, 1 / 500)
@@ -241,8 +241,8 @@ def test_simulate_like_samples_each_signal_at_its_own_times_to_the_latest():
 
 
 def test_a_command_on_a_time_base_of_its_own_does_not_drive():
-    from nonlinear.calibrate import driven_by
-    from nonlinear.data import Measurements
+    from nonlinear.calibration.data import Measurements
+    from nonlinear.calibration.fit import driven_by
 
     t = np.arange(0, 1, 1 / 100)
     off_base = Measurements(t, {"lf2.command": np.zeros(t.size // 2)}, "test", {"lf2.command": t[::2]})
@@ -252,7 +252,7 @@ def test_a_command_on_a_time_base_of_its_own_does_not_drive():
 
 
 def test_residual_report_puts_inputs_on_the_signals_time_base():
-    from nonlinear.residuals import residual_report
+    from nonlinear.calibration.residuals import residual_report
 
     rng = np.random.default_rng(3)
     t_in = np.arange(0, 4, 1 / 200)
@@ -273,9 +273,9 @@ def test_fit_with_signals_on_time_bases_of_their_own():
     # the planted precharge of test_calibrate, with LF2's pressure (and LF1's command) sampled at
     # 100 Hz beside the 500 Hz rest: still recovered, the reports on the pressure's own 100 Hz
     # base, and the off-base command named as not driving
-    from nonlinear.calibrate import fit, parse_fit_spec, simulate_like
-    from nonlinear.residuals import fit_metrics
-    from nonlinear.synth import synthesize
+    from nonlinear.calibration.fit import fit, parse_fit_spec, simulate_like
+    from nonlinear.calibration.residuals import fit_metrics
+    from nonlinear.calibration.synth import synthesize
 
     path, true = "accumulator.acc_lf2.precharge", 1400 * 6894.757
     names = ["hpu.pressure", "lf2.pressure", "lf2.command", "lf1.command"]

@@ -108,7 +108,7 @@ def test_search_finds_the_cheapest_confirmed_design(result, small_catalogue):
 
 
 def test_design_file_round_trips(base, result, tmp_path):
-    from designer.report import write_design
+    from designer.output import write_design
 
     out = write_design(base, result, tmp_path / "design.toml")
     lab = load_lab(out)
@@ -406,7 +406,7 @@ def test_a_big_accumulator_the_lab_owns_is_kept_and_an_orifice_put_in_front(base
 
 def test_ctrl_c_while_the_lab_as_it_stands_runs_keeps_the_search_result(base, small_catalogue, monkeypatch):
     import nonlinear.check
-    from designer.report import result_json, result_text
+    from designer.output import result_json, result_text
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt

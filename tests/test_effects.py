@@ -8,11 +8,11 @@ import pytest
 
 from linhydro.lab import load_lab
 from linhydro.transducer import path_name
-from nonlinear.calibrate import _scales, simulate_like
-from nonlinear.data import Measurements
-from nonlinear.effects import LIBRARY, SENSOR_EFFECTS, _stack, candidates, trace
-from nonlinear.params import with_params
-from nonlinear.synth import DEFAULT_SENSORS, synthesize
+from nonlinear.calibration.data import Measurements
+from nonlinear.calibration.effects import LIBRARY, SENSOR_EFFECTS, _stack, candidates, trace
+from nonlinear.calibration.fit import _scales, simulate_like
+from nonlinear.calibration.paths import with_params
+from nonlinear.calibration.synth import DEFAULT_SENSORS, synthesize
 
 SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
 PSI = 6894.757

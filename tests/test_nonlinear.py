@@ -166,7 +166,7 @@ def test_kernel_commands_are_the_commands():
 
 
 def test_scalar_darcy_is_the_array_darcy():
-    from linhydro.pipeline import darcy_drop, darcy_pressure_drop
+    from linhydro.lines import darcy_drop, darcy_pressure_drop
 
     q = np.concatenate([-np.logspace(-7, -1.5, 40), [0.0], np.logspace(-7, -1.5, 40)])
     for eps in (0.0, 6e-5, 1e-3):
@@ -202,7 +202,7 @@ def test_valve_jacobian_is_the_derivative_of_valve_flows(u, lap):
 
 def _ripple_pair(case, amplitude):
     from linhydro.commands import Sine
-    from linhydro.ripple import ripple_prediction
+    from linhydro.ripple_prediction import ripple_prediction
     from nonlinear.measures import Traces, ripple_amplitude
 
     lab = load_lab(case)
@@ -281,8 +281,8 @@ def test_a_csv_profile_command_drives_the_simulation(tmp_path):
 def test_recorded_commands_drive_the_model():
     # the data recorded a 2 mm sine although the lab file says 3 mm: the model follows the data
     from linhydro.commands import Sine
-    from nonlinear.calibrate import simulate_like
-    from nonlinear.synth import synthesize
+    from nonlinear.calibration.fit import simulate_like
+    from nonlinear.calibration.synth import synthesize
 
     lab = load_lab("seed_baseline")
     small = lab.replace(loadframes=(lab.loadframes[0], replace(lab.loadframes[1], command=Sine(0.002, 10.0))))

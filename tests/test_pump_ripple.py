@@ -1,4 +1,4 @@
-"""The pump's flow ripple (linhydro.components.ripple): the kinematic closed forms against the
+"""The pump's flow ripple (linhydro.components.pump_ripple): the kinematic closed forms against the
 sum of the pistons' strokes, the nonlinear kernel against the linear network's prediction, and a
 ripple without its frequency refused by name."""
 
@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from linhydro.commands import Hold
-from linhydro.components.ripple import kinematic_ripple
+from linhydro.components.pump_ripple import kinematic_ripple
 from linhydro.errors import LabError
 from linhydro.lab import example_path, lab_from_dict, load_lab
 from linhydro.network import Network
-from linhydro.ripple import pump_ripple_prediction
+from linhydro.ripple_prediction import pump_ripple_prediction
 from nonlinear.measures import Traces, ripple_amplitude
 from nonlinear.model import simulate
 

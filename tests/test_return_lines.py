@@ -11,10 +11,10 @@ import pytest
 
 from linhydro.errors import LabError
 from linhydro.lab import example_path, lab_from_dict, load_lab
+from linhydro.lines import darcy_drop
 from linhydro.operating import operating_point
-from linhydro.pipeline import darcy_drop
+from nonlinear.calibration.paths import with_params
 from nonlinear.model import simulate
-from nonlinear.params import with_params
 
 BAR = 1e5
 

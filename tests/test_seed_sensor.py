@@ -11,7 +11,7 @@ import pytest
 
 from linhydro.lab import load_lab
 from linhydro.network import Network
-from linhydro.ripple import ripple_prediction
+from linhydro.ripple_prediction import ripple_prediction
 from nonlinear.compare import seed_measures, seed_sensor_nodes
 
 

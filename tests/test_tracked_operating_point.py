@@ -17,7 +17,7 @@ from linhydro.commands import Hold
 from linhydro.components.base import LinearContext
 from linhydro.lab import load_lab
 from linhydro.network import Network
-from linhydro.ripple import pump_delivery
+from linhydro.ripple_prediction import pump_delivery
 from nonlinear.model import simulate
 
 

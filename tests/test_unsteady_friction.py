@@ -1,5 +1,5 @@
 """Frequency-dependent (unsteady) line friction: Zielke's laminar weighting function in Trikha's
-three-exponential form (linhydro.pipeline), against the exact dissipative laminar line."""
+three-exponential form (linhydro.lines), against the exact dissipative laminar line."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import tomllib
 import numpy as np
 import pytest
 
-from linhydro import pipeline
+from linhydro import lines as pipeline
 from linhydro.errors import LabError
 from linhydro.lab import example_path, lab_from_dict
 

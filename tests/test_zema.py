@@ -16,10 +16,10 @@ from pathlib import Path
 import pytest
 
 from linhydro.lab import load_lab
-from nonlinear.calibrate import fit, parse_fit_spec
-from nonlinear.data import read_measurements
-from nonlinear.effects import trace
-from nonlinear.params import get_param
+from nonlinear.calibration.data import read_measurements
+from nonlinear.calibration.effects import trace
+from nonlinear.calibration.fit import fit, parse_fit_spec
+from nonlinear.calibration.paths import get_param
 
 DATA = Path(str(resources.files("linhydro") / "examples" / "zema"))
 

@@ -17,10 +17,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from linhydro.lab import load_lab
-from nonlinear.calibrate import fit, parse_fit_spec, simulate_like
-from nonlinear.data import read_measurements
-from nonlinear.effects import trace
-from nonlinear.params import get_param
+from nonlinear.calibration.fit import fit, parse_fit_spec, simulate_like
+from nonlinear.calibration.data import read_measurements
+from nonlinear.calibration.effects import trace
+from nonlinear.calibration.paths import get_param
 
 DATA = Path(str(resources.files("linhydro") / "examples" / "zema"))
 lab = load_lab("zema_rig")

@@ -22,7 +22,7 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns
-from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
+from linhydro.components.pump_ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params

@@ -1,15 +1,15 @@
 """A hydraulic line (hardline or hose) between two nodes.
 
-Two linear forms of the same physics (:mod:`linhydro.pipeline` holds the equations):
+Two linear forms of the same physics (:mod:`linhydro.lines` holds the equations):
 
 * lumped: the segmented R-L-C model of the seed's Eqs. 2.2.2-2.2.7, segment count from the
-  analysis frequency (:func:`linhydro.pipeline.segments_for_error`);
+  analysis frequency (:func:`linhydro.lines.segments_for_error`);
 * distributed: the exact four-pole (ABCD) matrix of the dissipative laminar line (Bessel series
   impedance) -- available as a frequency response only.
 
 Hose (or thin-wall) compliance enters through the effective bulk modulus
 ``1/beta_e = 1/beta_oil + 1/beta_wall``.  ``unsteady_friction`` adds the frequency-dependent
-wall friction to the lumped model (:func:`linhydro.pipeline.unsteady_friction_drop`; the
+wall friction to the lumped model (:func:`linhydro.lines.unsteady_friction_drop`; the
 distributed model has it exactly, whatever the setting).
 """
 
@@ -22,12 +22,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from linhydro import pipeline
+from linhydro import lines as pipeline
 from linhydro.components.base import FLUID, LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort
+from linhydro.lines import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 from linhydro.params import Param, parse_params
-from linhydro.pipeline import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 
 __all__ = ["Line", "line_rates"]
 
@@ -41,7 +41,7 @@ def line_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):  #
 
     ``nodes`` the chain from its first port through its joints to its second; states ``Q_1 .. Q_n``,
     then, with unsteady friction, three states per segment (Zielke's weighting function in
-    Trikha's form, :func:`linhydro.pipeline.unsteady_friction_drop`).  The segments' oil is a
+    Trikha's form, :func:`linhydro.lines.unsteady_friction_drop`).  The segments' oil is a
     compliance at the joints (:meth:`Line.nonlinear`'s volumes).
     """
     n = int(p[COL.segments])
@@ -177,7 +177,7 @@ class Line:
     def lumped_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
         """2x2 admittance of :meth:`linear` at each s, shape (n, 2, 2), without its dense solve.
 
-        The same segmented line as a cascade of pi sections (:func:`linhydro.pipeline.lumped_line_abcd`):
+        The same segmented line as a cascade of pi sections (:func:`linhydro.lines.lumped_line_abcd`):
         O(log n) per frequency where :meth:`linear`'s state space costs a (2n-1)-state solve -- a 12 m
         line at 200 Hz has 239 segments.  Steady friction only; with unsteady friction use :meth:`linear`.
         """

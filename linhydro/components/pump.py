@@ -43,7 +43,7 @@ import numpy as np
 
 from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns
 from linhydro.components.control import pid_law
-from linhydro.components.ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
+from linhydro.components.pump_ripple import RIPPLE_PARAMS, check_ripple, ripple_factor
 from linhydro.errors import LabError
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params

@@ -3,7 +3,7 @@
 ``synthesize`` runs the lab with parameters the lab file does not declare (the hidden effect),
 then samples chosen signals like a data-acquisition system would: a sample rate, Gaussian noise,
 an ADC's quantisation and a small offset.  ``linhydro synth`` writes the result as a CSV in the
-form :func:`nonlinear.data.read_measurements` reads.
+form :func:`nonlinear.calibration.data.read_measurements` reads.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import numpy as np
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab
-from nonlinear.calibrate import FIT_RTOL, recorded
-from nonlinear.data import Measurements, write_signals_csv
+from nonlinear.calibration.data import Measurements, write_signals_csv
+from nonlinear.calibration.fit import FIT_RTOL, recorded
+from nonlinear.calibration.paths import with_params
 from nonlinear.model import simulate
-from nonlinear.params import with_params
 
 __all__ = ["Sensor", "DEFAULT_SENSORS", "synthesize", "write_csv"]
 
@@ -45,7 +45,7 @@ def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: fl
                sensors: dict[str, Sensor] | None = None, seed: int = 0) -> Measurements:
     """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured.
 
-    The truth is integrated at the fit's tolerance (:data:`nonlinear.calibrate.FIT_RTOL`).
+    The truth is integrated at the fit's tolerance (:data:`nonlinear.calibration.fit.FIT_RTOL`).
     """
     truth = with_params(lab, hidden) if hidden else lab
     sim = simulate(truth, t_end, rtol=FIT_RTOL, sample_rate=rate)

@@ -7,7 +7,7 @@ valve draws ``A |v|`` from supply whichever way it moves, so the supply flow car
 Each harmonic reaches node n as ``|Z_n,lf(j 2 pi 2k f)|`` times its amplitude, Z being the
 network's transfer from the loadframe's flow demand to the node's pressure.
 
-A pump with a declared flow ripple (``[hpu] flow_ripple``, :mod:`linhydro.components.ripple`)
+A pump with a declared flow ripple (``[hpu] flow_ripple``, :mod:`linhydro.components.pump_ripple`)
 injects ``a q_0`` at its frequency into its node, q_0 its delivery at the operating point; it
 reaches node n as ``|Z_n,pump(j 2 pi f)| a q_0`` (:func:`pump_ripple_prediction`).
 """

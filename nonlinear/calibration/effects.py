@@ -8,7 +8,7 @@ simulation.  The loop (:func:`trace`):
 
 1. rank every placed candidate by how well its signature lines up with the current residual
    (cosine of the angle between the scaled residual and the scaled sensitivity);
-2. fit the best few (:func:`nonlinear.calibrate.fit`);
+2. fit the best few (:func:`nonlinear.calibration.fit.fit`);
 3. accept the one that lowers the Bayesian information criterion
    ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
    come within ``BIC_MARGIN`` of it are recorded as its *alternatives* (the data cannot tell
@@ -31,13 +31,13 @@ of the transducers that record each signal (lag, delay: :mod:`linhydro.transduce
 ``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  The seals'
 Coulomb and Stribeck friction, a specimen's stiffness and the pump compensator's lag and
 stroking-rate limit are kernel terms of both models (:func:`linhydro.components.loadframe.friction_force`,
-:class:`linhydro.components.pump.Pump`).  A sensor offset is signed: :func:`nonlinear.calibrate.fit`
-projects it out of the least squares.  A pump's flow ripple (:mod:`linhydro.components.ripple`)
+:class:`linhydro.components.pump.Pump`).  A sensor offset is signed: :func:`nonlinear.calibration.fit.fit`
+projects it out of the least squares.  A pump's flow ripple (:mod:`linhydro.components.pump_ripple`)
 is placed where the lab declares its frequency (``[hpu] ripple_frequency``: pistons times shaft
 speed, which the lab's engineer knows) and fitted with its phase: it is ranked by the residual's
 projection on the signatures at two phases a quarter period apart (the small ripple's response is
 linear in its sine and cosine parts), and its fit starts from that projection's amplitude and
-phase.  A line's frequency-dependent friction (:func:`linhydro.pipeline.unsteady_friction_drop`)
+phase.  A line's frequency-dependent friction (:func:`linhydro.lines.unsteady_friction_drop`)
 is a weight on Zielke's laminar unsteady friction, sought in every line.
 """
 
@@ -51,10 +51,10 @@ import numpy as np
 
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
-from nonlinear.calibrate import FitResult, _scales, fit, offset_estimate, offset_signal, param_unit, simulate_like
-from nonlinear.data import Measurements
-from nonlinear.params import declared, get_param, with_params
-from nonlinear.residuals import whiteness
+from nonlinear.calibration.data import Measurements
+from nonlinear.calibration.fit import FitResult, _scales, fit, offset_estimate, offset_signal, param_unit, simulate_like
+from nonlinear.calibration.paths import declared, get_param, with_params
+from nonlinear.calibration.residuals import whiteness
 
 __all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic"]
 
@@ -145,7 +145,7 @@ LIBRARY: tuple[Effect, ...] = (
     Effect("pump leakage", "internal leakage of a fixed-displacement pump (flow lost in proportion to pressure)",
            "hpu", "leak_coefficient", 1e-14, 1e-10, 3.0, 1e-12),
     # signed and linear: not ranked or searched but taken in closed form (trace's offset step;
-    # nonlinear.calibrate.fit projects it out), so its bounds and trial values are unused
+    # nonlinear.calibration.fit.fit projects it out), so its bounds and trial values are unused
     Effect("sensor offset", "a constant offset of a transducer (zero error)", "transducer", "offset", -math.inf,
            math.inf, 1.0, 1.0, additive=True),
 )
@@ -252,7 +252,7 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
-    ``weighting`` is :func:`nonlinear.calibrate.fit`'s (how the signals' residuals are scaled).
+    ``weighting`` is :func:`nonlinear.calibration.fit.fit`'s (how the signals' residuals are scaled).
     ``top`` candidates are fitted each round: the compliance effects (oil modulus, entrained air,
     each accumulator's precharge and exponent) have signatures within a few degrees of each other
     on steady data, so the right one can rank fourth; four fits take two waves on two cores, as
@@ -446,7 +446,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     out.lab = current
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
     if not all(w["white"] for w in remaining.values()):
-        from nonlinear.residuals import spectrum_peaks
+        from nonlinear.calibration.residuals import spectrum_peaks
 
         rate = {s: float(1.0 / np.median(np.diff(meas.time_of(s)))) for s in names}
         out.unexplained = {s: {"whiteness": remaining[s], "peaks": spectrum_peaks(meas.signals[s] - model[s],

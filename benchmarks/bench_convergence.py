@@ -1,6 +1,6 @@
 """Convergence study like the seed's Appendix B: the measures of the baseline at rtol 1e-3 ... 1e-8.
 
-    python benchmarks/convergence.py
+    python benchmarks/bench_convergence.py
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Tests of linhydro.pipeline against closed forms and independent derivations.
+"""Tests of linhydro.lines against closed forms and independent derivations.
 
 Seed-like line (seed Table 2.1 / Sec. 2.2.2.2): d = 25.4 mm, rho = 880 kg/m^3,
 nu = 46 cSt, beta = 1.207 GPa, L = 8 m and 5 m.  Every expected value below is a closed form, a
@@ -19,7 +19,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from linhydro import pipeline as P
+from linhydro import lines as P
 
 D = 25.4e-3
 R_BORE = D / 2

@@ -27,10 +27,10 @@ from scipy.optimize import least_squares
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.transducer import QUANTITY_UNITS
-from nonlinear.data import Measurements
+from nonlinear.calibration.data import Measurements
+from nonlinear.calibration.paths import get_param, param_decl, with_params
+from nonlinear.calibration.residuals import residual_report
 from nonlinear.model import simulate
-from nonlinear.params import get_param, param_decl, with_params
-from nonlinear.residuals import residual_report
 
 __all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "param_unit", "noise_level",
            "offset_estimate", "offset_signal"]
