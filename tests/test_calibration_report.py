@@ -18,6 +18,9 @@ import pytest
 
 from linhydro.errors import LabError
 
+#: the calibration loop's end-to-end cases: minutes each; `.ci/run` runs them, `-m "not slow"` skips them
+pytestmark = pytest.mark.slow
+
 EFFECT, PATH = "gas precharge", "accumulator.acc_lf2.precharge"
 FIT = "hpu.kp"
 

@@ -14,6 +14,9 @@ from nonlinear.calibration.fit import _scales, simulate_like
 from nonlinear.calibration.paths import with_params
 from nonlinear.calibration.synth import DEFAULT_SENSORS, synthesize
 
+#: the calibration loop's end-to-end cases: minutes each; `.ci/run` runs them, `-m "not slow"` skips them
+pytestmark = pytest.mark.slow
+
 SIGNALS = ["hpu.pressure", "lf2.pressure", "lf2.position", "lf2.command"]
 PSI = 6894.757
 

@@ -21,6 +21,9 @@ from nonlinear.calibration.effects import trace
 from nonlinear.calibration.fit import fit, parse_fit_spec
 from nonlinear.calibration.paths import get_param
 
+#: the calibration loop's end-to-end cases: minutes each; `.ci/run` runs them, `-m "not slow"` skips them
+pytestmark = pytest.mark.slow
+
 DATA = Path(str(resources.files("linhydro") / "examples" / "zema"))
 
 
