@@ -13,8 +13,9 @@ The names are imported when first used (PEP 562): ``import linhydro`` alone, and
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from linhydro.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from linhydro.errors import LabError
@@ -29,13 +30,4 @@ _HOME = {"Lab": "linhydro.lab", "LabError": "linhydro.errors", "Network": "linhy
          "list_examples": "linhydro.lab", "load_lab": "linhydro.lab"}
 
 
-def __getattr__(name: str) -> Any:
-    if name in _HOME:
-        value = getattr(import_module(_HOME[name]), name)
-        globals()[name] = value            # later look-ups do not come here again
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _HOME, globals(), __all__)

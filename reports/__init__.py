@@ -9,8 +9,9 @@ network and the nonlinear checker, which a submodule such as ``reports.pdf`` doe
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from linhydro.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from reports.build import FILE_NAMES, FORMATS, build_report, section_titles
@@ -23,13 +24,4 @@ _HOME = {"build_report": "reports.build", "section_titles": "reports.build", "FO
          "FILE_NAMES": "reports.build", "SECTION_TITLES": "reports.document"}
 
 
-def __getattr__(name: str) -> Any:
-    if name in _HOME:
-        value = getattr(import_module(_HOME[name]), name)
-        globals()[name] = value            # later look-ups do not come here again
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _HOME, globals(), __all__)
