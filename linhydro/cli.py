@@ -53,8 +53,23 @@ def _loads_lab(command: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         if isinstance(kwargs.get("lab"), str):
             _lab(kwargs["lab"])
+        if command.__name__ in _SIMULATING:
+            _say_if_compiling()
         return command(*args, **kwargs)
     return wrapper
+
+
+#: the commands that run the nonlinear model
+_SIMULATING = {"check", "design", "synth", "calibrate", "report"}
+
+
+def _say_if_compiling() -> None:
+    """Tell the user before numba compiles the simulator (once after an install: about a minute)."""
+    from nonlinear.kernel import compiled_and_cached
+
+    if not compiled_and_cached():
+        click.echo("linhydro: compiling the simulator for this machine: once after an install or an "
+                   "update, about a minute ...", err=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -525,6 +540,7 @@ def _fresh_dir(base: Path) -> Path:
               type=click.Path(file_okay=False), help="Folder for the demo's files (a new one if it exists).")
 def demo(out_dir: str) -> None:
     """The whole chain on the seed's lab: analysis, design, nonlinear confirmation, report."""
+    _say_if_compiling()
     from designer.catalogue import load_catalogue
     from designer.output import result_text, write_design
     from designer.search import search

@@ -43,7 +43,7 @@ from linhydro.components.registry import RATE_KINDS
 from linhydro.fluid import entrained_air_excess, release_compliance
 from nonlinear.radau import make_advance
 
-__all__ = ["make_kernel", "node_rates", "advance", "kernel_source"]
+__all__ = ["make_kernel", "node_rates", "advance", "kernel_source", "compiled_and_cached"]
 
 _PACKAGES = ("linhydro", "nonlinear")
 
@@ -163,6 +163,26 @@ def _compile_law(fn: Callable[..., object], jit: Callable[..., object], done: di
             g[name] = _compile_law(obj, jit, done)
     done[fn] = jit(types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__))
     return done[fn]
+
+
+def compiled_and_cached(where: Path | None = None) -> bool:
+    """Whether numba has the kernel and its integrator compiled on disk for the laws as they are now.
+
+    False after an install or a change of any law: the first simulation then compiles them (about
+    a minute on a 2-core machine), which the command line says before it starts.
+
+    Parameters
+    ----------
+    where : Path, optional
+        The kernel's cache directory (default: the one :func:`make_kernel` uses).
+    """
+    digest = _fingerprint()
+    where = _cache_dir() if where is None else where
+    stamp = where / "kernel_physics.sha256"
+    here = Path(__file__).resolve().parent / "__pycache__"
+    return (stamp.is_file() and stamp.read_text() == digest
+            and any(where.glob(f"__pycache__/assembled_kernel_{digest}.rhs-*.nbi"))
+            and any(here.glob("radau._advance-*.nbi")))
 
 
 @cache

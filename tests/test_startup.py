@@ -155,3 +155,16 @@ def test_the_reports_names_are_imported_on_first_use():
             "assert set(reports.__all__) <= set(dir(reports))\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
+
+
+
+def test_a_cold_simulator_cache_is_told_from_a_warm_one(tmp_path):
+    # after a simulation the kernel and its integrator are compiled on disk; an empty cache
+    # directory (a fresh install) is not, and the command line then says it will compile first
+    from linhydro.lab import load_lab
+    from nonlinear import kernel
+    from nonlinear.model import simulate
+
+    simulate(load_lab("seed_tuning_rig"), 0.01)
+    assert kernel.compiled_and_cached()
+    assert not kernel.compiled_and_cached(tmp_path)
