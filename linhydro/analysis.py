@@ -18,6 +18,7 @@ from linhydro import pipeline, stability
 from linhydro.components import FixedPump
 from linhydro.components.accumulator import capacitance_seed
 from linhydro.components.loadframe import VALVE_P_CR, valve_jacobian
+from linhydro.components.registry import BRANCH_KINDS, kind_of
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
@@ -108,6 +109,11 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
 }
 
 
+#: the branch kinds whose tables and rows this module writes by hand (their extra keys); any other
+#: registered branch kind gets the generic row (:func:`_branch_row`)
+_OWN_TABLES = ("line", "orifice", "relief_valve")
+
+
 def _declared(lab: Lab) -> list[tuple[str, list[tuple[str, dict[str, Any]]], tuple[Any, ...]]]:
     """(section, [(component name or "", its table)], declared params) for every table of the lab file."""
     from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
@@ -138,6 +144,8 @@ def _declared(lab: Lab) -> list[tuple[str, list[tuple[str, dict[str, Any]]], tup
         ("loadframe", many("loadframe"), Loadframe.PARAMS),
         ("node", many("node"), Volume.PARAMS),
         ("transducer", many("transducer"), Transducer.PARAMS),
+        # every other registered two-port kind: its own declaration
+        *((k.section, many(k.section), k.cls.PARAMS) for k in BRANCH_KINDS if k.section not in _OWN_TABLES),
     ]
 
 
@@ -219,6 +227,19 @@ def _defaults_text(defaults: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _branch_row(net: Network, b: Any) -> dict[str, Any]:
+    """A registered two-port kind's row: its drop and flow at the operating point, its small-signal
+    conductance (the linear port's D[0, 0]) and, where it gives one, its own summary."""
+    k = kind_of(b)
+    row = {"name": b.name, "type": k.section, "branch": True, "label": k.label, "ports": list(b.ports),
+           "pressure_drop": net.op.pressure_drop.get(b.name, 0.0), "flow": net.op.flow.get(b.name, 0.0),
+           "conductance": float(b.linear(net.ctx).D[0, 0])}
+    summary = getattr(b, "summary", None)
+    if summary is not None:
+        row["summary"] = summary(net.lab.analysis.time)
+    return row
+
+
 def _components(net: Network) -> list[dict[str, Any]]:
     ctx = net.ctx
     f = net.lab.fluid
@@ -248,6 +269,9 @@ def _components(net: Network) -> list[dict[str, Any]]:
                     "setting": r.setting_at(net.lab.analysis.time), "override": r.override,
                     "rated_flow": r.rated_flow, "pressure_drop": dp, "flow": net.op.flow.get(r.name, 0.0),
                     "conductance": r.linear(ctx).D[0, 0]})
+    for b in net.lab.two_ports:
+        if kind_of(b).section not in _OWN_TABLES:
+            out.append(_branch_row(net, b))
     for a in net.lab.accumulators:
         if a.side != "pressure":
             continue
@@ -407,6 +431,10 @@ def format_text(res: dict[str, Any]) -> str:
                      f"at t = {res['settings']['time_s']:g} s, drop {dual(c['pressure_drop'], 'pressure', 4)}, "
                      f"flow {dual(c['flow'], 'flow', 3)}: "
                      f"G {c['conductance']:.3g} m^3/(s Pa)")
+        elif c.get("branch"):
+            extra = f" ({c['summary']})" if c.get("summary") else ""
+            L.append(f"  {c['label']} {c['name']}{extra}: drop {dual(c['pressure_drop'], 'pressure', 4)}, "
+                     f"flow {dual(c['flow'], 'flow', 3)}: G {c['conductance']:.3g} m^3/(s Pa)")
         elif c["type"] == "accumulator":
             L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} "
                      f"pre {dual(c['precharge'], 'pressure', 4)}"

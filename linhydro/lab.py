@@ -20,6 +20,7 @@ from typing import Any
 
 from linhydro.components import Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
 from linhydro.components.base import TANK
+from linhydro.components.registry import BRANCH_KINDS, kind_of, kind_of_section
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
@@ -27,8 +28,11 @@ from linhydro.transducer import Transducer
 
 __all__ = ["Lab", "Analysis", "load_lab", "list_examples", "example_path"]
 
-_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "relief_valve",
+#: the lab file's tables: its own, and every registered two-port kind's (the registry's BRANCH_KINDS)
+_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", *(k.section for k in BRANCH_KINDS),
              "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed", "transducer")
+#: ``Lab.replace`` keywords that replace one branch kind's components (``orifices=...``)
+_BRANCH_FIELDS = {k.field: k for k in BRANCH_KINDS}
 
 
 @dataclass(frozen=True)
@@ -71,7 +75,13 @@ class Analysis:
 
 @dataclass(frozen=True)
 class Lab:
-    """A whole lab: fluid, HPU, lines, orifices, accumulators, fittings and loadframes."""
+    """A whole lab: fluid, HPU, its branches (lines, orifices, valves ...), accumulators, fittings
+    and loadframes.
+
+    ``branches`` holds every two-port component of every registered branch kind
+    (:data:`linhydro.components.registry.BRANCH_KINDS`), grouped by kind in the registry's order;
+    ``lab.lines``, ``lab.orifices``, ``lab.reliefs`` -- and :meth:`of` for any kind -- read it.
+    """
 
     name: str
     description: str
@@ -79,25 +89,43 @@ class Lab:
     pump: Pump | FixedPump
     tank_pressure: float
     analysis: Analysis
-    lines: tuple[Line, ...]
-    orifices: tuple[Orifice, ...]
+    branches: tuple[Any, ...]
     accumulators: tuple[Accumulator, ...]
     volumes: tuple[Volume, ...]
     loadframes: tuple[Loadframe, ...]
-    reliefs: tuple[ReliefValve, ...] = ()
     transducers: tuple[Transducer, ...] = ()
     choices: tuple[Mapping[str, Any], ...] = ()
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
     # ---- structure -------------------------------------------------------------------------
-    @property
-    def two_ports(self) -> tuple[Line | Orifice | ReliefValve, ...]:
-        """Lines, orifices and relief valves: the branches of the network (with those to the tank)."""
-        return self.lines + self.orifices + self.reliefs
+    def of(self, section: str) -> tuple[Any, ...]:
+        """The lab's components of the branch kind read from ``[[section]]`` (``"check_valve"``)."""
+        cls = kind_of_section(section).cls
+        return tuple(b for b in self.branches if type(b) is cls)
 
     @property
-    def tree_branches(self) -> tuple[Line | Orifice | ReliefValve, ...]:
+    def lines(self) -> tuple[Line, ...]:
+        """The lab's lines (``[[line]]``)."""
+        return self.of("line")
+
+    @property
+    def orifices(self) -> tuple[Orifice, ...]:
+        """The lab's orifices and switching valves (``[[orifice]]``)."""
+        return self.of("orifice")
+
+    @property
+    def reliefs(self) -> tuple[ReliefValve, ...]:
+        """The lab's relief valves (``[[relief_valve]]``)."""
+        return self.of("relief_valve")
+
+    @property
+    def two_ports(self) -> tuple[Any, ...]:
+        """Every branch of the network (with those to the tank): ``branches``."""
+        return self.branches
+
+    @property
+    def tree_branches(self) -> tuple[Any, ...]:
         """The branches between two nodes (those ending at the tank are shunts, not tree edges)."""
         return tuple(b for b in self.two_ports if TANK not in b.ports)
 
@@ -116,9 +144,7 @@ class Lab:
     def components(self) -> Iterator[Any]:
         """Every component of the circuit, pump first."""
         yield self.pump
-        yield from self.lines
-        yield from self.orifices
-        yield from self.reliefs
+        yield from self.branches
         yield from self.circuit_accumulators
         yield from self.volumes
         yield from self.loadframes
@@ -155,9 +181,19 @@ class Lab:
         return 2 * max(fs) if fs else None
 
     def replace(self, **changes: Any) -> Lab:
-        """A copy with some fields changed (e.g. ``orifices=()``)."""
+        """A copy with some fields changed (e.g. ``orifices=()``).
+
+        A branch kind's field (``lines=``, ``orifices=``, ``reliefs=``, any registered kind's
+        :attr:`~linhydro.components.registry.Kind.field`) replaces that kind's branches.
+        """
         from dataclasses import replace
 
+        kinds = {f: changes.pop(f) for f in list(changes) if f in _BRANCH_FIELDS}
+        if kinds:
+            if "branches" in changes:
+                raise TypeError("give either branches= or a branch kind's field, not both")
+            groups = {k.field: kinds.get(k.field, self.of(k.section)) for k in BRANCH_KINDS}
+            changes["branches"] = tuple(b for k in BRANCH_KINDS for b in groups[k.field])
         return replace(self, **changes)
 
 
@@ -218,9 +254,7 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
             out.append(cls.from_table(name, t, path, **kw))
         return tuple(out)
 
-    lines = build("line", Line)
-    orifices = build("orifice", Orifice)
-    reliefs = build("relief_valve", ReliefValve)
+    branches = tuple(b for k in BRANCH_KINDS for b in build(k.section, k.cls))
     accs = build("accumulator", Accumulator)
     lfs = build("loadframe", Loadframe, base_dir=base_dir)
     extra: dict[str, float] = {}
@@ -234,21 +268,21 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
             raise LabError(f"{'accumulator' if c in accs else 'loadframe'}.{c.name}.node",
                            f"{TANK!r} is the tank; put the component on a node of the circuit.")
     ret_nodes = {lf.return_node for lf in lfs if lf.return_node is not None}
-    used = {pump.ports[0]} | {p for c in (*lines, *orifices, *reliefs, *lfs) for p in c.ports} | {
+    used = {pump.ports[0]} | {p for c in (*branches, *lfs) for p in c.ports} | {
         a.ports[0] for a in accs if a.side == "pressure" or a.ports[0] in ret_nodes}
     used.discard(TANK)
     if TANK in extra:
         raise LabError(f"node.{TANK}.name", f"{TANK!r} is the tank (at the tank pressure); it holds no oil volume.")
     for name in extra:
         if name not in used:
-            raise LabError(f"node.{name}.name", f"no line, orifice, accumulator or loadframe uses the node {name!r}.")
+            raise LabError(f"node.{name}.name", f"no branch, accumulator or loadframe uses the node {name!r}.")
     volumes = [Volume(f"{n}_oil", (n,), analysis.node_volume + extra.get(n, 0.0)) for n in sorted(used)]
     choices = tuple(_table_list(doc, "choice"))
     transducers = []
     for i, t in enumerate(_table_list(doc, "transducer")):
         tr = Transducer.from_table(t, f"transducer[{i}]")
         point = tr.signal.rpartition(".")[0]
-        known = used | {pump.name} | {c.name for c in (*lines, *orifices, *reliefs, *lfs)}
+        known = used | {pump.name} | {c.name for c in (*branches, *lfs)}
         if point not in known:
             raise LabError(f"transducer[{i}].signal", f"the lab has no point {point!r}; its points are "
                            f"{', '.join(sorted(known))}.")
@@ -257,9 +291,9 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
         transducers.append(tr)
     lab = Lab(
         name=str(meta.get("name", Path(source).stem)), description=str(meta.get("description", "")),
-        fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, lines=lines,
-        orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs, reliefs=reliefs,
-        transducers=tuple(transducers), choices=choices, source=source, raw=doc,
+        fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, branches=branches,
+        accumulators=accs, volumes=tuple(volumes), loadframes=lfs, transducers=tuple(transducers),
+        choices=choices, source=source, raw=doc,
     )
     _check_topology(lab)
     _check_operating(lab)
@@ -310,8 +344,7 @@ def _check_topology(lab: Lab) -> None:
                            f"node {comp.ports[0]!r} is not connected to the pump's node {root!r}.")
     for b in lab.two_ports:
         if not any(p in seen | ret_side for p in b.ports):
-            kind = "line" if isinstance(b, Line) else "orifice" if isinstance(b, Orifice) else "relief_valve"
-            raise LabError(f"{kind}.{b.name}", f"is not connected to the pump's node {root!r}.")
+            raise LabError(f"{kind_of(b).section}.{b.name}", f"is not connected to the pump's node {root!r}.")
     n_edges = len([b for b in lab.tree_branches if b.ports[0] in seen])
     # the return side: trees each ending at the tank by one branch
     groups, left = [], set(ret_side)

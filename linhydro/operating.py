@@ -6,7 +6,15 @@ speed of the motion the frame makes, a sine tracked as its position loop passes 
 :meth:`Loadframe.tracked_velocity`).  The pump's
 integral action holds its outlet at the set pressure; each node downstream sits lower by the
 friction drop of its line (Darcy, seed Eqs. 2.2.5-2.2.6) or the drop of its orifice (Eq. 2.2.1),
-each at the mean flow it carries.  An orifice's stated ``operating_flow`` sets only the flow its
+each at the mean flow it carries.  Each branch kind gives its own steady law (the registry's
+:attr:`~linhydro.components.registry.Kind.branch` contract): a closed-form drop
+``pressure_drop(q, fluid)`` (lines, orifices), or ``steady_flows(p_from, p_to, t, fluid)``,
+the flow into it at its first port and out of it at its second, which the walk solves for the
+downstream pressure (a bracketed root: the delivered flow falls as that pressure rises).  A branch
+that drains part of its flow to the tank (a pressure-reducing valve's pilot) makes the walk
+repeat, flows from pressures and pressures from flows, until the pressures settle.
+
+An orifice's stated ``operating_flow`` sets only the flow its
 small-signal resistance is taken at (Eq. 3.2.3), not its drop: an idle frame's orifice passes
 (almost) nothing and its accumulator sits at the line's pressure, as in the nonlinear run.
 
@@ -21,12 +29,12 @@ same equations with the same functions (tested).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from linhydro import pipeline
-from linhydro.components import TANK, FixedPump, Line, LinearContext, Orifice, ReliefValve
-from linhydro.components.orifice import orifice_flow, orifice_pressure_drop
+from linhydro.components import TANK, FixedPump, LinearContext
+from linhydro.components.registry import kind_of
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 
@@ -52,7 +60,7 @@ def operating_velocities(lab: Lab) -> dict[str, float]:
 
 
 def tree(lab: Lab, root: str | None = None,
-         branches: tuple | list | None = None) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
+         branches: tuple | list | None = None) -> tuple[dict[str, tuple[Any, str]], list[str]]:
     """Parent branch of every node (``branch, node nearer the root``) and nodes in order from the root.
 
     The root is the pump's node over the supply tree by default; ``root = "tank"`` with the
@@ -60,7 +68,7 @@ def tree(lab: Lab, root: str | None = None,
     """
     root = lab.pump.ports[0] if root is None else root
     branches = lab.tree_branches if branches is None else branches
-    parent: dict[str, tuple[Line | Orifice | ReliefValve, str]] = {}
+    parent: dict[str, tuple[Any, str]] = {}
     order = [root]
     frontier = [root]
     while frontier:
@@ -77,7 +85,7 @@ def tree(lab: Lab, root: str | None = None,
     return parent, order
 
 
-def return_tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve, str]], list[str]]:
+def return_tree(lab: Lab) -> tuple[dict[str, tuple[Any, str]], list[str]]:
     """:func:`tree` of the loadframes' return side, walked from the tank (empty without return lines)."""
     if not lab.return_nodes:
         return {}, [TANK]
@@ -85,19 +93,46 @@ def return_tree(lab: Lab) -> tuple[dict[str, tuple[Line | Orifice | ReliefValve,
     return tree(lab, TANK, [b for b in lab.two_ports if not set(b.ports) & supply])
 
 
-def _drop(b: Line | Orifice, q: float, lab: Lab) -> float:
-    """Steady drop [Pa] of a line (Darcy) or an orifice at the mean flow q it carries.
+def _far_pressure(b: Any, near: str, p_near: float, q: float, lab: Lab, t: float) -> float:
+    """Pressure [Pa] at the end of branch ``b`` away from node ``near`` (at ``p_near``) when ``q``
+    flows through it away from ``near`` and out at its far end.
 
-    An orifice's stated ``operating_flow`` is not used here: it sets only the flow its small-signal
-    resistance is taken at (:meth:`Orifice.resistance`).  The node pressures are the steady state
-    of the flows the loadframes actually draw; an idle frame's orifice passes nothing and drops
-    nothing, whatever flow its resistance was linearised at.
+    A closed-form drop (``pressure_drop``, odd in q) where the kind gives one; else the root of its
+    ``steady_flows`` law: the flow it delivers at the far end falls as the far pressure rises, so
+    the root is bracketed by widening a window about ``p_near``.
     """
+    if hasattr(b, "pressure_drop"):
+        dp = b.pressure_drop(q, lab.fluid)
+        return p_near - dp if b.ports[0] == near else p_near + dp
+    from scipy.optimize import brentq
+
     f = lab.fluid
-    if isinstance(b, Line):
-        return float(pipeline.darcy_pressure_drop(q, b.length, b.inner_diameter, f.density, f.kinematic_viscosity,
-                                                  b.roughness / b.inner_diameter))
-    return orifice_pressure_drop(q, b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity))
+    if b.ports[0] == near:
+        def excess(p: float) -> float:
+            return b.steady_flows(p_near, p, t, f)[1] - q
+    else:
+        def excess(p: float) -> float:
+            return -b.steady_flows(p, p_near, t, f)[0] - q
+    width = max(lab.pump.set_pressure, 1e5)
+    lo, hi = p_near - width, p_near + width
+    for _ in range(60):
+        if excess(lo) > 0.0 > excess(hi):     # strictly: a branch shut at every pressure has no root
+            break
+        lo, hi = p_near - 4.0 * (p_near - lo), p_near + 4.0 * (hi - p_near)
+    else:
+        raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s at t = {t:g} s "
+                       "(shut at analysis.time?); take the linear model at a time it is open.")
+    return float(brentq(excess, lo, hi, xtol=1e-9 * width, rtol=1e-13))
+
+
+def _inflow(b: Any, near: str, p_near: float, p_far: float, lab: Lab, t: float, q_out: float) -> float:
+    """Flow into branch ``b`` at its ``near`` end when ``q_out`` leaves it at the far end (more than
+    ``q_out`` by what it drains to the tank)."""
+    if not hasattr(b, "steady_flows"):
+        return q_out
+    pa, pb = (p_near, p_far) if b.ports[0] == near else (p_far, p_near)
+    q0, q1 = b.steady_flows(pa, pb, t, lab.fluid)
+    return q_out + (q0 - q1)
 
 
 def operating_point(lab: Lab) -> OperatingPoint:
@@ -108,26 +143,40 @@ def operating_point(lab: Lab) -> OperatingPoint:
         raise LabError("relief_valve", "relief valves are modelled with a fixed-displacement pump ([hpu] kind = "
                        "\"fixed\"); a pressure-compensated pump's set pressure would fight them.")
     parent, order = tree(lab)
-    node_flow = {n: 0.0 for n in order}
     p_set = lab.pump.set_pressure
+    t = lab.analysis.time
     velocity = operating_velocities(lab)
-    flow: dict[str, float] = {lf.name: lf.mean_supply_flow(p_set, lab.tank_pressure, velocity[lf.name])
+    draw: dict[str, float] = {lf.name: lf.mean_supply_flow(p_set, lab.tank_pressure, velocity[lf.name])
                               for lf in lab.loadframes}
-    for lf in lab.loadframes:
-        node_flow[lf.ports[0]] += flow[lf.name]
-    # accumulate from the leaves towards the pump
-    for n in reversed(order[1:]):
-        b, up = parent[n]
-        sign = 1.0 if b.ports[0] == up else -1.0
-        flow[b.name] = sign * node_flow[n]
-        node_flow[up] += node_flow[n]
-    pressure = {order[0]: lab.pump.set_pressure}
+    pressure = {n: p_set for n in order}
+    for _ in range(50):     # one pass unless a branch drains to the tank (module docstring)
+        flow = dict(draw)
+        node_flow = {n: 0.0 for n in order}     # flow each node's subtree draws
+        for lf in lab.loadframes:
+            node_flow[lf.ports[0]] += flow[lf.name]
+        delivered: dict[str, float] = {}
+        # accumulate from the leaves towards the pump
+        for n in reversed(order[1:]):
+            b, up = parent[n]
+            delivered[n] = node_flow[n]
+            q_in = _inflow(b, up, pressure[up], pressure[n], lab, t, node_flow[n])
+            flow[b.name] = q_in if b.ports[0] == up else -node_flow[n]
+            node_flow[up] += q_in
+        new = {order[0]: p_set}
+        for n in order[1:]:
+            b, up = parent[n]
+            new[n] = _far_pressure(b, up, new[up], delivered[n], lab, t)
+        settled = max(abs(new[n] - pressure[n]) for n in order) <= 1e-9 * p_set
+        pressure = new
+        if settled:
+            break
     drops: dict[str, float] = {}
     for n in order[1:]:
         b, up = parent[n]
-        dp = _drop(b, node_flow[n], lab)
-        drops[b.name] = dp
-        pressure[n] = pressure[up] - dp
+        if hasattr(b, "pressure_drop"):     # the closed-form drop along the flow, as the walk took it
+            drops[b.name] = b.pressure_drop(delivered[n], lab.fluid)
+        else:
+            drops[b.name] = pressure[up] - pressure[n] if b.ports[0] == up else pressure[n] - pressure[up]
     # the return side: each loadframe's mean flow goes back to the tank through its return tree
     if lab.return_nodes:
         r_parent, r_order = return_tree(lab)
@@ -142,8 +191,14 @@ def operating_point(lab: Lab) -> OperatingPoint:
         r_pressure = {TANK: lab.tank_pressure}
         for n in r_order[1:]:
             b, down = r_parent[n]
-            drops[b.name] = _drop(b, r_flow[n], lab)
-            r_pressure[n] = r_pressure[down] + drops[b.name]
+            # r_flow[n] runs from n to `down`: n sits higher by the drop that drives it there
+            if hasattr(b, "pressure_drop"):
+                drops[b.name] = b.pressure_drop(r_flow[n], lab.fluid)
+                r_pressure[n] = r_pressure[down] + drops[b.name]
+            else:
+                r_pressure[n] = _near_pressure(b, down, r_pressure[down], r_flow[n], lab, t)
+                drops[b.name] = r_pressure[n] - r_pressure[down] if b.ports[0] == n else \
+                    r_pressure[down] - r_pressure[n]
         pressure.update({n: v for n, v in r_pressure.items() if n != TANK})
     return OperatingPoint(pressure, flow, drops, velocity)
 
@@ -157,13 +212,32 @@ def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
                          velocity=op.velocity)
 
 
-def _branch_flow(b: Line | Orifice | ReliefValve, dp: float, q_line: float, lab: Lab, t: float) -> float:
+def _near_pressure(b: Any, far: str, p_far: float, q: float, lab: Lab, t: float) -> float:
+    """Pressure [Pa] at the end of ``b`` away from node ``far`` that drives ``q`` through it to ``far``."""
+    from scipy.optimize import brentq
+
     f = lab.fluid
-    if isinstance(b, Line):
-        return q_line
-    if isinstance(b, Orifice):
-        return float(orifice_flow(dp, b.opening_at(t) * b.k(f.density), b.p_cr(f.density, f.kinematic_viscosity)))
-    return b.flow(dp, t)
+    if b.ports[1] == far:
+        def excess(p: float) -> float:
+            return b.steady_flows(p, p_far, t, f)[1] - q
+    else:
+        def excess(p: float) -> float:
+            return -b.steady_flows(p_far, p, t, f)[0] - q
+    width = max(lab.pump.set_pressure, 1e5)
+    lo, hi = p_far - width, p_far + width
+    for _ in range(60):
+        if excess(lo) < 0.0 < excess(hi):
+            break
+        lo, hi = p_far - 4.0 * (p_far - lo), p_far + 4.0 * (hi - p_far)
+    else:
+        raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s to the tank at "
+                       f"t = {t:g} s.")
+    return float(brentq(excess, lo, hi, xtol=1e-9 * width, rtol=1e-13))
+
+
+def _line_law(b: Any) -> bool:
+    """Whether the static solver carries ``b``'s flow as an unknown (a kind with only a drop law)."""
+    return not hasattr(b, "steady_flows")
 
 
 def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
@@ -189,7 +263,10 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
     draw = {lf.name: lf.mean_supply_flow(pump.set_pressure, lab.tank_pressure, velocity[lf.name])
             for lf in lab.loadframes}
     p_scale, q_scale = pump.set_pressure, max(pump.max_flow, 1e-12)
-    nn, lines = len(nodes), lab.lines
+    # branches with only a drop law (lines) carry their flow as an unknown; the rest give q(p_a, p_b)
+    lines = tuple(b for b in lab.two_ports if _line_law(b))
+    others = tuple(b for b in lab.two_ports if not _line_law(b))
+    nn = len(nodes)
 
     def pressures(x: np.ndarray) -> dict[str, float]:
         p = {n: float(x[i]) * p_scale for i, n in enumerate(nodes)}
@@ -205,19 +282,18 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
             r[idx[lf.ports[0]]] -= draw[lf.name]
             if lf.return_node is not None:
                 r[idx[lf.return_node]] += draw[lf.name]
-        for k, b in enumerate(lab.two_ports):
+        flows = [(b, float(q), float(q)) for b, q in zip(lines, q_lines, strict=True)]
+        flows += [(b, *b.steady_flows(p[b.ports[0]], p[b.ports[1]], t, f)) for b in others]
+        for b, q_a, q_c in flows:
             a, c = b.ports
-            q = _branch_flow(b, p[a] - p[c], float(q_lines[k]) if k < len(lines) else 0.0, lab, t)
             if a in idx:
-                r[idx[a]] -= q
+                r[idx[a]] -= q_a
             if c in idx:
-                r[idx[c]] += q
+                r[idx[c]] += q_c
         r[:nn] /= q_scale
         for k, ln in enumerate(lines):
             a, c = ln.ports
-            dp = pipeline.darcy_drop(float(q_lines[k]), ln.length, ln.inner_diameter, f.density,
-                                     f.kinematic_viscosity, ln.roughness / ln.inner_diameter)
-            r[nn + k] = (p[a] - p[c] - dp) / p_scale
+            r[nn + k] = (p[a] - p[c] - ln.pressure_drop(float(q_lines[k]), f)) / p_scale
         return r
 
     x0 = np.concatenate([np.ones(nn), np.zeros(len(lines))])
@@ -238,8 +314,9 @@ def static_operating_point(lab: Lab, t: float | None = None) -> OperatingPoint:
     p = pressures(sol.x)
     flow: dict[str, float] = dict(draw)
     drops: dict[str, float] = {}
-    for k, b in enumerate(lab.two_ports):
+    q_lines = {b.name: float(q) * q_scale for b, q in zip(lines, sol.x[nn:], strict=True)}
+    for b in lab.two_ports:
         a, c = b.ports
-        flow[b.name] = _branch_flow(b, p[a] - p[c], float(sol.x[nn + k]) * q_scale if k < len(lines) else 0.0, lab, t)
+        flow[b.name] = q_lines[b.name] if _line_law(b) else b.steady_flows(p[a], p[c], t, f)[0]
         drops[b.name] = p[a] - p[c]
     return OperatingPoint({n: p[n] for n in nodes}, flow, drops, velocity)

@@ -1,7 +1,8 @@
 """Naming and setting a lab's parameters by path: ``loadframe.lf2.viscous_friction``.
 
-Paths are ``<section>.<name>.<param>`` for components in ``[[line]] [[orifice]] [[relief_valve]]
-[[accumulator]] [[loadframe]]`` and ``<section>.<param>`` for ``[hpu]`` (either kind of pump) and
+Paths are ``<section>.<name>.<param>`` for components in every registered two-port kind's table
+(``[[line]] [[orifice]] [[relief_valve]]`` ..., :data:`linhydro.components.registry.BRANCH_KINDS`),
+``[[accumulator]] [[loadframe]]`` and ``<section>.<param>`` for ``[hpu]`` (either kind of pump) and
 ``[fluid]``.  Values are written back
 into the lab-file data with the declared SI unit and the lab is re-read, so every bound the
 declaration sets is checked again (one path for user files, fits and hidden effects).
@@ -12,7 +13,8 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from linhydro.components import Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve
+from linhydro.components import Accumulator, FixedPump, Loadframe, Pump
+from linhydro.components.registry import BRANCH_KINDS
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.lab import Lab, lab_from_dict
@@ -21,8 +23,8 @@ from linhydro.transducer import QUANTITY_UNITS, Transducer
 
 __all__ = ["param_decl", "get_param", "with_params", "declared"]
 
-_TABLES = {"line": Line, "orifice": Orifice, "relief_valve": ReliefValve, "accumulator": Accumulator,
-           "loadframe": Loadframe, "transducer": Transducer}
+_TABLES = {**{k.section: k.cls for k in BRANCH_KINDS}, "accumulator": Accumulator, "loadframe": Loadframe,
+           "transducer": Transducer}
 _SINGLE = {"hpu": (Pump, FixedPump), "fluid": Fluid}
 
 
@@ -82,8 +84,8 @@ def _obj(lab: Lab, section: str, comp: str | None) -> Any:
         return lab.pump
     if section == "fluid":
         return lab.fluid
-    group = {"line": lab.lines, "orifice": lab.orifices, "relief_valve": lab.reliefs,
-             "accumulator": lab.accumulators, "loadframe": lab.loadframes, "transducer": lab.transducers}[section]
+    own = {"accumulator": lab.accumulators, "loadframe": lab.loadframes, "transducer": lab.transducers}
+    group = own[section] if section in own else lab.of(section)
     for c in group:
         if c.name == comp:
             return c

@@ -226,9 +226,7 @@ def _place(lab: Lab, path: str) -> str:
     if section == "hpu":
         return f"the HPU {lab.pump.name} (node {lab.pump.ports[0]})"
     comp = parts[1] if len(parts) == 3 else ""
-    group = {"line": lab.lines, "orifice": lab.orifices, "relief_valve": getattr(lab, "reliefs", ()),
-             "accumulator": lab.accumulators, "loadframe": lab.loadframes}.get(section, ())
-    c = next((x for x in group if x.name == comp), None)
+    c = next((x for x in (*lab.components(), *lab.accumulators) if x.name == comp), None)
     ports = tuple(getattr(c, "ports", ()))
     if section == "accumulator" and c is not None:
         return f"accumulator {comp} at node {ports[0]} ({c.side} side)"

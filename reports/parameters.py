@@ -15,6 +15,7 @@ from typing import Any
 
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
 from linhydro.components import Accumulator, Line, Loadframe, Orifice, Volume
+from linhydro.components.registry import kind_of
 from linhydro.fluid import Fluid
 from linhydro.lab import Analysis, Lab
 from linhydro.params import Param
@@ -72,6 +73,9 @@ def _declared(label: str, obj: Any, params: tuple[Param, ...]) -> Iterator[Entry
         value = getattr(obj, p.name)
         if value is None:
             continue
+        if not isinstance(value, int | float):     # a schedule: said in words, not a number
+            yield _text(label, p.name, p.description, "scheduled (see the lab file)")
+            continue
         yield Entry(label, p.name, p.description, float(value), p.kind, p.unit)
 
 
@@ -115,6 +119,13 @@ def entries(lab: Lab) -> list[Entry]:
         label = f"orifice {o.name}"
         out.append(_text(label, "connects", "Nodes it joins", _joins(o.ports)))
         out += _declared(label, o, Orifice.PARAMS + Orifice.OPTIONAL)
+    for b in lab.two_ports:      # every other registered two-port kind, from its own declaration
+        k = kind_of(b)
+        if k.section in ("line", "orifice"):
+            continue
+        label = f"{k.label} {b.name}"
+        out.append(_text(label, "connects", "Nodes it joins", _joins(b.ports)))
+        out += _declared(label, b, k.cls.PARAMS)
     for a in lab.accumulators:
         label = f"accumulator {a.name}"
         out.append(_text(label, "node", "Node it sits on, and which side", f"{a.ports[0]}, {a.side} side"))

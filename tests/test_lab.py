@@ -126,3 +126,19 @@ def test_any_number_of_loadframes_on_a_tree():
     d["node"] = [{"name": "lf3", "volume": "0.1 L"}]
     lab = lab_from_dict(d)
     assert [lf.name for lf in lab.loadframes] == ["lf1", "lf2", "lf3"]
+
+
+def test_branches_are_read_from_the_registry_and_replaced_by_kind():
+    # every registered two-port kind's section is a table the parser reads, and `lab.replace(<field>=...)`
+    # swaps that kind's branches only, keeping the registry's grouping
+    from linhydro.components.registry import BRANCH_KINDS
+    from linhydro.lab import _SECTIONS
+
+    assert {k.section for k in BRANCH_KINDS} <= set(_SECTIONS)
+    lab = load_lab("zema_rig")
+    assert lab.orifices and lab.reliefs
+    assert lab.two_ports == lab.lines + lab.orifices + lab.reliefs
+    fewer = lab.replace(orifices=lab.orifices[:1])
+    assert fewer.orifices == lab.orifices[:1] and fewer.reliefs == lab.reliefs and fewer.lines == lab.lines
+    assert [type(b) for b in fewer.branches] == sorted((type(b) for b in fewer.branches),
+                                                       key=[k.cls for k in BRANCH_KINDS].index)

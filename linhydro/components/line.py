@@ -25,6 +25,7 @@ import numpy as np
 from linhydro import pipeline
 from linhydro.components.base import FLUID, LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.errors import LabError
+from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.pipeline import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
@@ -111,6 +112,12 @@ class Line:
             wall = cls.WALL.parse(raw_wall, path)
         return cls(name=name, ports=two_ports(table, path), kind=str(kind), wall_bulk_modulus=wall,
                    **vals)
+
+    def pressure_drop(self, q: float, fluid: Fluid) -> float:
+        """Steady friction drop [Pa] from its first port to its second at flow q [m^3/s] (Darcy,
+        seed Eqs. 2.2.5-2.2.6): the law the operating point solves the line with."""
+        return pipeline.darcy_drop(q, self.length, self.inner_diameter, fluid.density, fluid.kinematic_viscosity,
+                                   self.roughness / self.inner_diameter)
 
     def oil_modulus(self, ctx: LinearContext) -> float:
         """The oil's effective bulk modulus [Pa] at the line's mean operating pressure (its

@@ -26,6 +26,7 @@ from typing import ClassVar
 import numpy as np
 
 from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
+from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
@@ -164,6 +165,21 @@ class Orifice:
         if a <= 0.0:
             return math.inf
         return orifice_resistance(q0, a * self.k(f.density), self.p_cr(f.density, f.kinematic_viscosity))
+
+    def pressure_drop(self, q: float, fluid: Fluid) -> float:
+        """Steady drop [Pa] at flow q [m^3/s], fully open (:func:`orifice_pressure_drop`).
+
+        Its stated ``operating_flow`` is not used here: that sets only the flow its small-signal
+        resistance is taken at (:meth:`resistance`); an idle frame's orifice passes nothing and
+        drops nothing, whatever flow its resistance was linearised at.
+        """
+        return orifice_pressure_drop(q, self.k(fluid.density), self.p_cr(fluid.density, fluid.kinematic_viscosity))
+
+    def steady_flows(self, p_from: float, p_to: float, t: float, fluid: Fluid) -> tuple[float, float]:
+        """Flow [m^3/s] in at its first port and out at its second (equal) at time t's opening."""
+        q = float(orifice_flow(p_from - p_to, self.opening_at(t) * self.k(fluid.density),
+                               self.p_cr(fluid.density, fluid.kinematic_viscosity)))
+        return q, q
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row (K, p_cr, opening schedule) and flow output for :func:`orifice_rates`."""

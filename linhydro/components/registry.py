@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from linhydro.components import accumulator, fixed_pump, line, loadframe, orifice, pump, relief, volume
 
-__all__ = ["Kind", "KINDS", "kind_of", "RATE_KINDS"]
+__all__ = ["BRANCH_KINDS", "Kind", "KINDS", "kind_of", "kind_of_section", "RATE_KINDS"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,15 @@ class Kind:
         What the reports call it.
     columns : tuple of str
         The names of its nonlinear parameter row (its module's ``COLUMNS``).
+    field : str
+        The :class:`linhydro.lab.Lab` attribute that holds the lab's components of the kind
+        (``lab.orifices``); ``""`` for the pumps (``lab.pump``).
+    branch : bool
+        A two-port branch of the network (``from``/``to`` nodes).  The parser reads every branch
+        kind's section into ``lab.branches`` and the operating point solves each with its own
+        steady law: ``pressure_drop(q, fluid)`` (a closed-form drop, odd in q: line, orifice) or
+        ``steady_flows(p_from, p_to, t, fluid) -> (q_in, q_out)`` (the flow into it at its first
+        port and out of it at its second, equal unless it drains to the tank).
     """
 
     section: str
@@ -52,27 +61,47 @@ class Kind:
     rates: Callable[..., None] | None
     label: str
     columns: tuple[str, ...] = ()
+    field: str = ""
+    branch: bool = False
 
 
 KINDS: tuple[Kind, ...] = (
     Kind("hpu", pump.Pump, pump.pump_rates, "pressure-compensated pump", pump.COLUMNS),
     Kind("hpu", fixed_pump.FixedPump, fixed_pump.fixed_pump_rates, "fixed-displacement pump", fixed_pump.COLUMNS),
-    Kind("line", line.Line, line.line_rates, "line", line.COLUMNS),
-    Kind("orifice", orifice.Orifice, orifice.orifice_rates, "orifice", orifice.COLUMNS),
-    Kind("relief_valve", relief.ReliefValve, relief.relief_rates, "relief valve", relief.COLUMNS),
-    Kind("accumulator", accumulator.Accumulator, accumulator.accumulator_rates, "accumulator", accumulator.COLUMNS),
-    Kind("node", volume.Volume, None, "fitting volume"),
-    Kind("loadframe", loadframe.Loadframe, loadframe.loadframe_rates, "loadframe", loadframe.COLUMNS),
+    Kind("line", line.Line, line.line_rates, "line", line.COLUMNS, "lines", branch=True),
+    Kind("orifice", orifice.Orifice, orifice.orifice_rates, "orifice", orifice.COLUMNS, "orifices", branch=True),
+    Kind("relief_valve", relief.ReliefValve, relief.relief_rates, "relief valve", relief.COLUMNS, "reliefs",
+         branch=True),
+    Kind("accumulator", accumulator.Accumulator, accumulator.accumulator_rates, "accumulator", accumulator.COLUMNS,
+         "accumulators"),
+    Kind("node", volume.Volume, None, "fitting volume", field="volumes"),
+    Kind("loadframe", loadframe.Loadframe, loadframe.loadframe_rates, "loadframe", loadframe.COLUMNS,
+         "loadframes"),
 )
 
 #: the kinds with rates of their own, in the kernel's order
 RATE_KINDS: tuple[Kind, ...] = tuple(k for k in KINDS if k.rates is not None)
 
 
+#: the two-port branch kinds, in the registry's order (the parser's and ``lab.branches``' order)
+BRANCH_KINDS: tuple[Kind, ...] = tuple(k for k in KINDS if k.branch)
+
+_BY_CLASS = {k.cls: k for k in KINDS}
+
+
 def kind_of(component: object) -> Kind:
     """The registered kind of a component object."""
-    for k in KINDS:
-        if type(component) is k.cls:
-            return k
+    k = _BY_CLASS.get(type(component))
+    if k is not None:
+        return k
     raise TypeError(f"{type(component).__name__} is not a registered component kind "
                     "(linhydro.components.registry.KINDS)")
+
+
+def kind_of_section(section: str) -> Kind:
+    """The registered branch kind read from the lab file's ``[[section]]`` tables."""
+    for k in BRANCH_KINDS:
+        if k.section == section:
+            return k
+    raise KeyError(f"no registered two-port kind reads [[{section}]]; they are "
+                   f"{', '.join(k.section for k in BRANCH_KINDS)}")

@@ -31,6 +31,7 @@ import numpy as np
 
 from linhydro.components.base import LinearContext, NonlinearContext, NonlinearForm, columns, two_ports
 from linhydro.errors import LabError
+from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
@@ -126,6 +127,11 @@ class ReliefValve:
     def flow(self, dp: float, t: float = 0.0) -> float:
         """Flow at drop dp [Pa] and time t [s]."""
         return relief_flow(dp, self.setting_at(t), self.gain, self.transition)
+
+    def steady_flows(self, p_from: float, p_to: float, t: float, fluid: Fluid) -> tuple[float, float]:  # noqa: ARG002
+        """Flow [m^3/s] in at its first port and out at its second (equal) at time t's setting."""
+        q = self.flow(p_from - p_to, t)
+        return q, q
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row (gain, transition, setting or schedule) and flow output for :func:`relief_rates`."""
