@@ -122,7 +122,7 @@ def _far_pressure(b: Any, near: str, p_near: float, q: float, lab: Lab, t: float
     else:
         raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s at t = {t:g} s "
                        "(shut at analysis.time?); take the linear model at a time it is open.")
-    return float(brentq(excess, lo, hi, xtol=1e-9 * width, rtol=1e-13))
+    return float(brentq(excess, lo, hi, xtol=1e-12 * width, rtol=4 * np.finfo(float).eps))
 
 
 def _inflow(b: Any, near: str, p_near: float, p_far: float, lab: Lab, t: float, q_out: float) -> float:
@@ -232,7 +232,7 @@ def _near_pressure(b: Any, far: str, p_far: float, q: float, lab: Lab, t: float)
     else:
         raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s to the tank at "
                        f"t = {t:g} s.")
-    return float(brentq(excess, lo, hi, xtol=1e-9 * width, rtol=1e-13))
+    return float(brentq(excess, lo, hi, xtol=1e-12 * width, rtol=4 * np.finfo(float).eps))
 
 
 def _line_law(b: Any) -> bool:
