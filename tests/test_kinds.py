@@ -23,6 +23,7 @@ from scipy.optimize import root
 
 from linhydro.components import TANK, Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
 from linhydro.components.base import LinearContext, NonlinearContext, fluid_row
+from linhydro.components.check_valve import CheckValve
 from linhydro.components.registry import KINDS
 from linhydro.fluid import Fluid, entrained_air_excess
 from nonlinear.kernel import node_rates
@@ -60,6 +61,13 @@ def _relief():
                                          "rated_flow": "40 gpm"}, "relief_valve[0]")
 
 
+def _check_valve():
+    # cracking set so the sample's drop (s -> r, 19.2 MPa) sits mid-lift (u = 0.47): every term acts
+    return CheckValve.from_table("cv", {"from": "s", "to": "r", "cracking_pressure": "2500 psi",
+                                        "full_open_rise": "600 psi", "diameter": "1/2 in",
+                                        "leakage": "1e-12 m^3/(s*Pa)"}, "check_valve[0]")
+
+
 def _accumulator():
     return Accumulator.from_table("acc", {"node": "s", "volume": "1 gal", "precharge": "1200 psi",
                                           "polytropic_exponent": 1.3, "port_volume": "0.1 L"}, "accumulator[0]")
@@ -82,6 +90,7 @@ def _loadframe():
 
 SAMPLES = {Pump: _pump, FixedPump: _fixed_pump, Line: _line, Orifice: _orifice, ReliefValve: _relief,
            Accumulator: _accumulator, Volume: _volume, Loadframe: _loadframe}
+SAMPLES[CheckValve] = _check_valve
 PRESSURE = {"s": P_SET, "b": P_SET, "r": 1.5e6, TANK: P_TANK}
 SEGMENTS = 3
 

@@ -23,7 +23,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from linhydro.components import accumulator, fixed_pump, line, loadframe, orifice, pump, relief, volume
+from linhydro.components import (
+    accumulator,
+    check_valve,
+    fixed_pump,
+    line,
+    loadframe,
+    orifice,
+    pump,
+    relief,
+    volume,
+)
 
 __all__ = ["BRANCH_KINDS", "Kind", "KINDS", "kind_of", "kind_of_section", "RATE_KINDS"]
 
@@ -72,6 +82,8 @@ KINDS: tuple[Kind, ...] = (
     Kind("orifice", orifice.Orifice, orifice.orifice_rates, "orifice", orifice.COLUMNS, "orifices", branch=True),
     Kind("relief_valve", relief.ReliefValve, relief.relief_rates, "relief valve", relief.COLUMNS, "reliefs",
          branch=True),
+    Kind("check_valve", check_valve.CheckValve, check_valve.check_valve_rates, "check valve", check_valve.COLUMNS,
+         "check_valves", branch=True),
     Kind("accumulator", accumulator.Accumulator, accumulator.accumulator_rates, "accumulator", accumulator.COLUMNS,
          "accumulators"),
     Kind("node", volume.Volume, None, "fitting volume", field="volumes"),
