@@ -24,6 +24,7 @@ from scipy.optimize import root
 from linhydro.components import TANK, Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
 from linhydro.components.base import LinearContext, NonlinearContext, fluid_row
 from linhydro.components.check_valve import CheckValve
+from linhydro.components.manifold import Manifold
 from linhydro.components.registry import KINDS
 from linhydro.fluid import Fluid, entrained_air_excess
 from nonlinear.kernel import node_rates
@@ -68,6 +69,21 @@ def _check_valve():
                                         "leakage": "1e-12 m^3/(s*Pa)"}, "check_valve[0]")
 
 
+def _manifold():
+    # caught mid-ramp (the low/high valve half way, as at t_switch + ramp/2) with the outlet r inside the
+    # regulation band: the main stage, the pilot and the setting's ride on the supply all act
+    from dataclasses import replace
+
+    m = Manifold.from_table("hsm", {"from": "s", "to": "r", "diameter": "1/2 in", "low_pressure": "232 psi",
+                                    "regulation_band": "75 psi", "pilot_flow": "0.13 gpm", "ramp_time": "1 s"},
+                            "manifold[0]")
+    # the low/high valve's position chosen so the setting p_s = (1 - w) p_low + w (p_in + b) sits 0.4 of
+    # the band above r (u = 0.4); the on/off valve 90 % open
+    b, p_low, p_in, p_out = m.regulation_band, m.low_pressure, P_SET, PRESSURE["r"]
+    w_hi = (p_out + 0.4 * b - p_low) / (p_in + b - p_low)
+    return replace(m, high=w_hi, on=0.9)
+
+
 def _accumulator():
     return Accumulator.from_table("acc", {"node": "s", "volume": "1 gal", "precharge": "1200 psi",
                                           "polytropic_exponent": 1.3, "port_volume": "0.1 L"}, "accumulator[0]")
@@ -91,6 +107,7 @@ def _loadframe():
 SAMPLES = {Pump: _pump, FixedPump: _fixed_pump, Line: _line, Orifice: _orifice, ReliefValve: _relief,
            Accumulator: _accumulator, Volume: _volume, Loadframe: _loadframe}
 SAMPLES[CheckValve] = _check_valve
+SAMPLES[Manifold] = _manifold
 PRESSURE = {"s": P_SET, "b": P_SET, "r": 1.5e6, TANK: P_TANK}
 SEGMENTS = 3
 
