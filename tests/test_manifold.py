@@ -185,7 +185,7 @@ def test_low_mode_and_the_ramp_in_a_nonlinear_run():
 
 def test_the_two_station_example_analyses_and_runs():
     # linhydro/examples/two_stations_hsm.toml: a check valve at the pump, two frames each behind an HSM
-    # (low 450 psi until 0.2 s, then a 0.5 s ramp to high); the linear model is taken at 2 s (high)
+    # (at high pressure) and 2 m of hose; the linear model at 2 s
     from linhydro.analysis import analyze, format_text
     from linhydro.lab import load_lab
     from nonlinear.model import simulate
@@ -207,17 +207,18 @@ def test_the_two_station_example_analyses_and_runs():
 
     run = simulate(lab, 1.0)
     t, sig = run.t, run.signals
-    m = lab.of("manifold")[0]
-    k1, k2 = np.searchsorted(t, 0.15), np.searchsorted(t, 0.9)
-    for lf, ring in (("lf1", "ring1"), ("lf2", "ring2")):
-        # low: drained from the set pressure to the reducer's band within 0.15 s (its pilot, 0.05 L of oil)
-        assert m.low_pressure - m.regulation_band < sig[f"{lf}.pressure"][k1] < m.low_pressure
-        # high after the ramp (0.2 + 0.5 s): the pilot shut, the node is its ring's less the full bore's
-        # drop at the flow it passes (the blended orifice's inverse, as above)
-        hsm = "hsm" + lf[-1]
-        assert sig[f"{hsm}.drain"][k2] == 0.0
-        a = (sig[f"{hsm}.flow"][k2] / k) ** 4
+    k2 = np.searchsorted(t, 0.9)
+    for hsm, ring in (("hsm1", "ring1"), ("hsm2", "ring2")):
+        out = f"{hsm}_out"
+        # high: the pilot shut (but for 10 (dp/b)^3 of its flow when a wave lifts the outlet dp above the
+        # supply), the outlet is its ring's less the full bore's drop at the flow it passes (the blended
+        # orifice's inverse, as above, of the flow over the main stage's opening S(u): 1 less 10 (1 - u)^3
+        # when the outlet rises above the supply, u = (p_in + b - p_out)/b)
+        m = lab.of("manifold")[0]
+        assert sig[f"{hsm}.drain"][k2] < 1e-3 * m.pilot_flow
+        p_in, p_out = sig[f"{ring}.pressure"][k2], sig[f"{out}.pressure"][k2]
+        a = (sig[f"{hsm}.flow"][k2] / (k * _s((p_in + m.regulation_band - p_out) / m.regulation_band))) ** 4
         drop = math.copysign(math.sqrt((a + math.sqrt(a * a + 4 * a * p_cr ** 2)) / 2), sig[f"{hsm}.flow"][k2])
-        assert sig[f"{ring}.pressure"][k2] - sig[f"{lf}.pressure"][k2] == pytest.approx(drop, rel=1e-9, abs=1e-6)
+        assert sig[f"{ring}.pressure"][k2] - sig[f"{out}.pressure"][k2] == pytest.approx(drop, rel=1e-9, abs=1e-6)
     q, dp = sig["cv_pump.flow"], sig["cv_pump.dp"]
     assert q.min() >= cv.leakage * min(dp.min(), 0.0) - 1e-18     # never reverses
