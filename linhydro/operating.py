@@ -120,8 +120,9 @@ def _far_pressure(b: Any, near: str, p_near: float, q: float, lab: Lab, t: float
             break
         lo, hi = p_near - 4.0 * (p_near - lo), p_near + 4.0 * (hi - p_near)
     else:
-        raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s at t = {t:g} s "
-                       "(shut at analysis.time?); take the linear model at a time it is open.")
+        raise LabError(f"{kind_of(b).section}.{b.name}", f"cannot pass the {q:.3g} m^3/s drawn beyond it at "
+                       f"t = {t:g} s (is it shut then?), so the lab has no operating point; set analysis.time "
+                       "to a time it is open.")
     return float(brentq(excess, lo, hi, xtol=1e-12 * width, rtol=4 * np.finfo(float).eps))
 
 

@@ -222,3 +222,15 @@ def test_the_two_station_example_analyses_and_runs():
         assert sig[f"{ring}.pressure"][k2] - sig[f"{out}.pressure"][k2] == pytest.approx(drop, rel=1e-9, abs=1e-6)
     q, dp = sig["cv_pump.flow"], sig["cv_pump.dp"]
     assert q.min() >= cv.leakage * min(dp.min(), 0.0) - 1e-18     # never reverses
+
+
+def test_a_station_shut_at_the_analysis_time_is_refused_in_one_sentence():
+    lab = lab_from_dict({**_lab(on=[["0 s", "on"], ["1 s", "off"]]), "analysis": {"time": "2 s"}})
+    with pytest.raises(LabError) as err:
+        operating_point(lab)
+    assert err.value.field == "manifold.hsm"
+    msg = err.value.message.strip()
+    assert "analysis.time" in msg and msg.endswith(".") and msg.count(". ") == 0, msg
+    from dataclasses import replace
+
+    assert operating_point(lab.replace(analysis=replace(lab.analysis, time=0.5))).pressure["lf"] > 20e6  # on, high
