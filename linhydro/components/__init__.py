@@ -7,13 +7,15 @@ nonlinear simulator (``nonlinear``) reads the same objects and the same physics 
 
 from linhydro.components.accumulator import Accumulator
 from linhydro.components.base import TANK, LinearContext
+from linhydro.components.check_valve import CheckValve
 from linhydro.components.fixed_pump import FixedPump
 from linhydro.components.line import Line
 from linhydro.components.loadframe import Loadframe
+from linhydro.components.manifold import Manifold
 from linhydro.components.orifice import Orifice
 from linhydro.components.pump import Pump
 from linhydro.components.relief import ReliefValve
 from linhydro.components.volume import Volume
 
-__all__ = ["Accumulator", "FixedPump", "LinearContext", "Line", "Loadframe", "Orifice", "Pump", "ReliefValve", "TANK",
-           "Volume"]
+__all__ = ["Accumulator", "CheckValve", "FixedPump", "LinearContext", "Line", "Loadframe", "Manifold", "Orifice",
+           "Pump", "ReliefValve", "TANK", "Volume"]
