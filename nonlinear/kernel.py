@@ -109,7 +109,7 @@ def _fingerprint() -> str:
     from nonlinear import radau
 
     laws = "".join(f"{f.__module__}\n{inspect.getsource(f)}" for f in _laws())   # a moved law recompiles too
-    text = kernel_source() + laws + inspect.getsource(radau)
+    text = kernel_source() + laws + inspect.getsource(radau) + inspect.getsource(_assembled)   # how they compile
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -212,10 +212,13 @@ def _assembled() -> types.ModuleType:
         return mod
     _clear_stale_caches(digest, where)
     jit = numba.njit(cache=True)
+    # the laws inlined into the kernel (numba's IR inlining): one compiled loop per kind, no calls
+    # through a dozen array arguments per component per evaluation
+    inline = numba.njit(cache=True, inline="always")
     done: dict = {}
     for i, k in enumerate(RATE_KINDS):
-        setattr(mod, f"_rates_{i}", _compile_law(k.rates, jit, done))
-    mod._nodes = _compile_law(node_rates, jit, done)
+        setattr(mod, f"_rates_{i}", _compile_law(k.rates, inline, done))
+    mod._nodes = _compile_law(node_rates, inline, done)
     mod.compiled = jit(mod.rhs)
     return mod
 
