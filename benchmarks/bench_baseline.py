@@ -21,6 +21,7 @@ then this checkout's, so a kernel change is judged side by side on one machine a
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -39,6 +40,39 @@ def _best(lab, t_end: float, rtol: float, method: str, repeat: int):
     """The fastest of ``repeat`` runs (the machine's timings scatter; the minimum is the cost)."""
     runs = [simulate(lab, t_end, rtol=rtol, method=method) for _ in range(repeat)]
     return min(runs, key=lambda r: r.wall_time)
+
+
+def rhs_cost(lab, calls: int = 200_000, repeat: int = 5) -> tuple[float, int]:
+    """Cost of one evaluation of the compiled kernel [s], in a compiled loop (no Python per call), and the
+    state count: the kernel alone, apart from the integrator's steps, Jacobians and LU factors."""
+    import numba
+    import numpy as np
+
+    from nonlinear.kernel import make_kernel
+    from nonlinear.model import build_plant, initial_state
+
+    plant = build_plant(lab)
+    rhs, _ = make_kernel(True)
+    y = initial_state(plant)
+    dy, aux = np.empty_like(y), np.zeros(plant.n_aux)
+
+    @numba.njit
+    def loop(n, y, dy, aux, args):
+        s = 0.0
+        for k in range(n):
+            y[0] += 1e-9
+            rhs(0.1 + k * 1e-6, y, dy, aux, *args)
+            s += dy[0]
+        return s
+
+    args = tuple(plant.arrays)
+    loop(10, y, dy, aux, args)
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        loop(calls, y, dy, aux, args)
+        best = min(best, time.perf_counter() - t0)
+    return best / calls, plant.n_states
 
 
 def main() -> None:
@@ -62,6 +96,8 @@ def main() -> None:
     t0 = time.perf_counter()
     simulate(lab, 0.01)
     print(f"first call (numba compile or cache load + 0.01 s run): {time.perf_counter() - t0:.2f} s")
+    cost, n = rhs_cost(lab)
+    print(f"one RHS evaluation of the compiled kernel: {cost * 1e6:.3f} us ({n} states; a compiled loop of 200k calls)")
     for method, label in ((COMPILED_RADAU, "compiled kernel + compiled Radau IIA (default)"),
                           ("LSODA", "compiled kernel + SciPy LSODA")):
         r = _best(lab, a.seconds, a.rtol, method, a.repeat)
