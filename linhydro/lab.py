@@ -25,7 +25,7 @@ from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
 from linhydro.transducer import Transducer
 
-__all__ = ["Lab", "Analysis", "load_lab", "list_examples", "example_path"]
+__all__ = ["Lab", "Analysis", "Scenario", "parse_scenarios", "load_lab", "list_examples", "example_path"]
 
 _SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", "line", "orifice", "relief_valve",
              "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed", "transducer")
@@ -87,6 +87,7 @@ class Lab:
     reliefs: tuple[ReliefValve, ...] = ()
     transducers: tuple[Transducer, ...] = ()
     choices: tuple[Mapping[str, Any], ...] = ()
+    scenarios: tuple[Scenario, ...] = ()
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
 
@@ -159,6 +160,91 @@ class Lab:
         from dataclasses import replace
 
         return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A named test program: commands that override some loadframes' own (``[[scenario]]``).
+
+    ``commands`` maps a loadframe's name to its command in this scenario (the others keep the
+    lab's); ``disturbers`` names the frames whose motion disturbs the others (None: decided from
+    the commands, :func:`nonlinear.check.disturbers_of`); ``t_end`` is the simulated time [s]
+    (None: the checker's default).
+    """
+
+    name: str
+    commands: Mapping[str, Any]
+    disturbers: tuple[str, ...] | None = None
+    t_end: float | None = None
+    description: str = ""
+
+
+#: scenario names the checker gives its own meaning (``linhydro check --scenario``)
+RESERVED_SCENARIOS = ("baseline", "step")
+
+
+def parse_scenarios(doc: Mapping[str, Any], loadframes: tuple[Loadframe, ...], base_dir: Path | None,
+                    where: str = "scenario") -> tuple[Scenario, ...]:
+    """Read the ``[[scenario]]`` tables of a lab (or scenario) file.
+
+    Parameters
+    ----------
+    doc : mapping
+        The parsed TOML document; its ``scenario`` key holds one table or a list of them, each
+        with ``name``, optional ``description``, ``t_end`` (a time), ``disturbers`` (loadframe
+        names) and ``commands`` (loadframe name -> a command table as in ``[[loadframe]]``).
+    loadframes : tuple of Loadframe
+        The lab's loadframes, which the scenario may name.
+    base_dir : Path, optional
+        Folder a recorded profile's ``file`` is relative to.
+    where : str
+        How error messages name the tables (``"scenario"``, or a scenario file's path).
+
+    Returns
+    -------
+    tuple of Scenario
+
+    Raises
+    ------
+    LabError
+        A key, name, frame, time or command is wrong (one sentence naming the field).
+    """
+    from dataclasses import replace as _replace
+
+    from linhydro.commands import command_from_table
+
+    names = [lf.name for lf in loadframes]
+    out: list[Scenario] = []
+    for i, t in enumerate(_table_list(doc, "scenario")):
+        check_keys(t, ("name", "description", "t_end", "disturbers", "commands"), f"{where}[{i}]")
+        name = _name(t, f"{where}[{i}]")
+        path = f"{where}.{name}"
+        if name in RESERVED_SCENARIOS or name in {s.name for s in out}:
+            raise LabError(f"{path}.name", f"{name!r} is " + ("reserved (the lab's own commands and the step "
+                           "response)" if name in RESERVED_SCENARIOS else "used twice") + "; choose another name.")
+        cmds = t.get("commands", {})
+        if not isinstance(cmds, Mapping) or not cmds:
+            raise LabError(f"{path}.commands", "expected a table of loadframe = { kind = ... } commands.")
+        commands = {}
+        for lf_name, table in cmds.items():
+            if lf_name not in names:
+                raise LabError(f"{path}.commands.{lf_name}", f"the lab has no loadframe {lf_name!r}; it has "
+                               f"{', '.join(names)}.")
+            cmd = command_from_table(table, f"{path}.commands.{lf_name}", base_dir)
+            lf = next(x for x in loadframes if x.name == lf_name)
+            _replace(lf, command=cmd).check_command(path)
+            commands[lf_name] = cmd
+        dist = t.get("disturbers")
+        if dist is not None:
+            if not isinstance(dist, list) or not dist or not all(isinstance(d, str) for d in dist):
+                raise LabError(f"{path}.disturbers", f"got {dist!r}; expected a list of loadframe names.")
+            for d in dist:
+                if d not in names:
+                    raise LabError(f"{path}.disturbers", f"the lab has no loadframe {d!r}; it has {', '.join(names)}.")
+            dist = tuple(dist)
+        t_end = (Param("t_end", "s", "time", "Simulated time").parse(t["t_end"], path) if "t_end" in t else None)
+        out.append(Scenario(name, commands, dist, t_end, str(t.get("description", ""))))
+    return tuple(out)
 
 
 def _table_list(doc: Mapping[str, Any], key: str) -> list[Mapping[str, Any]]:
@@ -260,6 +346,7 @@ def lab_from_dict(doc: Mapping[str, Any], source: str = "<dict>", base_dir: Path
         fluid=fluid, pump=pump, tank_pressure=tank, analysis=analysis, lines=lines,
         orifices=orifices, accumulators=accs, volumes=tuple(volumes), loadframes=lfs, reliefs=reliefs,
         transducers=tuple(transducers), choices=choices, source=source, raw=doc,
+        scenarios=parse_scenarios(doc, lfs, base_dir),
     )
     _check_topology(lab)
     _check_operating(lab)
