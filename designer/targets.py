@@ -74,11 +74,14 @@ class Target:
             its frequency is not the frame's ripple frequency.
         """
         if self.loadframe not in frames:
-            raise LabError("--target", f"{self.text!r}: {self.loadframe!r} runs no sine, so it has no ripple or "
-                           "tracking error to judge; the frames that do are " + ", ".join(frames) + ".")
+            raise LabError("--target", f"{self.text!r}: {self.loadframe!r} runs no sine or profile, so it has no "
+                           "ripple or tracking error to judge; the frames that do are " + ", ".join(frames) + ".")
         m = frames[self.loadframe]
         if self.kind == "error":
             return float(m["max_abs_error_percent"])
+        if m.get("ripple_amplitude") is None:
+            raise LabError("--target", f"{self.text!r}: {self.loadframe!r} runs a recorded profile, which has no "
+                           "ripple frequency of its own; judge it by its error.")
         if self.kind == "ripple":
             return float(m["ripple_amplitude"])
         f_rip = m["ripple_frequency"]
@@ -168,7 +171,8 @@ def judgeable(target: Target, lab: Lab, reference: bool) -> Target:
     target : Target
         The parsed target.
     lab : Lab
-        The lab to be run; the target's frame must run a sine.
+        The lab to be run, with the scenario's commands; the target's frame must run a sine, or for
+        an error target a sine or a recorded profile.
     reference : bool
         Whether a reference lab is at hand (``design``: the base lab; ``check``: none), which an
         attenuation needs.
@@ -176,16 +180,22 @@ def judgeable(target: Target, lab: Lab, reference: bool) -> Target:
     Raises
     ------
     LabError
-        The frame runs no sine, an attenuation has no reference, or its frequency is not twice
-        the frame's sine frequency (where the frame's ripple is).
+        The frame runs no precise command (a ripple or attenuation: no sine), an attenuation has
+        no reference, or its frequency is not twice the frame's sine frequency (where the frame's
+        ripple is).
     """
-    from linhydro.commands import Sine
+    from linhydro.commands import Profile, Sine
 
     lf = lab.loadframe(target.loadframe)
+    if target.kind == "error" and isinstance(lf.command, Profile):
+        return target
     if not isinstance(lf.command, Sine):
-        sines = [x.name for x in lab.loadframes if isinstance(x.command, Sine)]
-        raise LabError("--target", f"{target.text!r}: {lf.name!r} runs no sine, so it has no ripple or tracking "
-                       "error to judge; the frames that do are " + (", ".join(sines) or "none") + ".")
+        ok = [x.name for x in lab.loadframes if isinstance(x.command, Sine | Profile)]
+        if isinstance(lf.command, Profile):
+            raise LabError("--target", f"{target.text!r}: {lf.name!r} runs a recorded profile, which has no ripple "
+                           "frequency of its own; judge it by its error.")
+        raise LabError("--target", f"{target.text!r}: {lf.name!r} runs no sine or profile, so it has no ripple or "
+                       "tracking error to judge; the frames that do are " + (", ".join(ok) or "none") + ".")
     if target.kind == "attenuation":
         f_rip = 2.0 * lf.command.frequency
         target.measure({lf.name: {"ripple_frequency": f_rip, "ripple_amplitude": 1.0}},

@@ -16,8 +16,51 @@ from nonlinear.model import SimResult  # noqa: E402
 __all__ = ["format_check", "plot_traces"]
 
 
+def _format_reference(rep: dict[str, Any]) -> str:
+    """A reference-run check (any scenario but the seed's step-and-sines): every precise frame's measures."""
+    L = [f"linhydro check: {rep['lab']} (scenario {rep['scenario']}; each frame against a run with its "
+         "disturbers held still)"]
+    for w in rep["warnings"]:
+        L.append(f"  ! {w}")
+    for name, fr in rep["frames"].items():
+        judged = " (judged)" if name == rep["disturbed"] else ""
+        what = (f"{fr['ripple_frequency'] / 2:g} Hz sine" if fr["kind"] == "sine" else "recorded profile")
+        L.append(f"  {name}{judged}: {what}, disturbed by {', '.join(fr['disturbers'])}")
+        L.append(f"    tracking error {fr['tracking_error_min_percent']:+.3f} % / "
+                 f"{fr['tracking_error_max_percent']:+.3f} % of the command amplitude (vs. undisturbed)")
+        if fr["kind"] == "sine":
+            L.append(f"    ripple ({fr['ripple_frequency']:g} Hz) {dual(fr['ripple_amplitude'], 'pressure')}, "
+                     f"alone {dual(fr['ripple_amplitude_alone'], 'pressure')}; it tracks "
+                     f"{100 * fr['tracking_ratio']:.0f} % of the command undisturbed")
+        else:
+            L.append(f"    deviation from the command up to {fr['max_abs_deviation_from_command_percent']:.3g} % "
+                     "(the loop's own lag, there with or without the others)")
+        ex = fr["supply_excursion"]
+        L.append(f"    supply at {ex['node']}: min {dual(ex['min'], 'pressure')}, peak {dual(ex['max'], 'pressure')}; "
+                 f"{dual(ex['max_deviation_from_undisturbed'], 'pressure')} from the undisturbed at "
+                 f"{ex['t_max_deviation']:.3g} s")
+        L.append(f"    peak flow {dual(fr['peak_flow'], 'flow', 3)}")
+    m = rep["measures"]
+    if m.get("peak_pump_flow") is not None:
+        L.append(f"  peak pump flow {dual(m['peak_pump_flow'], 'flow', 3)}")
+    for k, v in m["orifice_pressure_drop"].items():
+        L.append(f"  mean drop across {k}: {dual(v, 'pressure', 3)}")
+    s = rep["solver"]
+    L.append(f"  solver: {s['method']} rtol {rep['rtol']:g}, {1 + s['reference_runs']} runs of {rep['t_end']:g} s, "
+             f"{s['wall_time_s']:.2f} s wall for the first")
+    return "\n".join(L + [_verdict(rep)]) + "\n"
+
+
+def _verdict(rep: dict[str, Any]) -> str:
+    t = rep["target"]
+    got = (dual(t["measured"], "pressure") if t.get("kind") == "ripple" else f"{t['measured']:.3g} %")
+    return f"  {'PASS' if rep['pass'] else 'FAIL'}: target '{t['text']}': {t['loadframe']} measures {got}"
+
+
 def format_check(rep: dict[str, Any]) -> str:
     """The check report as readable lines, SI with US units beside."""
+    if rep.get("method") == "reference run":
+        return _format_reference(rep)
     m = rep["measures"]
     L = [f"linhydro check: {rep['lab']} ({rep['scenario']}: {rep['disturber']} steps at {rep['step_time']:g} s, "
          f"{rep['disturbed']} tracks {rep['sine_frequency']:g} Hz)"]
@@ -50,10 +93,7 @@ def format_check(rep: dict[str, Any]) -> str:
             L.append(f"  {name} (also a sine, same run): ripple ({fr['ripple_frequency']:g} Hz) "
                      f"{dual(fr['ripple_amplitude'], 'pressure')}, tracking error "
                      f"{fr['tracking_error_min_percent']:+.2f} % / {fr['tracking_error_max_percent']:+.2f} %")
-    verdict = "PASS" if rep["pass"] else "FAIL"
-    t = rep["target"]
-    got = (dual(t["measured"], "pressure") if t.get("kind") == "ripple" else f"{t['measured']:.3g} %")
-    L.append(f"  {verdict}: target '{t['text']}': {t['loadframe']} measures {got}")
+    L.append(_verdict(rep))
     return "\n".join(L) + "\n"
 
 
@@ -61,12 +101,13 @@ def plot_traces(sim: SimResult, out: Path, rep: dict[str, Any]) -> None:
     """Pressures at the HPU and each loadframe, flows, and the disturbed loadframe's error."""
     s = sim.signals
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
-    for name in [rep["disturber"], rep["disturbed"], "hpu"]:
+    for name in [*rep.get("disturbers", [rep["disturber"]]), rep["disturbed"], "hpu"]:
         key = f"{name}.pressure"
         if key in s:
             axes[0].plot(sim.t, s[key] / 1e6, label=key, lw=0.8)
     axes[0].set_ylabel("pressure [MPa]")
-    for key in [f"{rep['disturber']}.flow", f"{rep['disturbed']}.flow", "hpu.flow"]:
+    for key in [*(f"{d}.flow" for d in rep.get("disturbers", [rep["disturber"]])), f"{rep['disturbed']}.flow",
+                "hpu.flow"]:
         if key in s:
             axes[1].plot(sim.t, s[key] * 1e3, label=key, lw=0.8)
     axes[1].set_ylabel("flow [L/s]")
