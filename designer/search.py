@@ -37,7 +37,7 @@ from linhydro.commands import Sine, Step
 from linhydro.components.loadframe import Loadframe
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
-from linhydro.lab import Lab
+from linhydro.lab import Lab, Scenario
 from linhydro.network import Network, choose_segments
 from linhydro.ripple import ripple_prediction
 
@@ -121,10 +121,19 @@ def pareto(items: Sequence[Any], key: Callable[[Any], tuple[float, float]]) -> l
     return out
 
 
-def _roles(lab: Lab, target: Target) -> tuple[str, str]:
-    dist = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
-    steps = [lf.name for lf in lab.loadframes if lf.name in dist and isinstance(lf.command, Step)]
-    return (steps or dist or [target.loadframe])[0], target.loadframe
+def _roles(lab: Lab, target: Target, scenario: Scenario | None = None) -> tuple[str, str]:
+    """(disturber, disturbed) for the linear screening: the first of the judged frame's disturbers
+    in the scenario (:func:`nonlinear.check.disturbers_of`), else any other frame."""
+    from nonlinear.check import disturbers_of
+
+    dist = disturbers_of(lab, target.loadframe, scenario)
+    others = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
+    steps = [n for n in dist if isinstance(lab.loadframe(n).command, Step)]
+    return (steps or list(dist) or others or [target.loadframe])[0], target.loadframe
+
+
+def _scenario_name(sc: Scenario | None) -> str:
+    return "baseline" if sc is None else sc.name
 
 
 def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
@@ -164,10 +173,16 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
 
 
 def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue, base: Lab,
-           segments: dict[str, int], base_ripple: float | None = None) -> Evaluation:
-    """Linear figures of one candidate (see module docstring)."""
+           segments: dict[str, int], base_ripple: float | None = None,
+           scenario: Scenario | None = None) -> Evaluation:
+    """Linear figures of one candidate (see module docstring), with the commands of ``scenario``
+    (the first of a design's scenarios; None: the lab's own)."""
+    from nonlinear.check import apply_scenario
+
+    design_lab = lab
+    lab = apply_scenario(lab, scenario)
     net = Network(lab, segments=segments)
-    dist, dstb = _roles(lab, target)
+    dist, dstb = _roles(lab, target, scenario)
     lf = lab.loadframe(dstb)
     rip = [r for r in ripple_prediction(net, 1) if r["source"] == dstb]
     ripple = rip[0]["pressure_amplitude"][lf.ports[0]] if rip else 0.0
@@ -193,7 +208,7 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
     lin["orifice_drops"] = drops
     parts = design_cost(lab, base, catalogue) if design is not None else {"total": 0.0, "parts": [], "kept": [],
                                                                           "removed": []}
-    return Evaluation(design, lab, parts["total"], lin, parts=parts)
+    return Evaluation(design, design_lab, parts["total"], lin, parts=parts)
 
 
 def peak_drop(ev: Evaluation) -> float:
@@ -201,8 +216,9 @@ def peak_drop(ev: Evaluation) -> float:
     return max((v["peak_drop"] for v in ev.linear.get("orifice_drops", {}).values()), default=0.0)
 
 
-def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) -> Evaluation:
-    """Run the nonlinear checker on one candidate and judge it at the target's loadframe.
+def confirm(ev: Evaluation, target: Target, base_ripple: float | dict[str, float] | None = None,
+            scenarios: Sequence[Scenario | None] = (None,)) -> Evaluation:
+    """Run the nonlinear checker on one candidate in every scenario and judge it at the target's loadframe.
 
     Parameters
     ----------
@@ -210,19 +226,42 @@ def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) ->
         The candidate (its ``nonlinear`` and ``meets`` are filled in and it is returned).
     target : Target
         What the frame it names must meet.
-    base_ripple : float, optional
+    base_ripple : float or dict, optional
         That frame's ripple amplitude [Pa] in the lab as it stands, the reference of the
-        attenuation; None for the lab as it stands itself (0 dB against itself).
+        attenuation (a dict: per scenario name); None for the lab as it stands itself (0 dB
+        against itself).
+    scenarios : sequence of Scenario or None
+        The test program: the target must hold in every one (None: the lab's own commands).
 
     Returns
     -------
     Evaluation
         ``ev``, with ``nonlinear`` holding the judged frame's error, ripple and attenuation, the
-        pressure excursions and ``"frames"`` (every sine frame's own measures).
+        pressure excursions and ``"frames"`` (every precise frame's own measures) of the
+        scenario where the target's margin is smallest (``"scenario"``), and ``"scenarios"``:
+        the same figures for each scenario; ``meets`` is whether every scenario meets it.
     """
+    if not scenarios:
+        raise LabError("--scenario", "a design needs at least one scenario to judge.")
+    per: dict[str, dict[str, Any]] = {}
+    for sc in scenarios:
+        name = _scenario_name(sc)
+        ref = base_ripple.get(name) if isinstance(base_ripple, dict) else base_ripple
+        per[name] = _confirm_one(ev.lab, target, ref, sc)
+    key = measure_key(target)
+    worst = min(per, key=lambda n: target.margin(per[n][key]))
+    nl = {**per[worst], "scenario": worst,
+          "scenarios": {n: {k: v for k, v in x.items() if k != "frames"} for n, x in per.items()}}
+    ev.nonlinear = nl
+    ev.meets = all(target.met(x[key]) for x in per.values())
+    return ev
+
+
+def _confirm_one(lab: Lab, target: Target, base_ripple: float | None, scenario: Scenario | None) -> dict[str, Any]:
+    """:func:`confirm`'s figures in one scenario."""
     from nonlinear.check import run_check
 
-    rep, _ = run_check(ev.lab, judged=target.loadframe)
+    rep, _ = run_check(lab, judged=target.loadframe, scenario=scenario)
     m = rep["measures"]
     fr = rep["frames"][target.loadframe]
     nl = {"loadframe": target.loadframe, "max_abs_error_percent": fr["max_abs_error_percent"],
@@ -235,11 +274,11 @@ def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) ->
     ref = base_ripple if base_ripple else fr["ripple_amplitude"]
     if target.kind == "attenuation":
         nl["attenuation_db"] = target.measure(rep["frames"], ref)
-    elif fr["ripple_amplitude"] > 0:
+    elif fr["ripple_amplitude"]:
         nl["attenuation_db"] = 20.0 * math.log10(ref / fr["ripple_amplitude"])
-    ev.nonlinear = nl
-    ev.meets = target.met(nl[measure_key(target)])
-    return ev
+    nl["method"] = rep["method"]
+    nl["disturbers"] = rep["disturbers"]
+    return nl
 
 
 def filter_figures(ev: Evaluation) -> list[dict[str, Any]]:
@@ -267,28 +306,29 @@ def _worker_init() -> None:
 
 def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     """Screen a chunk of designs (run in a worker); returns the evaluations and the infeasible count."""
-    base, designs, target, catalogue, segments, base_ripple = args
+    base, designs, target, catalogue, segments, base_ripple, scenario = args
     out, bad = [], 0
     for d in designs:
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
         try:
-            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple))
+            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple, scenario))
         except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
             bad += 1
     return out, bad
 
 
 def _confirm_job(args: tuple) -> Evaluation:
-    ev, target, base_ripple = args
-    ev = confirm(ev, target, base_ripple)
+    ev, target, base_ripple, scenarios = args
+    ev = confirm(ev, target, base_ripple, scenarios)
     ev.linear["filters"] = filter_figures(ev)
     return ev
 
 
 def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[str] = ("close-coupled", "rc"),
            loadframes: Sequence[str] | None = None, max_confirm: int = 6, max_drop: float | None = None,
-           executor: Executor | None = None, progress: bool = False) -> SearchResult:
+           executor: Executor | None = None, progress: bool = False,
+           scenarios: Sequence[Scenario | None] = (None,)) -> SearchResult:
     """Screen every catalogue combination, confirm the Pareto candidates, pick the cheapest passing.
 
     Parameters
@@ -312,6 +352,10 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         Where nonlinear runs go (default: a process pool over all local cores).
     progress : bool
         Show progress bars on stderr.
+    scenarios : sequence of Scenario or None
+        The test program (:func:`nonlinear.check.resolve_scenario`; None: the lab's own
+        commands): every candidate is confirmed in each and must meet the target in all; the
+        linear screening uses the first.
 
     Returns
     -------
@@ -327,17 +371,25 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         base.loadframe(name)
     if max_confirm < 1:
         raise LabError("--confirm", "at least one nonlinear confirmation is needed.")
-    judgeable(target, base, reference=True)
+    from nonlinear.check import apply_scenario
+
+    scenarios = list(scenarios) or [None]
+    for sc in scenarios:
+        judgeable(target, apply_scenario(base, sc), reference=True)
     segments = choose_segments(base)
     vols = [p.size for p in catalogue.accumulators]
     dias = [p.size for p in catalogue.orifices]
-    base_ev = screen(base, None, target, catalogue, base, segments)
+    base_ev = screen(base, None, target, catalogue, base, segments, scenario=scenarios[0])
     base_ripple = base_ev.linear["ripple_amplitude"]
     designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes)))
     result = SearchResult(target, base_ev, [], [], None)
     # the lab as it stands first: if it meets the target there is nothing to buy
     try:
-        result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target)
+        result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target,
+                              scenarios=scenarios)
+        if len(scenarios) > 1:
+            result.notes.append("judged in every scenario (" + ", ".join(map(_scenario_name, scenarios))
+                                + "); a design's figures are those of the scenario where its margin is smallest.")
     except KeyboardInterrupt:
         result.interrupted = True
         result.notes.append("interrupted while running the lab as it stands; nothing screened.")
@@ -351,7 +403,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     try:
         chunk = max(1, min(50, len(designs) // (4 * (os.cpu_count() or 1)) or 1))
         jobs = [designs[i:i + chunk] for i in range(0, len(designs), chunk)]
-        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple)) for job in jobs]
+        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple, scenarios[0]))
+                for job in jobs]
         with tqdm(total=len(designs), desc="linear screening", disable=not progress, unit="design") as bar:
             for f, job in zip(futs, jobs, strict=True):
                 evs, bad = f.result()
@@ -370,8 +423,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
                             f"starves behind the orifice; {same} the lab as it stands), {kept}, "
                             f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
-        ref = result.base.nonlinear["ripple_amplitude"]
-        futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
+        ref = {n: x["ripple_amplitude"] for n, x in result.base.nonlinear["scenarios"].items()}
+        futs = [ex.submit(_confirm_job, (ev, target, ref, scenarios)) for ev in todo]
         for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
             result.confirmed.append(f.result())
     except KeyboardInterrupt:

@@ -101,24 +101,27 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
 
 @cli.command()
 @click.argument("lab")
-@click.option("--scenario", type=click.Choice(["baseline", "step"]), default="baseline", show_default=True,
-              help="baseline: one loadframe steps, one tracks a sine (seed 2.2.2.6); "
-                   "step: rise and settling of the stepping loadframe (seed 2.2.2.4.4).")
+@click.option("--scenario", default="baseline", show_default=True,
+              help="baseline: the lab's own commands; step: rise and settling of the stepping loadframe "
+                   "(seed 2.2.2.4.4); NAME: one of the lab's [[scenario]] tables; FILE: a TOML file holding "
+                   "one [[scenario]] table.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
-@click.option("--t-end", type=float, default=None, help="Simulated time [s] (default: step + 5 s).")
+@click.option("--t-end", type=float, default=None,
+              help="Simulated time [s] (default: the scenario's t_end, else the step + 5 s in the seed's "
+                   "step-and-sines scenario, else long enough for every command).")
 @click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
 @click.option("--target", "target_text", default=None,
               help='The judged loadframe and what it must meet, as for `design`: "frameC error < 1 %", '
-                   '"lf2 ripple < 10 psi"; a bare number N means "<first sine frame> error < N %" '
-                   '(default 1).  Every sine frame\'s measures are reported.')
+                   '"lf2 ripple < 10 psi"; a bare number N means "<first judged frame> error < N %" '
+                   '(default 1).  Every sine or profile frame\'s measures are reported.')
 @click.option("--traces", type=click.Path(dir_okay=False), default=None, help="Save time traces (CSV).")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="Save a plot of the traces (png/svg).")
 @click.option("--overwrite", is_flag=True, help="Replace existing output files.")
 def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: float, target_text: str | None,
           traces: str | None, plot: str | None, overwrite: bool) -> None:
-    """Nonlinear time-domain check: the seed's crosstalk measures, pass/fail against a target."""
+    """Nonlinear time-domain check of one scenario: every precise frame's crosstalk measures, pass/fail."""
     from designer.targets import judge, judgeable, parse_target
-    from nonlinear.check import baseline_roles, run_check, sine_frames, write_traces
+    from nonlinear.check import apply_scenario, default_judged, resolve_scenario, run_check, write_traces
 
     for opt, val in (("--traces", traces), ("--plot", plot)):
         if val and Path(val).exists() and not overwrite:
@@ -141,10 +144,11 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
             click.echo(f"  rise (10-90 %) {fmt(report['rise_time'])} (seed 0.11 s), 2 % settling "
                        f"{fmt(report['settling_time'])} (seed 0.13 s)")
         return
-    baseline_roles(the_lab)            # a lab the baseline scenario cannot run is refused before the target
-    target = parse_target(target_text or "1", the_lab, default_loadframe=sine_frames(the_lab)[0])
-    judgeable(target, the_lab, reference=False)
-    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, judged=target.loadframe)
+    sc = resolve_scenario(the_lab, scenario)
+    slab = apply_scenario(the_lab, sc)
+    target = parse_target(target_text or "1", the_lab, default_loadframe=default_judged(slab, sc))
+    judgeable(target, slab, reference=False)
+    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, judged=target.loadframe, scenario=sc)
     judge(target, report)
     if traces:
         write_traces(sim, Path(traces), overwrite=True)
@@ -179,13 +183,16 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
 @click.option("--confirm", "n_confirm", default=6, show_default=True, type=int,
               help="Nonlinear confirmations at most.")
 @click.option("--scheduler", default=None, help="Dask scheduler address for the nonlinear runs.")
+@click.option("--scenario", "scenario_refs", multiple=True,
+              help="A scenario the target must hold in, as for `check` (baseline, a [[scenario]] of the lab, "
+                   "or a scenario file); repeat for a test program of several (default: baseline).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="Write the chosen design as a lab file.")
 @click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")
 def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog: str | None,
-           max_drop: str | None, n_confirm: int, scheduler: str | None, as_json: bool, out: str | None,
-           overwrite: bool) -> None:
+           max_drop: str | None, n_confirm: int, scheduler: str | None, scenario_refs: tuple[str, ...],
+           as_json: bool, out: str | None, overwrite: bool) -> None:
     """Size crosstalk filters: screen the catalogue linearly, confirm nonlinearly, pick the cheapest."""
     from designer.catalogue import load_catalogue
     from designer.report import result_json, result_text, write_design
@@ -193,11 +200,16 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
     from designer.targets import parse_target
     from linhydro.analysis import to_json_ready
     from linhydro.units import to_si
+    from nonlinear.check import resolve_scenario
 
     if out and Path(out).exists() and not overwrite:
         _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
     the_lab = _lab(lab)
     target = parse_target(target_text, the_lab)
+    if "step" in scenario_refs:
+        _fail("--scenario step is the stepping frame's own rise and settling, with no frame to judge; "
+              "design for baseline or a named scenario.")
+    scenarios = [resolve_scenario(the_lab, ref) for ref in dict.fromkeys(scenario_refs or ("baseline",))]
     cat = load_catalogue(catalog)
     drop = to_si(max_drop, "Pa", "--max-drop") if max_drop else None
     executor = None
@@ -215,7 +227,7 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
     try:
         res = search(the_lab, target, cat, [m.strip() for m in methods.split(",") if m.strip()],
                      [x.strip() for x in at_lfs.split(",")] if at_lfs else None, n_confirm, drop, executor,
-                     progress=not as_json and sys.stderr.isatty())
+                     progress=not as_json and sys.stderr.isatty(), scenarios=scenarios)
     finally:
         if client is not None:
             client.close()
