@@ -17,6 +17,7 @@ import copy
 import itertools
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from linhydro.errors import LabError
@@ -119,8 +120,10 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
 
 
 def build(base: Lab, design: Design) -> Lab:
-    """The designed lab as a checked :class:`Lab`."""
-    return lab_from_dict(apply_design(base, design), source=f"{base.source}#design")
+    """The designed lab as a checked :class:`Lab` (a recorded profile's file read from the base lab's folder)."""
+    src = Path(base.source) if base.source else None
+    base_dir = src.parent if src is not None and src.is_file() else None
+    return lab_from_dict(apply_design(base, design), source=f"{base.source}#design", base_dir=base_dir)
 
 
 def owned_volumes(lab: Lab, loadframes: Sequence[str]) -> dict[str, float]:

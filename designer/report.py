@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ def write_design(base: Lab, result: SearchResult, path: Path, overwrite: bool = 
     if path.exists() and not overwrite:
         raise LabError("--output", f"{str(path)!r} exists; pass --overwrite to replace it.")
     doc = apply_design(base, result.best.design)
+    _rebase_profiles(doc, Path(base.source).parent if base.source else Path.cwd(), path.parent)
     doc.setdefault("choice", []).append({
         "parameter": "design", "seed": result.target.text, "chosen": result.best.design.label(),
         "reason": f"linhydro design: cheapest candidate (${result.best.cost:.0f}) confirmed by the nonlinear "
@@ -31,6 +33,20 @@ def write_design(base: Lab, result: SearchResult, path: Path, overwrite: bool = 
     text = "# Written by `linhydro design`; edit freely.\n" + tomli_w.dumps(_clean(doc))
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def _rebase_profiles(doc: dict[str, Any], src: Path, dst: Path) -> None:
+    """Make each recorded profile's ``file`` relative to the design file's folder (it was relative to
+    the base lab's), so the design loads wherever it is written; an absolute path stays as it is."""
+    tables = [lf.get("command") for lf in doc.get("loadframe", [])]
+    scs = doc.get("scenario", [])
+    for sc in [scs] if isinstance(scs, dict) else scs:
+        tables += list(sc.get("commands", {}).values())
+    for t in tables:
+        if isinstance(t, dict) and t.get("kind") == "csv" and isinstance(t.get("file"), str):
+            f = Path(t["file"])
+            if not f.is_absolute():
+                t["file"] = Path(os.path.relpath((src / f).resolve(), dst.resolve())).as_posix()
 
 
 def _clean(x: Any) -> Any:

@@ -33,7 +33,7 @@ import numpy as np
 from designer.candidates import Design, build, enumerate_designs, owned_volumes
 from designer.catalogue import Catalogue, design_cost
 from designer.targets import Target, judgeable
-from linhydro.commands import Sine, Step
+from linhydro.commands import Profile, Sine, Step
 from linhydro.components.loadframe import Loadframe
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
@@ -152,7 +152,8 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
     Returns
     -------
     float
-        For a sine, the command's peak flow ``A omega X``; for any other command (a step slews
+        For a sine, the command's peak flow ``A omega X``; for a recorded profile ``A max|dr/dt|``
+        (the valve opens only as far as following it needs); for any other command (a step slews
         the valve fully open) and as a cap on the sine's, the flow of the fully open servovalve
         in series with the orifice from the set pressure to tank at no load: the ``q`` at which
         ``dp_orifice(q) + dp_rated (q / q_rated)^2 = p_set - p_tank``.  The drop at this flow is
@@ -169,6 +170,10 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
     q_series = brentq(excess, 0.0, q_open, xtol=1e-12, rtol=1e-10)
     if isinstance(lf.command, Sine):
         return min(lf.piston_area * lf.command.peak_velocity(), q_series)
+    if isinstance(lf.command, Profile):
+        c = lf.command
+        v_max = float(np.max(np.abs(np.diff(c.values) / np.diff(c.time)), initial=0.0))
+        return min(lf.piston_area * v_max, q_series)
     return q_series
 
 

@@ -204,6 +204,8 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
 
     if out and Path(out).exists() and not overwrite:
         _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
+    if out and not Path(out).resolve().parent.is_dir():
+        _fail(f"--output {out!r}: the folder {str(Path(out).resolve().parent)!r} does not exist.")
     the_lab = _lab(lab)
     target = parse_target(target_text, the_lab)
     if "step" in scenario_refs:

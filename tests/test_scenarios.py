@@ -276,3 +276,56 @@ def test_design_must_hold_in_every_scenario_given():
     worst = max(base["scenarios"].values(), key=lambda x: x["max_abs_error_percent"])
     assert base["max_abs_error_percent"] == worst["max_abs_error_percent"]
     assert base["scenario"] == next(k for k, v in base["scenarios"].items() if v is worst)
+
+
+def test_the_pre_step_and_the_reference_run_agree_where_both_apply(tmp_path):
+    """On a step-and-sine scenario both references of frameB's undisturbed tracking are at hand:
+    the same run's cycles before the step (the seed's) and a run with frameA held.  They differ
+    only by how much the undisturbed cycle amplitude itself moves after the pre-step window."""
+    from linhydro.lab import load_lab
+    from nonlinear.check import _run_reference, apply_scenario, resolve_scenario, run_check
+    from nonlinear.model import COMPILED_RADAU
+
+    lab = load_lab(TWO)
+    sc = resolve_scenario(lab, "a_steps")
+    pre, _ = run_check(lab, scenario=sc)
+    ref, _ = _run_reference(apply_scenario(lab, sc), sc, sc.t_end, 1e-5, 1.0, True, 2000.0, COMPILED_RADAU, "frameB")
+    assert pre["method"] == "pre-step" and ref["method"] == "reference run"
+    alone = _alone(TWO, "frameA", tmp_path, sc.t_end)          # frameA holds in the lab's own file: its sine off
+    amps = _cycle_amplitudes(alone["time"], alone["frameB.position"], 10.0, 0.5, sc.t_end)
+    t_start = 0.5 + np.arange(amps.size) / 10.0
+    before = amps[t_start + 0.1 <= 2.0].mean()
+    drift = np.abs(amps[t_start >= 2.0] - before).max() / 1e-3 * 100.0
+    got_pre = pre["frames"]["frameB"]["max_abs_error_percent"]
+    got_ref = ref["frames"]["frameB"]["max_abs_error_percent"]
+    assert got_pre > 20 * (drift + ERR_ABS)                     # a 40 mm step at 15 gpm: plenty to see
+    assert got_ref == pytest.approx(got_pre, abs=drift + ERR_ABS)
+
+
+def test_design_for_the_profile_lab_writes_a_file_that_finds_its_profile(tmp_path):
+    out = tmp_path / "elsewhere" / "design.toml"
+    out.parent.mkdir()
+    r = run("design", str(PROFILE), "--target", "frameB error < 0.5 %", "--at", "frameA", "--methods", "rc",
+            "--confirm", "2", "--json", "-o", str(out))
+    assert r.returncode in (0, 1), r.stderr
+    res = json.loads(r.stdout)
+    assert res["base"]["nonlinear"]["max_abs_error_percent"] > 0.5       # the lab as it stands fails
+    if res["best"] is None:                                             # a refusal says why
+        assert any("no confirmed design meets the target" in n for n in res["notes"])
+        return
+    from linhydro.lab import load_lab
+
+    lab = load_lab(out)                                                 # the CSV is found from the new folder
+    assert not Path(lab.raw["loadframe"][0]["command"]["file"]).is_absolute()   # no absolute paths written
+    assert Path(lab.loadframe("frameA").command.source).resolve() == CSV.resolve()
+
+
+def test_the_drop_limit_reads_a_profile_frames_peak_flow_from_its_fastest_slope():
+    """A profile is followed, not slewed: the orifice in front of it passes A max|dr/dt|, not the open valve's flow."""
+    from designer.search import peak_flow
+    from linhydro.lab import load_lab
+
+    lab = load_lab(PROFILE)
+    lf = lab.loadframe("frameA")
+    k, p_cr = 0.6 * math.pi * 0.008 ** 2 / 4 * math.sqrt(2 / 870.0), 1.0
+    assert peak_flow(lab, lf, k, p_cr) == pytest.approx(7.3 * IN2 * 0.1, rel=1e-9)
