@@ -18,10 +18,10 @@ from designer.candidates import METHODS
 from designer.catalogue import load_catalogue
 from designer.report import result_text, write_design
 from designer.search import search
-from designer.targets import parse_target
-from linhydro.commands import Sine, Step
+from designer.targets import judgeable, parse_target
+from linhydro.commands import Profile, Sine, Step
 from linhydro.errors import LabError
-from linhydro.lab import Lab, list_examples, load_lab
+from linhydro.lab import Lab, Scenario, list_examples, load_lab
 from linhydro.units import to_si
 
 __all__ = ["run_wizard"]
@@ -39,6 +39,8 @@ def _ask(text: str, default: str, parse: Callable[[str], Any]) -> Any:
 
 def run_wizard() -> None:
     """Ask, search, show, offer to write (see module docstring)."""
+    from nonlinear.check import apply_scenario, disturbers_of, resolve_scenario
+
     click.echo("linhydro wizard: size a crosstalk filter for your lab (Ctrl-C to stop).")
     click.echo(f"Built-in labs: {', '.join(list_examples())}")
     lab: Lab = _ask("Lab (built-in name or TOML file)", "seed_baseline", load_lab)
@@ -50,20 +52,28 @@ def run_wizard() -> None:
         return value
 
     steps = [lf.name for lf in lab.loadframes if isinstance(lf.command, Step)]
-    sines = [lf.name for lf in lab.loadframes if isinstance(lf.command, Sine)]
+    sines = [lf.name for lf in lab.loadframes if isinstance(lf.command, Sine | Profile)]
     disturber = _ask("Disturbing loadframe (the one that makes the big move)", (steps or names)[0], pick)
     disturbed = _ask("Disturbed loadframe (the one that must stay accurate)",
                      next((n for n in sines + names if n != disturber), names[0]), pick)
     if disturbed == disturber:
         raise LabError("loadframe", "the disturbed loadframe must differ from the disturbing one.")
 
-    def scenario(value: str) -> str:
-        if value != "baseline":
-            raise LabError("scenario", f"{value!r}: only the 'baseline' scenario (the lab's own commands) is offered.")
-        return value
+    def scenario(value: str) -> Scenario | None:
+        if value.strip() == "step":
+            raise LabError("scenario", "'step' is the stepping frame's own rise and settling, with no frame to "
+                           "judge; choose baseline or one of the lab's scenarios.")
+        return resolve_scenario(lab, value.strip())
 
-    _ask("Scenario", "baseline", scenario)
-    target = _ask("Target", f"{disturbed} error < 1 %", lambda v: parse_target(v, lab))
+    known = ", ".join(["baseline", *(x.name for x in lab.scenarios)])
+    sc = _ask(f"Scenario ({known}, or a scenario file)" if lab.scenarios else "Scenario", "baseline", scenario)
+    slab = apply_scenario(lab, sc)
+    if disturbers_of(slab, disturbed, sc)[:1] != (disturber,):
+        # the answer is the scenario's disturber: the frame whose motion the judged frame is measured against
+        sc = Scenario(sc.name if sc else "baseline", dict(sc.commands) if sc else {}, (disturber,),
+                      sc.t_end if sc else None, sc.description if sc else "")
+    target = _ask("Target", f"{disturbed} error < 1 %",
+                  lambda v: judgeable(parse_target(v, lab), slab, reference=True))
 
     def budget(value: str) -> float | None:
         if value.strip().lower() in ("", "none"):
@@ -97,7 +107,7 @@ def run_wizard() -> None:
     drop = _ask("Largest drop across a new orifice at its loadframe's peak flow (or none)", "none",
                 lambda v: None if v.strip().lower() == "none" else to_si(v, "Pa", "max drop"))
     click.echo("Screening every catalogue combination, then confirming the best in the nonlinear checker ...")
-    res = search(lab, target, load_catalogue(), ms, at, 6, drop, progress=True)
+    res = search(lab, target, load_catalogue(), ms, at, 6, drop, progress=True, scenarios=[sc])
     if limit is not None and res.best is not None and res.best.cost > limit:
         within = [e for e in res.confirmed if e.meets and e.cost <= limit]
         res.best = min(within, key=lambda e: e.cost) if within else None
