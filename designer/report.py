@@ -85,7 +85,8 @@ def _part_text(p: dict[str, Any]) -> str:
 def result_text(result: SearchResult) -> str:
     """A table a lab engineer reads: cost, error, ripple, orifice drop at peak flow, settling, pass/fail."""
     t = result.target
-    L = [f"linhydro design: target '{t.text}' (judged at {t.loadframe})"]
+    at = "every frame it reads; the worst decides" if t.every else t.loadframe
+    L = [f"linhydro design: target '{t.text}' (judged at {at})"]
     L += [f"  {n}" for n in result.notes]
     if result.nothing_to_buy:
         L.append(f"  nothing to buy: the lab as it stands meets '{t.text}': {t.describe(result.base_measured)}")
@@ -108,7 +109,7 @@ def result_text(result: SearchResult) -> str:
     if result.best:
         b = result.best
         L.append(f"  cheapest design meeting the target: {b.design.label()}, ${b.cost:.0f}")
-        L.append(f"    {t.loadframe}: {t.describe(b.nonlinear[measure_key(t)])}")
+        L.append(f"    {b.nonlinear['loadframe']}: {t.describe(b.nonlinear[measure_key(t)])}")
         for key, verb in (("parts", "buys"), ("kept", "keeps (owned, $0)"), ("removed", "removes (owned)")):
             if b.parts.get(key):
                 L.append(f"    {verb}: " + "; ".join(_part_text(p) for p in b.parts[key]))

@@ -124,12 +124,13 @@ def pareto(items: Sequence[Any], key: Callable[[Any], tuple[float, float]]) -> l
 def _roles(lab: Lab, target: Target, scenario: Scenario | None = None) -> tuple[str, str]:
     """(disturber, disturbed) for the linear screening: the first of the judged frame's disturbers
     in the scenario (:func:`nonlinear.check.disturbers_of`), else any other frame."""
-    from nonlinear.check import disturbers_of
+    from nonlinear.check import default_judged, disturbers_of
 
-    dist = disturbers_of(lab, target.loadframe, scenario)
-    others = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
+    judged = default_judged(lab, scenario) if target.every else target.loadframe
+    dist = disturbers_of(lab, judged, scenario)
+    others = [lf.name for lf in lab.loadframes if lf.name != judged]
     steps = [n for n in dist if isinstance(lab.loadframe(n).command, Step)]
-    return (steps or list(dist) or others or [target.loadframe])[0], target.loadframe
+    return (steps or list(dist) or others or [judged])[0], judged
 
 
 def _scenario_name(sc: Scenario | None) -> str:
@@ -266,10 +267,11 @@ def _confirm_one(lab: Lab, target: Target, base_ripple: float | None, scenario: 
     """:func:`confirm`'s figures in one scenario."""
     from nonlinear.check import run_check
 
-    rep, _ = run_check(lab, judged=target.loadframe, scenario=scenario)
+    rep, _ = run_check(lab, judged=None if target.every else target.loadframe, scenario=scenario)
     m = rep["measures"]
-    fr = rep["frames"][target.loadframe]
-    nl = {"loadframe": target.loadframe, "max_abs_error_percent": fr["max_abs_error_percent"],
+    frame = target.worst_frame(rep["frames"], base_ripple) if target.every else target.loadframe
+    fr = rep["frames"][frame]
+    nl = {"loadframe": frame, "max_abs_error_percent": fr["max_abs_error_percent"],
           "tracking_error_min_percent": fr["tracking_error_min_percent"],
           "tracking_error_max_percent": fr["tracking_error_max_percent"],
           "ripple_amplitude": fr["ripple_amplitude"], "ripple_frequency": fr["ripple_frequency"],

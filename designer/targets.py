@@ -1,5 +1,6 @@
 """Design and check targets as users write them: ``"lf2 error < 1 %"``, ``"lf2 ripple < 10 psi"``,
-``"lf2 attenuation >= 20 dB at 20 Hz"``.
+``"lf2 attenuation >= 20 dB at 20 Hz"``, ``"all error < 1 %"`` (every frame that runs a sine or a
+profile; for a ripple, every sine frame; the worst decides).
 
 One parser serves ``linhydro design --target`` and ``linhydro check --target``; :meth:`Target.measure`
 is the one place that says which measured figure a target reads, and :func:`judge` the one place
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from linhydro.errors import LabError
@@ -34,7 +35,8 @@ class Target:
 
     ``kind`` is "error" (tracking error, % of command amplitude, both signs), "ripple" (pressure
     ripple amplitude at the loadframe [Pa]) or "attenuation" (of the ripple at ``frequency`` [Hz],
-    relative to the lab without the design [dB]).
+    relative to the lab without the design [dB]).  ``every`` (``"all error < 1 %"``): the target
+    holds at every frame it can read, and ``loadframe`` is ``"all"``.
     """
 
     kind: str
@@ -42,6 +44,28 @@ class Target:
     value: float
     frequency: float | None = None
     text: str = ""
+    every: bool = False
+
+    def judged_frames(self, frames: dict[str, dict[str, Any]]) -> list[str]:
+        """The frames of a check report this target reads: its own, or for ``all`` every one that
+        has the measure (a ripple only at a sine frame)."""
+        if not self.every:
+            return [self.loadframe]
+        if self.kind == "error":
+            return list(frames)
+        return [n for n, m in frames.items() if m.get("ripple_amplitude") is not None]
+
+    def worst_frame(self, frames: dict[str, dict[str, Any]], reference_ripple: float | None = None) -> str:
+        """The frame whose measure is furthest from (or least inside) the target."""
+        names = self.judged_frames(frames)
+        if not names:
+            raise LabError("--target", f"{self.text!r}: no frame runs a sine, so there is no ripple to judge.")
+
+        def margin(name: str) -> float:
+            one = replace(self, loadframe=name, every=False)
+            return one.margin(one.measure(frames, reference_ripple))
+
+        return min(names, key=margin)
 
     def met(self, measured: float) -> bool:
         """Whether a measured value (|error| %, ripple Pa, attenuation dB as a positive number) meets it."""
@@ -73,6 +97,9 @@ class Target:
             The frame is not among the measured (sine) frames, an attenuation has no reference, or
             its frequency is not the frame's ripple frequency.
         """
+        if self.every:
+            worst = self.worst_frame(frames, reference_ripple)
+            return replace(self, loadframe=worst, every=False).measure(frames, reference_ripple)
         if self.loadframe not in frames:
             raise LabError("--target", f"{self.text!r}: {self.loadframe!r} runs no sine or profile, so it has no "
                            "ripple or tracking error to judge; the frames that do are " + ", ".join(frames) + ".")
@@ -139,7 +166,11 @@ def parse_target(text: str, lab: Lab, default_loadframe: str | None = None) -> T
         if not m:
             continue
         lf = m.group("lf")
-        if lf not in [x.name for x in lab.loadframes]:
+        every = lf == "all" and "all" not in [x.name for x in lab.loadframes]
+        if every and kind == "attenuation":
+            raise LabError("--target", f"{text!r}: an attenuation is read at one frame's own ripple frequency; "
+                           "name the frame.")
+        if not every and lf not in [x.name for x in lab.loadframes]:
             have = ", ".join(x.name for x in lab.loadframes) or "no loadframes"
             raise LabError("--target", f"{text!r} names the loadframe {lf!r}; the lab has {have}.")
         try:
@@ -149,12 +180,12 @@ def parse_target(text: str, lab: Lab, default_loadframe: str | None = None) -> T
         if kind == "error":
             if not 0 < v < 100:
                 raise LabError("--target", f"{text!r}: the error bound must be between 0 and 100 %.")
-            return Target("error", lf, v, text=text)
+            return Target("error", lf, v, text=text, every=every)
         if kind == "ripple":
             p = to_si(m.group("v"), "Pa", "--target")
             if p <= 0:
                 raise LabError("--target", f"{text!r}: the ripple bound must be positive.")
-            return Target("ripple", lf, p, text=text)
+            return Target("ripple", lf, p, text=text, every=every)
         f = to_si(m.group("f"), "Hz", "--target")
         if f <= 0:
             raise LabError("--target", f"{text!r}: the frequency must be positive.")
@@ -186,6 +217,13 @@ def judgeable(target: Target, lab: Lab, reference: bool) -> Target:
     """
     from linhydro.commands import Profile, Sine
 
+    if target.every:
+        ok = [x.name for x in lab.loadframes
+              if isinstance(x.command, Sine) or (target.kind == "error" and isinstance(x.command, Profile))]
+        if not ok:
+            raise LabError("--target", f"{target.text!r}: no frame runs a sine" + (" or a profile"
+                           if target.kind == "error" else "") + " in this scenario, so there is nothing to judge.")
+        return target
     lf = lab.loadframe(target.loadframe)
     if target.kind == "error" and isinstance(lf.command, Profile):
         return target
@@ -210,7 +248,8 @@ def judge(target: Target, report: dict[str, Any], reference_ripple: float | None
     the measured value and the margin; ``report["pass"]`` whether it is met.
     """
     measured = target.measure(report["frames"], reference_ripple)
-    report["target"] = {"text": target.text, "kind": target.kind, "loadframe": target.loadframe,
+    frame = target.worst_frame(report["frames"], reference_ripple) if target.every else target.loadframe
+    report["target"] = {"text": target.text, "kind": target.kind, "loadframe": target.loadframe, "frame": frame,
                         "value": target.value, "frequency": target.frequency, "measured": measured,
                         "margin": target.margin(measured)}
     report["pass"] = bool(target.met(measured))

@@ -148,7 +148,8 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
     slab = apply_scenario(the_lab, sc)
     target = parse_target(target_text or "1", the_lab, default_loadframe=default_judged(slab, sc))
     judgeable(target, slab, reference=False)
-    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, judged=target.loadframe, scenario=sc)
+    report, sim = run_check(the_lab, t_end=t_end, rtol=rtol, judged=None if target.every else target.loadframe,
+                            scenario=sc)
     judge(target, report)
     if traces:
         write_traces(sim, Path(traces), overwrite=True)

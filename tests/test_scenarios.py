@@ -329,3 +329,30 @@ def test_the_drop_limit_reads_a_profile_frames_peak_flow_from_its_fastest_slope(
     lf = lab.loadframe("frameA")
     k, p_cr = 0.6 * math.pi * 0.008 ** 2 / 4 * math.sqrt(2 / 870.0), 1.0
     assert peak_flow(lab, lf, k, p_cr) == pytest.approx(7.3 * IN2 * 0.1, rel=1e-9)
+
+
+def test_an_all_target_is_judged_at_the_worst_frame():
+    r = run("check", str(PROFILE), "--json", "--target", "all error < 1 %")
+    assert r.returncode in (0, 1), r.stderr
+    rep = json.loads(r.stdout)
+    errs = {n: f["max_abs_error_percent"] for n, f in rep["frames"].items()}
+    assert sorted(errs) == ["frameA", "frameB"]                         # the profile frame counts for an error
+    assert rep["target"]["loadframe"] == "all" and rep["target"]["frame"] == max(errs, key=errs.get)
+    assert rep["target"]["measured"] == max(errs.values()) and rep["pass"] == (max(errs.values()) < 1.0)
+    # a ripple is read at the sine frames only: the profile frame has no ripple frequency of its own
+    r = run("check", str(PROFILE), "--json", "--target", "all ripple < 1 psi")
+    rep = json.loads(r.stdout)
+    assert rep["target"]["frame"] == "frameB" and r.returncode == 1
+    assert rep["target"]["measured"] == rep["frames"]["frameB"]["ripple_amplitude"]
+
+
+def test_an_all_attenuation_is_refused():
+    r = run("check", str(PROFILE), "--target", "all attenuation >= 3 dB at 20 Hz")
+    assert r.returncode == 2 and "name the frame" in r.stderr and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("lab, t_end, words", [(PROFILE, "0.4", "frameA's command"),
+                                               (TWO, "3", "frameA's 2 Hz sine fewer than 3 whole cycles")])
+def test_a_t_end_too_short_for_a_frame_is_refused_before_running(lab, t_end, words):
+    r = run("check", str(lab), "--t-end", t_end)
+    assert r.returncode == 2 and "--t-end" in r.stderr and words in r.stderr and "Traceback" not in r.stderr
