@@ -16,8 +16,12 @@ Two ways to get a frame's undisturbed tracking, chosen per scenario:
   disturbers held still; the crosstalk is the difference between the two runs, cycle by cycle
   for a sine (the change of each cycle's amplitude), sample by sample for a profile.  For a
   profile this, not the deviation from the command, is the crosstalk: the deviation from the
-  command is mostly the loop's own lag (a 2 Hz profile tracked by a 14 rad/s loop lags by tens of
-  per cent), which no filter on the supply removes and which is there with the pump to itself.
+  command is mostly the loop's own lag, which no filter on the supply removes and which is there
+  with the pump to itself (``tests/labs/profile_lab.toml``: frameA strays 13 % of its amplitude
+  from its block cycle, 200 times the 0.066 % that frameB adds).  Each frame also gets its ripple
+  at 2f, 4f and 6f of its own sine (a lock-in over whole periods from the settled start: another
+  frame's ripple at f' leaks at most ``A' / (pi |2f - f'| L)``, L the window), the supply
+  pressure at its node against the undisturbed run, and its peak flow.
 
 The seed path, kept for the seed's labs:  The judged (disturbed) loadframe is the one a
 target names, by default the first sine frame in the file; every sine frame's own ripple and
@@ -372,9 +376,6 @@ def _frame_measures(lab: Lab, name: str, tr: Traces, ref: Traces, disturbers: tu
                            "reference": f"run with {', '.join(disturbers)} held still", "measured_from": t0}
     if isinstance(cmd, Sine):
         f = cmd.frequency
-        if (t_end - t0) * f < 3.0:
-            raise LabError("--t-end", f"{t_end:g} s leaves {name}'s {f:g} Hz sine fewer than 3 whole cycles after "
-                           f"it settles at {t0:.3g} s (0.5 s plus 5 periods).")
         r1 = t0 + 2.0 / f
         got = tracking_error_percent(tr, name, f, t0, r1, t0, t_end)
         alone = tracking_error_percent(ref, name, f, t0, r1, t0, t_end)
@@ -440,6 +441,15 @@ def _run_reference(lab: Lab, scenario: Scenario | None, t_end: float | None, rto
                        "holds still; give one a step command, a sine or a profile (or name it in the "
                        "scenario's disturbers).")
     t_end = t_end if t_end is not None else _default_t_end(lab)
+    for f in precise:
+        c = lab.loadframe(f).command
+        t0 = _measure_from(lab, f)
+        if isinstance(c, Sine) and (t_end - t0) * c.frequency < 3.0:
+            raise LabError("--t-end", f"{t_end:g} s leaves {f}'s {c.frequency:g} Hz sine fewer than 3 whole cycles "
+                           f"after it settles at {t0:.3g} s (0.5 s plus 5 periods).")
+        if t_end < t0 + 0.5:
+            raise LabError("--t-end", f"{t_end:g} s leaves less than 0.5 s of {f}'s command after the start-up "
+                           f"({t0:.3g} s).")
     sim = simulate(lab, t_end, rtol=rtol, compiled=compiled, sample_rate=sample_rate, method=method)
     tr = Traces(sim.t, sim.signals)
     refs: dict[tuple[str, ...], Traces] = {}
