@@ -223,8 +223,9 @@ def parse_scenarios(doc: Mapping[str, Any], loadframes: tuple[Loadframe, ...], b
             raise LabError(f"{path}.name", f"{name!r} is " + ("reserved (the lab's own commands and the step "
                            "response)" if name in RESERVED_SCENARIOS else "used twice") + "; choose another name.")
         cmds = t.get("commands", {})
-        if not isinstance(cmds, Mapping) or not cmds:
-            raise LabError(f"{path}.commands", "expected a table of loadframe = { kind = ... } commands.")
+        if not isinstance(cmds, Mapping) or not (cmds or "disturbers" in t):
+            raise LabError(f"{path}.commands", "expected a table of loadframe = { kind = ... } commands (or "
+                           "disturbers, to judge the lab's own commands against those frames only).")
         commands = {}
         for lf_name, table in cmds.items():
             if lf_name not in names:

@@ -356,3 +356,26 @@ def test_an_all_attenuation_is_refused():
 def test_a_t_end_too_short_for_a_frame_is_refused_before_running(lab, t_end, words):
     r = run("check", str(lab), "--t-end", t_end)
     assert r.returncode == 2 and "--t-end" in r.stderr and words in r.stderr and "Traceback" not in r.stderr
+
+
+def test_named_disturbers_judge_a_frame_against_those_frames_only(tmp_path):
+    """three_frames.toml: frameA steps, frameB and frameC run sines.  A scenario naming frameB the
+    disturber judges frameC against a run with frameB held and frameA stepping in both."""
+    three = LABS / "three_frames.toml"
+    sc = tmp_path / "b_only.toml"
+    sc.write_text('[[scenario]]\nname = "b_only"\ndisturbers = ["frameB"]\n')
+    r = run("check", str(three), "--scenario", str(sc), "--target", "frameC error < 5 %", "--json", "--t-end", "4",
+            "--traces", str(tmp_path / "run.csv"))
+    assert r.returncode in (0, 1), r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["method"] == "reference run" and rep["frames"]["frameC"]["disturbers"] == ["frameB"]
+    tr = _traces(tmp_path / "run.csv")
+    alone = _alone(three, "frameB", tmp_path, 4.0)
+    fr = rep["frames"]["frameC"]
+    a = _cycle_amplitudes(tr["time"], tr["frameC.position"], 8.0, fr["measured_from"], 4.0)
+    b = _cycle_amplitudes(alone["time"], alone["frameC.position"], 8.0, fr["measured_from"], 4.0)
+    err = (a - b) / 1.5e-3 * 100.0
+    assert fr["max_abs_error_percent"] == pytest.approx(np.abs(err).max(), abs=ERR_ABS)
+    # frameA's step is in both runs, so it is not frameC's crosstalk here: far less than the baseline's
+    base = run("check", str(three), "--target", "frameC error < 5 %", "--json", "--t-end", "4")
+    assert fr["max_abs_error_percent"] < json.loads(base.stdout)["frames"]["frameC"]["max_abs_error_percent"]
