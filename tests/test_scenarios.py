@@ -379,3 +379,9 @@ def test_named_disturbers_judge_a_frame_against_those_frames_only(tmp_path):
     # frameA's step is in both runs, so it is not frameC's crosstalk here: far less than the baseline's
     base = run("check", str(three), "--target", "frameC error < 5 %", "--json", "--t-end", "4")
     assert fr["max_abs_error_percent"] < json.loads(base.stdout)["frames"]["frameC"]["max_abs_error_percent"]
+
+
+@pytest.mark.parametrize("ref, words", [("step", "--scenario step"), ("nosuch", "not a scenario")])
+def test_design_refuses_a_scenario_it_cannot_judge_before_searching(ref, words):
+    r = run("design", str(TWO), "--target", "frameB error < 0.1 %", "--scenario", ref)
+    assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
