@@ -109,7 +109,9 @@ def result_text(result: SearchResult) -> str:
     if result.best:
         b = result.best
         L.append(f"  cheapest design meeting the target: {b.design.label()}, ${b.cost:.0f}")
-        L.append(f"    {b.nonlinear['loadframe']}: {t.describe(b.nonlinear[measure_key(t)])}")
+        where = (f" (scenario {b.nonlinear['scenario']}, the tightest of {len(b.nonlinear['scenarios'])})"
+                 if len(b.nonlinear.get("scenarios", {})) > 1 else "")
+        L.append(f"    {b.nonlinear['loadframe']}: {t.describe(b.nonlinear[measure_key(t)])}{where}")
         for key, verb in (("parts", "buys"), ("kept", "keeps (owned, $0)"), ("removed", "removes (owned)")):
             if b.parts.get(key):
                 L.append(f"    {verb}: " + "; ".join(_part_text(p) for p in b.parts[key]))

@@ -180,9 +180,11 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
 
 def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue, base: Lab,
            segments: dict[str, int], base_ripple: float | None = None,
-           scenario: Scenario | None = None) -> Evaluation:
+           scenario: Scenario | None = None, more_scenarios: Sequence[Scenario | None] = ()) -> Evaluation:
     """Linear figures of one candidate (see module docstring), with the commands of ``scenario``
-    (the first of a design's scenarios; None: the lab's own)."""
+    (the first of a design's scenarios; None: the lab's own).  A new orifice's peak flow, and so
+    its drop at peak flow, is the largest over ``scenario`` and ``more_scenarios`` (a frame that
+    runs a sine in one and steps in another passes the open valve's flow in the second)."""
     from nonlinear.check import apply_scenario
 
     design_lab = lab
@@ -208,7 +210,8 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
             lfo = downstream[0] if downstream else lf
             q_mean = net.op.flow[lfo.name]       # what it draws as it tracks (the linear operating point)
             k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
-            q_peak = peak_flow(lab, lfo, k, pcr)
+            q_peak = max(peak_flow(x, x.loadframe(lfo.name), k, pcr)
+                         for x in (lab, *(apply_scenario(design_lab, sc) for sc in more_scenarios)))
             drops[o.name] = {"mean_flow": q_mean, "mean_drop": orifice_pressure_drop(q_mean, k, pcr),
                              "peak_flow": q_peak, "peak_drop": orifice_pressure_drop(q_peak, k, pcr)}
     lin["orifice_drops"] = drops
@@ -313,13 +316,13 @@ def _worker_init() -> None:
 
 def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     """Screen a chunk of designs (run in a worker); returns the evaluations and the infeasible count."""
-    base, designs, target, catalogue, segments, base_ripple, scenario = args
+    base, designs, target, catalogue, segments, base_ripple, scenarios = args
     out, bad = [], 0
     for d in designs:
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
         try:
-            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple, scenario))
+            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple, scenarios[0], scenarios[1:]))
         except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
             bad += 1
     return out, bad
@@ -410,7 +413,7 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     try:
         chunk = max(1, min(50, len(designs) // (4 * (os.cpu_count() or 1)) or 1))
         jobs = [designs[i:i + chunk] for i in range(0, len(designs), chunk)]
-        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple, scenarios[0]))
+        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple, scenarios))
                 for job in jobs]
         with tqdm(total=len(designs), desc="linear screening", disable=not progress, unit="design") as bar:
             for f, job in zip(futs, jobs, strict=True):

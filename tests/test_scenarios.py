@@ -385,3 +385,32 @@ def test_named_disturbers_judge_a_frame_against_those_frames_only(tmp_path):
 def test_design_refuses_a_scenario_it_cannot_judge_before_searching(ref, words):
     r = run("design", str(TWO), "--target", "frameB error < 0.1 %", "--scenario", ref)
     assert r.returncode == 2 and words in r.stderr and "Traceback" not in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_the_drop_at_peak_flow_is_the_largest_over_the_scenarios():
+    """frameA runs a 2 Hz sine in the lab (7.5 gpm peak, A w X) and steps 40 mm in a_steps, where
+    its valve slews open: the orifice then passes the open valve's flow in series with it."""
+    from designer.candidates import Design, Stage, build
+    from designer.catalogue import load_catalogue
+    from designer.search import peak_flow, screen
+    from designer.targets import parse_target
+    from linhydro.lab import load_lab
+    from linhydro.network import choose_segments
+    from nonlinear.check import apply_scenario, resolve_scenario
+
+    base = load_lab(TWO)
+    lab = build(base, Design("rc", {"frameA": (Stage(0.008, 3.785411784e-3),)}))
+    seg = choose_segments(lab)
+    t = parse_target("frameB error < 1 %", base)
+    sc = resolve_scenario(base, "a_steps")
+    one = screen(lab, None, t, load_catalogue(), base, seg)
+    both = screen(lab, None, t, load_catalogue(), base, seg, more_scenarios=[sc])
+    (name,) = [o.name for o in lab.orifices]
+    q_sine = one.linear["orifice_drops"][name]["peak_flow"]
+    assert q_sine == pytest.approx(7.3 * IN2 * 2 * math.pi * 2.0 * 0.008, rel=1e-9)
+    o = lab.orifices[0]
+    k, p_cr = o.k(lab.fluid.density), o.p_cr(lab.fluid.density, lab.fluid.kinematic_viscosity)
+    stepped = apply_scenario(lab, sc)
+    q_step = peak_flow(stepped, stepped.loadframe("frameA"), k, p_cr)
+    assert q_step > 2 * q_sine
+    assert both.linear["orifice_drops"][name]["peak_flow"] == pytest.approx(q_step, rel=1e-12)
