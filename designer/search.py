@@ -33,11 +33,11 @@ import numpy as np
 from designer.candidates import Design, build, enumerate_designs, owned_volumes
 from designer.catalogue import Catalogue, design_cost
 from designer.targets import Target, judgeable
-from linhydro.commands import Sine, Step
+from linhydro.commands import Profile, Sine, Step
 from linhydro.components.loadframe import Loadframe
 from linhydro.components.orifice import orifice_pressure_drop
 from linhydro.errors import LabError
-from linhydro.lab import Lab
+from linhydro.lab import Lab, Scenario
 from linhydro.network import Network, choose_segments
 from linhydro.ripple_prediction import ripple_prediction
 
@@ -121,10 +121,20 @@ def pareto(items: Sequence[Any], key: Callable[[Any], tuple[float, float]]) -> l
     return out
 
 
-def _roles(lab: Lab, target: Target) -> tuple[str, str]:
-    dist = [lf.name for lf in lab.loadframes if lf.name != target.loadframe]
-    steps = [lf.name for lf in lab.loadframes if lf.name in dist and isinstance(lf.command, Step)]
-    return (steps or dist or [target.loadframe])[0], target.loadframe
+def _roles(lab: Lab, target: Target, scenario: Scenario | None = None) -> tuple[str, str]:
+    """(disturber, disturbed) for the linear screening: the first of the judged frame's disturbers
+    in the scenario (:func:`nonlinear.check.disturbers_of`), else any other frame."""
+    from nonlinear.check import default_judged, disturbers_of
+
+    judged = default_judged(lab, scenario) if target.every else target.loadframe
+    dist = disturbers_of(lab, judged, scenario)
+    others = [lf.name for lf in lab.loadframes if lf.name != judged]
+    steps = [n for n in dist if isinstance(lab.loadframe(n).command, Step)]
+    return (steps or list(dist) or others or [judged])[0], judged
+
+
+def _scenario_name(sc: Scenario | None) -> str:
+    return "baseline" if sc is None else sc.name
 
 
 def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
@@ -143,7 +153,8 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
     Returns
     -------
     float
-        For a sine, the command's peak flow ``A omega X``; for any other command (a step slews
+        For a sine, the command's peak flow ``A omega X``; for a recorded profile ``A max|dr/dt|``
+        (the valve opens only as far as following it needs); for any other command (a step slews
         the valve fully open) and as a cap on the sine's, the flow of the fully open servovalve
         in series with the orifice from the set pressure to tank at no load: the ``q`` at which
         ``dp_orifice(q) + dp_rated (q / q_rated)^2 = p_set - p_tank``.  The drop at this flow is
@@ -160,14 +171,26 @@ def peak_flow(lab: Lab, lf: Loadframe, k: float, p_cr: float) -> float:
     q_series = brentq(excess, 0.0, q_open, xtol=1e-12, rtol=1e-10)
     if isinstance(lf.command, Sine):
         return min(lf.piston_area * lf.command.peak_velocity(), q_series)
+    if isinstance(lf.command, Profile):
+        c = lf.command
+        v_max = float(np.max(np.abs(np.diff(c.values) / np.diff(c.time)), initial=0.0))
+        return min(lf.piston_area * v_max, q_series)
     return q_series
 
 
 def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue, base: Lab,
-           segments: dict[str, int], base_ripple: float | None = None) -> Evaluation:
-    """Linear figures of one candidate (see module docstring)."""
+           segments: dict[str, int], base_ripple: float | None = None,
+           scenario: Scenario | None = None, more_scenarios: Sequence[Scenario | None] = ()) -> Evaluation:
+    """Linear figures of one candidate (see module docstring), with the commands of ``scenario``
+    (the first of a design's scenarios; None: the lab's own).  A new orifice's peak flow, and so
+    its drop at peak flow, is the largest over ``scenario`` and ``more_scenarios`` (a frame that
+    runs a sine in one and steps in another passes the open valve's flow in the second)."""
+    from nonlinear.check import apply_scenario
+
+    design_lab = lab
+    lab = apply_scenario(lab, scenario)
     net = Network(lab, segments=segments)
-    dist, dstb = _roles(lab, target)
+    dist, dstb = _roles(lab, target, scenario)
     lf = lab.loadframe(dstb)
     rip = [r for r in ripple_prediction(net, 1) if r["source"] == dstb]
     ripple = rip[0]["pressure_amplitude"][lf.ports[0]] if rip else 0.0
@@ -187,13 +210,14 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
             lfo = downstream[0] if downstream else lf
             q_mean = net.op.flow[lfo.name]       # what it draws as it tracks (the linear operating point)
             k, pcr = o.k(fl.density), o.p_cr(fl.density, fl.kinematic_viscosity)
-            q_peak = peak_flow(lab, lfo, k, pcr)
+            q_peak = max(peak_flow(x, x.loadframe(lfo.name), k, pcr)
+                         for x in (lab, *(apply_scenario(design_lab, sc) for sc in more_scenarios)))
             drops[o.name] = {"mean_flow": q_mean, "mean_drop": orifice_pressure_drop(q_mean, k, pcr),
                              "peak_flow": q_peak, "peak_drop": orifice_pressure_drop(q_peak, k, pcr)}
     lin["orifice_drops"] = drops
     parts = design_cost(lab, base, catalogue) if design is not None else {"total": 0.0, "parts": [], "kept": [],
                                                                           "removed": []}
-    return Evaluation(design, lab, parts["total"], lin, parts=parts)
+    return Evaluation(design, design_lab, parts["total"], lin, parts=parts)
 
 
 def peak_drop(ev: Evaluation) -> float:
@@ -201,8 +225,9 @@ def peak_drop(ev: Evaluation) -> float:
     return max((v["peak_drop"] for v in ev.linear.get("orifice_drops", {}).values()), default=0.0)
 
 
-def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) -> Evaluation:
-    """Run the nonlinear checker on one candidate and judge it at the target's loadframe.
+def confirm(ev: Evaluation, target: Target, base_ripple: float | dict[str, float] | None = None,
+            scenarios: Sequence[Scenario | None] = (None,)) -> Evaluation:
+    """Run the nonlinear checker on one candidate in every scenario and judge it at the target's loadframe.
 
     Parameters
     ----------
@@ -210,22 +235,46 @@ def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) ->
         The candidate (its ``nonlinear`` and ``meets`` are filled in and it is returned).
     target : Target
         What the frame it names must meet.
-    base_ripple : float, optional
+    base_ripple : float or dict, optional
         That frame's ripple amplitude [Pa] in the lab as it stands, the reference of the
-        attenuation; None for the lab as it stands itself (0 dB against itself).
+        attenuation (a dict: per scenario name); None for the lab as it stands itself (0 dB
+        against itself).
+    scenarios : sequence of Scenario or None
+        The test program: the target must hold in every one (None: the lab's own commands).
 
     Returns
     -------
     Evaluation
         ``ev``, with ``nonlinear`` holding the judged frame's error, ripple and attenuation, the
-        pressure excursions and ``"frames"`` (every sine frame's own measures).
+        pressure excursions and ``"frames"`` (every precise frame's own measures) of the
+        scenario where the target's margin is smallest (``"scenario"``), and ``"scenarios"``:
+        the same figures for each scenario; ``meets`` is whether every scenario meets it.
     """
+    if not scenarios:
+        raise LabError("--scenario", "a design needs at least one scenario to judge.")
+    per: dict[str, dict[str, Any]] = {}
+    for sc in scenarios:
+        name = _scenario_name(sc)
+        ref = base_ripple.get(name) if isinstance(base_ripple, dict) else base_ripple
+        per[name] = _confirm_one(ev.lab, target, ref, sc)
+    key = measure_key(target)
+    worst = min(per, key=lambda n: target.margin(per[n][key]))
+    nl = {**per[worst], "scenario": worst,
+          "scenarios": {n: {k: v for k, v in x.items() if k != "frames"} for n, x in per.items()}}
+    ev.nonlinear = nl
+    ev.meets = all(target.met(x[key]) for x in per.values())
+    return ev
+
+
+def _confirm_one(lab: Lab, target: Target, base_ripple: float | None, scenario: Scenario | None) -> dict[str, Any]:
+    """:func:`confirm`'s figures in one scenario."""
     from nonlinear.check import run_check
 
-    rep, _ = run_check(ev.lab, judged=target.loadframe)
+    rep, _ = run_check(lab, judged=None if target.every else target.loadframe, scenario=scenario)
     m = rep["measures"]
-    fr = rep["frames"][target.loadframe]
-    nl = {"loadframe": target.loadframe, "max_abs_error_percent": fr["max_abs_error_percent"],
+    frame = target.worst_frame(rep["frames"], base_ripple) if target.every else target.loadframe
+    fr = rep["frames"][frame]
+    nl = {"loadframe": frame, "max_abs_error_percent": fr["max_abs_error_percent"],
           "tracking_error_min_percent": fr["tracking_error_min_percent"],
           "tracking_error_max_percent": fr["tracking_error_max_percent"],
           "ripple_amplitude": fr["ripple_amplitude"], "ripple_frequency": fr["ripple_frequency"],
@@ -235,11 +284,11 @@ def confirm(ev: Evaluation, target: Target, base_ripple: float | None = None) ->
     ref = base_ripple if base_ripple else fr["ripple_amplitude"]
     if target.kind == "attenuation":
         nl["attenuation_db"] = target.measure(rep["frames"], ref)
-    elif fr["ripple_amplitude"] > 0:
+    elif fr["ripple_amplitude"]:
         nl["attenuation_db"] = 20.0 * math.log10(ref / fr["ripple_amplitude"])
-    ev.nonlinear = nl
-    ev.meets = target.met(nl[measure_key(target)])
-    return ev
+    nl["method"] = rep["method"]
+    nl["disturbers"] = rep["disturbers"]
+    return nl
 
 
 def filter_figures(ev: Evaluation) -> list[dict[str, Any]]:
@@ -267,28 +316,29 @@ def _worker_init() -> None:
 
 def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     """Screen a chunk of designs (run in a worker); returns the evaluations and the infeasible count."""
-    base, designs, target, catalogue, segments, base_ripple = args
+    base, designs, target, catalogue, segments, base_ripple, scenarios = args
     out, bad = [], 0
     for d in designs:
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
         try:
-            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple))
+            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple, scenarios[0], scenarios[1:]))
         except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
             bad += 1
     return out, bad
 
 
 def _confirm_job(args: tuple) -> Evaluation:
-    ev, target, base_ripple = args
-    ev = confirm(ev, target, base_ripple)
+    ev, target, base_ripple, scenarios = args
+    ev = confirm(ev, target, base_ripple, scenarios)
     ev.linear["filters"] = filter_figures(ev)
     return ev
 
 
 def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[str] = ("close-coupled", "rc"),
            loadframes: Sequence[str] | None = None, max_confirm: int = 6, max_drop: float | None = None,
-           executor: Executor | None = None, progress: bool = False) -> SearchResult:
+           executor: Executor | None = None, progress: bool = False,
+           scenarios: Sequence[Scenario | None] = (None,)) -> SearchResult:
     """Screen every catalogue combination, confirm the Pareto candidates, pick the cheapest passing.
 
     Parameters
@@ -312,6 +362,10 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         Where nonlinear runs go (default: a process pool over all local cores).
     progress : bool
         Show progress bars on stderr.
+    scenarios : sequence of Scenario or None
+        The test program (:func:`nonlinear.check.resolve_scenario`; None: the lab's own
+        commands): every candidate is confirmed in each and must meet the target in all; the
+        linear screening uses the first.
 
     Returns
     -------
@@ -327,17 +381,25 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         base.loadframe(name)
     if max_confirm < 1:
         raise LabError("--confirm", "at least one nonlinear confirmation is needed.")
-    judgeable(target, base, reference=True)
+    from nonlinear.check import apply_scenario
+
+    scenarios = list(scenarios) or [None]
+    for sc in scenarios:
+        judgeable(target, apply_scenario(base, sc), reference=True)
     segments = choose_segments(base)
     vols = [p.size for p in catalogue.accumulators]
     dias = [p.size for p in catalogue.orifices]
-    base_ev = screen(base, None, target, catalogue, base, segments)
+    base_ev = screen(base, None, target, catalogue, base, segments, scenario=scenarios[0])
     base_ripple = base_ev.linear["ripple_amplitude"]
     designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes)))
     result = SearchResult(target, base_ev, [], [], None)
     # the lab as it stands first: if it meets the target there is nothing to buy
     try:
-        result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target)
+        result.base = confirm(Evaluation(None, base, 0.0, base_ev.linear, parts=base_ev.parts), target,
+                              scenarios=scenarios)
+        if len(scenarios) > 1:
+            result.notes.append("judged in every scenario (" + ", ".join(map(_scenario_name, scenarios))
+                                + "); a design's figures are those of the scenario where its margin is smallest.")
     except KeyboardInterrupt:
         result.interrupted = True
         result.notes.append("interrupted while running the lab as it stands; nothing screened.")
@@ -351,7 +413,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     try:
         chunk = max(1, min(50, len(designs) // (4 * (os.cpu_count() or 1)) or 1))
         jobs = [designs[i:i + chunk] for i in range(0, len(designs), chunk)]
-        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple)) for job in jobs]
+        futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple, scenarios))
+                for job in jobs]
         with tqdm(total=len(designs), desc="linear screening", disable=not progress, unit="design") as bar:
             for f, job in zip(futs, jobs, strict=True):
                 evs, bad = f.result()
@@ -370,8 +433,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
                             f"starves behind the orifice; {same} the lab as it stands), {kept}, "
                             f"{len(front)} on the linear Pareto front, {len(todo)} confirmed nonlinearly.")
-        ref = result.base.nonlinear["ripple_amplitude"]
-        futs = [ex.submit(_confirm_job, (ev, target, ref)) for ev in todo]
+        ref = {n: x["ripple_amplitude"] for n, x in result.base.nonlinear["scenarios"].items()}
+        futs = [ex.submit(_confirm_job, (ev, target, ref, scenarios)) for ev in todo]
         for f in tqdm(futs, desc="nonlinear checks", disable=not progress, unit="run"):
             result.confirmed.append(f.result())
     except KeyboardInterrupt:
