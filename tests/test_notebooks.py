@@ -97,3 +97,12 @@ def test_notebook_executes(path: Path | None, kernel_specs: KernelSpecManager) -
     not_run = [i for i, c in enumerate(nb.cells)
                if c.cell_type == "code" and c.source.strip() and c.get("execution_count") is None]
     assert not not_run, f"{path.name}: code cells {not_run} were not executed"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_notebooks_are_stored_executed(path: Path) -> None:
+    # a reader opening a notebook before running it sees its outputs (tools/execute_notebooks.py)
+    nb = nbformat.read(path, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code" and c.source.strip()]
+    assert code and all(c.get("execution_count") for c in code), f"{path.name}: run tools/execute_notebooks.py"
+    assert _cell_error(nb) is None
