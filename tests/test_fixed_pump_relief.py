@@ -136,7 +136,7 @@ def test_orifice_opening_schedule_is_bounded():
 @pytest.mark.parametrize("args, words", [
     (["report", "zema_rig", "-o", "{tmp}/rep"], "has no loadframes"),
     (["design", "zema_rig", "--target", "lf2 error < 1 %"], "the lab has no loadframes"),
-    (["check", "zema_rig"], "the baseline scenario needs"),
+    (["check", "zema_rig"], "runs a precise command"),
 ])
 def test_loadframe_commands_on_a_rig_without_loadframes_say_so(tmp_path, args, words):
     import subprocess
