@@ -104,8 +104,6 @@ def _far_pressure(b: Any, near: str, p_near: float, q: float, lab: Lab, t: float
     if hasattr(b, "pressure_drop"):
         dp = b.pressure_drop(q, lab.fluid)
         return p_near - dp if b.ports[0] == near else p_near + dp
-    from scipy.optimize import brentq
-
     f = lab.fluid
     if b.ports[0] == near:
         def excess(p: float) -> float:
@@ -113,16 +111,26 @@ def _far_pressure(b: Any, near: str, p_near: float, q: float, lab: Lab, t: float
     else:
         def excess(p: float) -> float:
             return -b.steady_flows(p, p_near, t, f)[0] - q
-    width = max(lab.pump.set_pressure, 1e5)
-    lo, hi = p_near - width, p_near + width
+    return _bracketed_root(excess, p_near, max(lab.pump.set_pressure, 1e5), -1.0, LabError(
+        f"{kind_of(b).section}.{b.name}", f"cannot pass the {q:.3g} m^3/s drawn beyond it at t = {t:g} s (is it "
+        "shut then?), so the lab has no operating point; set analysis.time to a time it is open."))
+
+
+def _bracketed_root(excess: Any, centre: float, width: float, sign: float, fail: LabError) -> float:
+    """The pressure where the monotone ``excess`` crosses zero, its sign ``sign`` above the root.
+
+    The window about ``centre`` widens fourfold until ``excess`` changes sign across it (strictly: a
+    branch shut at every pressure has no root, and ``fail`` is raised), then Brent's method.
+    """
+    from scipy.optimize import brentq
+
+    lo, hi = centre - width, centre + width
     for _ in range(60):
-        if excess(lo) > 0.0 > excess(hi):     # strictly: a branch shut at every pressure has no root
+        if sign * excess(lo) < 0.0 < sign * excess(hi):
             break
-        lo, hi = p_near - 4.0 * (p_near - lo), p_near + 4.0 * (hi - p_near)
+        lo, hi = centre - 4.0 * (centre - lo), centre + 4.0 * (hi - centre)
     else:
-        raise LabError(f"{kind_of(b).section}.{b.name}", f"cannot pass the {q:.3g} m^3/s drawn beyond it at "
-                       f"t = {t:g} s (is it shut then?), so the lab has no operating point; set analysis.time "
-                       "to a time it is open.")
+        raise fail
     return float(brentq(excess, lo, hi, xtol=1e-12 * width, rtol=4 * np.finfo(float).eps))
 
 
@@ -215,8 +223,6 @@ def context(lab: Lab, op: OperatingPoint, seed_capacitance: bool = False,
 
 def _near_pressure(b: Any, far: str, p_far: float, q: float, lab: Lab, t: float) -> float:
     """Pressure [Pa] at the end of ``b`` away from node ``far`` that drives ``q`` through it to ``far``."""
-    from scipy.optimize import brentq
-
     f = lab.fluid
     if b.ports[1] == far:
         def excess(p: float) -> float:
@@ -224,16 +230,8 @@ def _near_pressure(b: Any, far: str, p_far: float, q: float, lab: Lab, t: float)
     else:
         def excess(p: float) -> float:
             return -b.steady_flows(p_far, p, t, f)[0] - q
-    width = max(lab.pump.set_pressure, 1e5)
-    lo, hi = p_far - width, p_far + width
-    for _ in range(60):
-        if excess(lo) < 0.0 < excess(hi):
-            break
-        lo, hi = p_far - 4.0 * (p_far - lo), p_far + 4.0 * (hi - p_far)
-    else:
-        raise LabError(f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s to the tank at "
-                       f"t = {t:g} s.")
-    return float(brentq(excess, lo, hi, xtol=1e-12 * width, rtol=4 * np.finfo(float).eps))
+    return _bracketed_root(excess, p_far, max(lab.pump.set_pressure, 1e5), 1.0, LabError(
+        f"{kind_of(b).section}.{b.name}", f"passes no steady flow of {q:.3g} m^3/s to the tank at t = {t:g} s."))
 
 
 def _line_law(b: Any) -> bool:
