@@ -46,6 +46,15 @@ __all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial
 #: the default integrator: Radau IIA compiled with the kernel (nonlinear.radau)
 COMPILED_RADAU = "numba-Radau"
 
+#: Absolute tolerance of each state as a fraction of ``rtol`` times its typical size
+#: (:func:`state_scale`).  At the default rtol 1e-5 it is 21 Pa (0.003 psi) on a 3000 psi lab's
+#: pressures and 0.15 um on a 150 mm stroke: two decades under a pressure transducer's or an LVDT's
+#: resolution.  It was 1e-3 (0.2 Pa, 1.5 nm), which made the integrator follow sub-nanometre ringing
+#: of a lightly damped actuator mode long after a step; on benchmarks/labs/datasheet_two_frames.toml
+#: 0.1 takes 3.2x fewer steps with every check measure within 1e-4 of an LSODA rtol 1e-8 reference
+#: (seed_baseline and tests/labs/three_frames.toml likewise; benchmarks/bench_any_lab.py prints it).
+ATOL_SCALE = 0.1
+
 
 @dataclass(frozen=True)
 class Placed:
@@ -284,7 +293,7 @@ class SimResult:
     method: str = COMPILED_RADAU    # the integrator that ran (SciPy's name where SciPy's ran)
 
 
-def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-3,
+def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = ATOL_SCALE,
              method: str = COMPILED_RADAU, compiled: bool = True, sample_rate: float = 2000.0,
              segments: dict[str, int] | None = None, max_wall: float = 600.0) -> SimResult:
     """Integrate the lab's nonlinear model from rest for ``t_end`` seconds.
@@ -298,9 +307,9 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = 1e-
     rtol : float
         Relative tolerance, in (0, 0.1].
     atol_scale : float
-        Absolute tolerance per state as a fraction of rtol times its typical size (as the seed's
-        ode23t: 1 psi... scaled): pressures ``rtol*atol_scale*P_set``, flows ``... * Q_max``,
-        positions ``... * stroke``.
+        Absolute tolerance per state as a fraction of rtol times its typical size
+        (:data:`ATOL_SCALE` says why the default): pressures ``rtol*atol_scale*P_set``, flows
+        ``... * Q_max``, positions ``... * stroke``.
     method : str
         ``"numba-Radau"`` (the default): Radau IIA compiled end to end with the kernel
         (:mod:`nonlinear.radau`, SciPy's algorithm step for step); or any

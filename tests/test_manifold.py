@@ -22,6 +22,7 @@ from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.lab import lab_from_dict
 from linhydro.operating import operating_point
+from nonlinear.model import ATOL_SCALE
 
 PSI = 6894.757293168
 GPM = 3.785411784e-3 / 60
@@ -156,11 +157,12 @@ def test_low_mode_and_the_ramp_in_a_nonlinear_run():
     # low: at 0.55 s the outlet holds the reducer's regulated pressure for the frame's draw (its valve's
     # null leak) and the pilot's, 24 kPa under p_low.  The node's time constant C/G is some 10 us, so
     # it is quasi-static; the tolerance is ten times the integrator's absolute pressure tolerance,
-    # rtol x atol_scale x 3000 psi = 0.2 Pa
+    # rtol x atol_scale x the set pressure (21 Pa at 3000 psi)
+    P_TOL = 10 * 1e-5 * ATOL_SCALE * lab.pump.set_pressure
     k = np.searchsorted(t, 0.55)
     expected = _regulated(p_in[k], m.low_pressure, b, sig["lf.flow"][k], m.pilot_flow)
     assert m.low_pressure - expected > 0.03 * b                  # the droop the check resolves
-    assert p_out[k] == pytest.approx(expected, abs=2.0)
+    assert p_out[k] == pytest.approx(expected, abs=P_TOL)
 
     # the ramp: the setting p_s = (1 - w) p_low + w (p_in + b), w = (t - 0.6)/0.5, leads the outlet by
     # at most the band while the main stage can fill the node (it passes 30 gpm at 40 psi; the node's
@@ -179,7 +181,7 @@ def test_low_mode_and_the_ramp_in_a_nonlinear_run():
     for tk in (1.15, 1.35):
         k = np.searchsorted(t, tk)
         a = (sig["hsm.flow"][k] / K) ** 4
-        assert p_in[k] - p_out[k] == pytest.approx(math.sqrt((a + math.sqrt(a * a + 4 * a * P_CR ** 2)) / 2), abs=2.0)
+        assert p_in[k] - p_out[k] == pytest.approx(math.sqrt((a + math.sqrt(a * a + 4 * a * P_CR ** 2)) / 2), abs=P_TOL)
         assert sig["hsm.drain"][k] == 0.0                         # the pilot shut: its setting is above the supply
 
 

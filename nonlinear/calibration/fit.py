@@ -99,6 +99,11 @@ def _sim_span(meas: Measurements) -> tuple[float, float]:
 #: (95 % 2170-4100, the truth outside), 1e-6 8205 (3120-21580), 1e-8 8112 (3060-21540).
 FIT_RTOL = 1e-6
 
+#: The integrator's absolute tolerance in a fit, as a fraction of rtol times each state's size
+#: (:data:`nonlinear.model.ATOL_SCALE`): kept at the tight 1e-3 the fits above were measured
+#: with, for the same reason as :data:`FIT_RTOL`.
+FIT_ATOL_SCALE = 1e-3
+
 
 def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     """The lab's model outputs at the measurement times, for the measured signals.
@@ -108,7 +113,7 @@ def simulate_like(lab: Lab, meas: Measurements) -> dict[str, np.ndarray]:
     comes from the lab.
     """
     t_end, rate = _sim_span(meas)
-    sim = simulate(driven_by(lab, meas), t_end, rtol=FIT_RTOL, sample_rate=rate)
+    sim = simulate(driven_by(lab, meas), t_end, rtol=FIT_RTOL, atol_scale=FIT_ATOL_SCALE, sample_rate=rate)
     return {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
 
 
