@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RadauWork", "make_advance", "column_groups"]
+__all__ = ["RadauWork", "make_advance", "column_groups", "band_order"]
 
 S6 = 6.0 ** 0.5
 C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
@@ -81,35 +81,44 @@ def _fun(t, y, dy, aux, *args):
     raise NotImplementedError("nonlinear.radau: compile the integrator with make_advance(fun)")
 
 
-def _lu_factor(a, piv):
-    """In-place LU with partial pivoting of the square matrix a (real or complex)."""
+def _lu_factor(a, piv, kl, ku):
+    """In-place LU with partial pivoting of a square band matrix (real or complex).
+
+    ``kl`` and ``ku`` are its lower and upper bandwidths (``n - 1`` each for a dense matrix).  As
+    LAPACK's ``xGBTF2``: row interchanges stay within the ``kl`` rows below the diagonal, so U's
+    upper bandwidth is at most ``kl + ku`` and each column's multipliers are the ``kl`` entries
+    under it, left in place (not permuted by later interchanges: :func:`_lu_solve` applies the
+    interchanges and multipliers step by step).  Cost ``n kl (kl + ku)`` instead of ``n^3 / 3``.
+    """
     n = a.shape[0]
     for k in range(n):
+        last_row = min(n - 1, k + kl)
+        last_col = min(n - 1, k + kl + ku)
         p = k
         best = abs(a[k, k])
-        for i in range(k + 1, n):
+        for i in range(k + 1, last_row + 1):
             if abs(a[i, k]) > best:
                 best = abs(a[i, k])
                 p = i
         piv[k] = p
         if p != k:
-            for j in range(n):
+            for j in range(k, last_col + 1):
                 tmp = a[k, j]
                 a[k, j] = a[p, j]
                 a[p, j] = tmp
         d = a[k, k]
         if d == 0:
             continue
-        for i in range(k + 1, n):
+        for i in range(k + 1, last_row + 1):
             m = a[i, k] / d
             a[i, k] = m
             if m != 0:
-                for j in range(k + 1, n):
+                for j in range(k + 1, last_col + 1):
                     a[i, j] -= m * a[k, j]
 
 
-def _lu_solve(lu, piv, b):
-    """Solve in place with the factors of :func:`_lu_factor`."""
+def _lu_solve(lu, piv, b, kl, ku):
+    """Solve in place with the factors of :func:`_lu_factor` (same bandwidths)."""
     n = lu.shape[0]
     for k in range(n):
         p = piv[k]
@@ -117,16 +126,25 @@ def _lu_solve(lu, piv, b):
             tmp = b[k]
             b[k] = b[p]
             b[p] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= lu[i, j] * b[j]
-        b[i] = s
+        bk = b[k]
+        if bk != 0:
+            for i in range(k + 1, min(n - 1, k + kl) + 1):
+                b[i] -= lu[i, k] * bk
     for i in range(n - 1, -1, -1):
         s = b[i]
-        for j in range(i + 1, n):
+        for j in range(i + 1, min(n - 1, i + kl + ku) + 1):
             s -= lu[i, j] * b[j]
         b[i] = s / lu[i, i]
+
+
+def _solve(lu, piv, perm, kl, ku, b, tmp):
+    """Solve ``M x = b`` in place, ``lu`` the factors of the permuted ``M[perm][:, perm]`` (:func:`_factor`)."""
+    n = b.shape[0]
+    for i in range(n):
+        tmp[i] = b[perm[i]]
+    _lu_solve(lu, piv, tmp, kl, ku)
+    for i in range(n):
+        b[perm[i]] = tmp[i]
 
 
 def _rms(x, scale):
@@ -166,21 +184,25 @@ def _jacobian(t, y, f, typ, J, ytmp, ftmp, d, aux, args, groups, n_groups, indpt
                     J[i, j] = (ftmp[i] - f[i]) / d[j]
 
 
-def _factor(h, J, lur, pr, luc, pc):
+def _factor(h, J, lur, pr, luc, pc, perm, kl, ku):
+    """LU factors of the Newton matrices ``mu/h I - J``, real and complex, with rows and columns
+    in the band-narrowing order ``perm`` (:func:`band_order`)."""
     n = J.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
     for i in range(n):
+        pi = perm[i]
         for j in range(n):
-            lur[i, j] = -J[i, j]
-            luc[i, j] = -J[i, j]
+            lur[i, j] = -J[pi, perm[j]]
+            luc[i, j] = -J[pi, perm[j]]
         lur[i, i] += mr
         luc[i, i] += mc
-    _lu_factor(lur, pr)
-    _lu_factor(luc, pc)
+    _lu_factor(lur, pr, kl, ku)
+    _lu_factor(luc, pc, kl, ku)
 
 
-def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, Z, W, F, ytmp, fr, fc, aux, args, st):
+def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, perm, kl, ku, Z, W, F, ytmp, fr, fc, tr, tc,
+                 aux, args, st):
     """Simplified Newton on the collocation system; returns (converged, iterations, rate)."""
     n = y.shape[0]
     mr = MU_REAL / h
@@ -210,8 +232,8 @@ def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, Z, W, F, ytmp, fr, f
             fr[j] = TI[0, 0] * F[0, j] + TI[0, 1] * F[1, j] + TI[0, 2] * F[2, j] - mr * W[0, j]
             fc[j] = (complex(TI[1, 0], TI[2, 0]) * F[0, j] + complex(TI[1, 1], TI[2, 1]) * F[1, j]
                      + complex(TI[1, 2], TI[2, 2]) * F[2, j] - mc * complex(W[1, j], W[2, j]))
-        _lu_solve(lur, pr, fr)
-        _lu_solve(luc, pc, fc)
+        _solve(lur, pr, perm, kl, ku, fr, tr)
+        _solve(luc, pc, perm, kl, ku, fc, tc)
         for j in range(n):
             a = fr[j] / scale[j]
             b = fc[j].real / scale[j]
@@ -236,7 +258,7 @@ def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, Z, W, F, ytmp, fr, f
     return converged, k + 1, rate
 
 
-def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, Q, y_old, st,
+def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, perm, kl, ku, Z, Q, y_old, st,
              t_eval, out, aux, args, groups, n_groups, indptr, indices):
     """Take up to max_steps steps towards t_bound, filling out[i] at t_eval[i] on the way.
 
@@ -252,6 +274,8 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, 
     ftmp = np.empty(n)
     fr = np.empty(n)
     fc = np.empty(n, dtype=np.complex128)
+    tr = np.empty(n)
+    tc = np.empty(n, dtype=np.complex128)
     err = np.empty(n)
     ze = np.empty(n)
     scale = np.empty(n)
@@ -312,11 +336,11 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, 
             converged = False
             while not converged:
                 if not have_lu:
-                    _factor(h, J, lur, pr, luc, pc)
+                    _factor(h, J, lur, pr, luc, pc, perm, kl, ku)
                     st[_NLU] += 2
                     have_lu = True
-                converged, n_iter, rate = _collocation(t, y, h, z0, scale, newton_tol, lur, pr, luc, pc,
-                                                       Z, W, F, ytmp, fr, fc, aux, args, st)
+                converged, n_iter, rate = _collocation(t, y, h, z0, scale, newton_tol, lur, pr, luc, pc, perm,
+                                                       kl, ku, Z, W, F, ytmp, fr, fc, tr, tc, aux, args, st)
                 if not converged:
                     if current_jac:
                         break
@@ -333,7 +357,7 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, 
                 y_new[j] = y[j] + Z[2, j]
                 ze[j] = (Z[0, j] * E[0] + Z[1, j] * E[1] + Z[2, j] * E[2]) / h
                 err[j] = f[j] + ze[j]
-            _lu_solve(lur, pr, err)
+            _solve(lur, pr, perm, kl, ku, err, tr)
             for j in range(n):
                 scale[j] = atol[j] + max(abs(y[j]), abs(y_new[j])) * rtol
             error_norm = _rms(err, scale)
@@ -345,7 +369,7 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, 
                 st[_NFEV] += 1
                 for j in range(n):
                     err[j] = ftmp[j] + ze[j]
-                _lu_solve(lur, pr, err)
+                _solve(lur, pr, perm, kl, ku, err, tr)
                 error_norm = _rms(err, scale)
             if error_norm > 1.0:
                 factor = _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old)
@@ -395,7 +419,7 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, Z, 
     return 0
 
 
-_HELPERS = ("_lu_factor", "_lu_solve", "_rms", "_predict_factor", "_jacobian", "_factor", "_collocation")
+_HELPERS = ("_lu_factor", "_lu_solve", "_solve", "_rms", "_predict_factor", "_jacobian", "_factor", "_collocation")
 
 
 def make_advance(fun: Callable[..., None], cache: bool = False) -> Callable[..., int]:
@@ -432,6 +456,9 @@ class RadauWork:
     pr: np.ndarray
     luc: np.ndarray
     pc: np.ndarray
+    perm: np.ndarray
+    kl: int
+    ku: int
     Z: np.ndarray
     Q: np.ndarray
     y_old: np.ndarray
@@ -455,6 +482,7 @@ class RadauWork:
         fun(t0, y, f, aux, *args)
         structure = np.ones((n, n), dtype=bool) if sparsity is None else sparsity
         indptr, indices, groups = column_groups(structure)
+        perm, kl, ku = band_order(structure)
         st = np.zeros(_SIZE)
         st[_T] = t0
         st[_H_ABS] = first_step
@@ -463,7 +491,7 @@ class RadauWork:
         st[_CURRENT_JAC] = 1.0
         st[_NFEV] = 1
         return cls(y, f, np.zeros((n, n)), np.empty((n, n)), np.zeros(n, dtype=np.int64),
-                   np.empty((n, n), dtype=np.complex128), np.zeros(n, dtype=np.int64), np.zeros((3, n)),
+                   np.empty((n, n), dtype=np.complex128), np.zeros(n, dtype=np.int64), perm, kl, ku, np.zeros((3, n)),
                    np.zeros((n, 3)), y.copy(), st, groups, indptr, indices)
 
     @property
@@ -519,7 +547,7 @@ class RadauWork:
             0 at t_bound, 1 after max_steps steps, -1 if the step became too small.
         """
         return advance(t_bound, max_steps, rtol, atol, typ, self.y, self.f, self.J, self.lur, self.pr,
-                       self.luc, self.pc, self.Z, self.Q, self.y_old, self.st, t_eval, out, aux, args,
+                       self.luc, self.pc, self.perm, self.kl, self.ku, self.Z, self.Q, self.y_old, self.st, t_eval, out, aux, args,
                        self.groups, self.n_groups, self.indptr, self.indices)
 
 
@@ -546,3 +574,31 @@ def column_groups(structure) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             groups[j] = len(rows_of_group)
             rows_of_group.append(rows)
     return S.indptr.astype(np.int64), S.indices.astype(np.int64), groups
+
+
+def band_order(structure) -> tuple[np.ndarray, int, int]:
+    """An order of the states that narrows the Newton matrix's band, and the band's widths.
+
+    The reverse Cuthill-McKee order (Cuthill & McKee 1969; George & Liu, *Computer Solution of
+    Large Sparse Positive Definite Systems*, 1981, section 4.3) of the symmetrised structure of
+    ``mu/h I - J``.  A lab is a few chains (line segments, a frame's states) joined at nodes, so
+    the band is narrow: 8 of 35 states on the seed baseline, 14 of 79 on a two-frame lab with
+    unsteady line friction, where a dense LU would span all of them.
+
+    Returns
+    -------
+    (ndarray, int, int)
+        ``perm`` (row/column i of the permuted matrix is state ``perm[i]``), the lower and the
+        upper bandwidth in that order.
+    """
+    from scipy.sparse import csr_matrix, identity
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    S = csr_matrix(structure, dtype=bool).astype(np.int8)
+    n = S.shape[0]
+    S = ((S + S.T + identity(n, dtype=np.int8, format="csr")) != 0).astype(np.int8).tocsr()
+    perm = np.asarray(reverse_cuthill_mckee(S, symmetric_mode=True), dtype=np.int64)
+    rows, cols = S[perm][:, perm].nonzero()
+    kl = int((rows - cols).max()) if rows.size else 0
+    ku = int((cols - rows).max()) if rows.size else 0
+    return perm, kl, ku

@@ -135,3 +135,48 @@ def test_the_jacobian_structure_holds_every_dependence(name, max_groups):
     for g in range(groups.max() + 1):
         cols = np.flatnonzero(groups == g)
         assert not (structure[:, cols].sum(axis=1) > 1).any()
+
+
+def _network_structure(n_chain: int = 12, n_branches: int = 3, seed: int = 1) -> np.ndarray:
+    """A lab-like Jacobian structure: chains of states (line segments) joined at a few hubs (nodes),
+    numbered so that a dense ordering has a wide band."""
+    rng = np.random.default_rng(seed)
+    n = n_branches * n_chain + 1
+    s = np.eye(n, dtype=bool)
+    order = rng.permutation(n)                  # scattered numbering, as a plant's states are
+    for b in range(n_branches):
+        prev = 0
+        for k in range(n_chain):
+            cur = 1 + b * n_chain + k
+            s[order[prev], order[cur]] = s[order[cur], order[prev]] = True
+            prev = cur
+    return s
+
+
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_band_lu_in_the_narrowing_order_solves_as_a_dense_solve(dtype):
+    from nonlinear.radau import _factor, _solve, band_order
+
+    s = _network_structure()
+    n = s.shape[0]
+    perm, kl, ku = band_order(s)
+    assert sorted(perm.tolist()) == list(range(n))
+    rows, cols = np.nonzero(s[np.ix_(perm, perm)])
+    assert kl == (rows - cols).max() and ku == (cols - rows).max()
+    assert kl + ku < n // 3                           # the order narrows the band (chains: about 2 x branches)
+    rng = np.random.default_rng(2)
+    J = np.where(s, rng.normal(size=(n, n)), 0.0)
+    J[np.diag_indices(n)] = 0.0                       # M = mu/h I - J: a diagonal small against the rest,
+    h = 100.0                                         # so that partial pivoting interchanges rows
+    lur, luc = np.empty((n, n)), np.empty((n, n), dtype=complex)
+    pr, pc = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+    _factor(h, J, lur, pr, luc, pc, perm, kl, ku)
+    assert (pr != np.arange(n)).any()                 # rows were interchanged
+    from nonlinear.radau import MU_COMPLEX, MU_REAL
+    mu, lu, piv = (MU_REAL, lur, pr) if dtype is float else (MU_COMPLEX, luc, pc)
+    M = mu / h * np.eye(n) - J
+    b = rng.normal(size=n) + (1j * rng.normal(size=n) if dtype is complex else 0.0)
+    x = b.copy()
+    _solve(lu, piv, perm, kl, ku, x, np.empty(n, dtype=x.dtype))
+    assert np.linalg.cond(M) < 1e4
+    np.testing.assert_allclose(M @ x, b, rtol=0, atol=1e-12 * np.abs(b).max() * np.linalg.cond(M))
