@@ -547,7 +547,8 @@ class RadauWork:
             0 at t_bound, 1 after max_steps steps, -1 if the step became too small.
         """
         return advance(t_bound, max_steps, rtol, atol, typ, self.y, self.f, self.J, self.lur, self.pr,
-                       self.luc, self.pc, self.perm, self.kl, self.ku, self.Z, self.Q, self.y_old, self.st, t_eval, out, aux, args,
+                       self.luc, self.pc, self.perm, self.kl, self.ku, self.Z, self.Q, self.y_old, self.st,
+                       t_eval, out, aux, args,
                        self.groups, self.n_groups, self.indptr, self.indices)
 
 
