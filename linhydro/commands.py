@@ -218,11 +218,12 @@ def command_from_table(table: object, path: str, base_dir: Path | None = None) -
         return Sine(**parse_params(_SINE, rest, path))
     if kind == "ramp":
         return Ramp(**parse_params(_RAMP, rest, path))
-    if kind == "csv":
+    if kind in ("csv", "profile"):          # a recorded profile: "profile" says what, "csv" the format
         return _profile(rest, path, base_dir)
     if kind == "hold":
         return Hold()
-    raise LabError(f"{path}.kind", f"got {kind!r}; expected \"step\", \"sine\", \"ramp\", \"csv\" or \"hold\".")
+    raise LabError(f"{path}.kind", f"got {kind!r}; expected \"step\", \"sine\", \"ramp\", \"csv\" "
+                   "(or \"profile\": a recorded profile) or \"hold\".")
 
 
 #: the command kinds of the nonlinear kernel's row (:func:`command_row`, :func:`command_value`)

@@ -3,6 +3,7 @@
 import re
 import tomllib
 
+import numpy as np
 import pytest
 
 from linhydro.errors import LabError
@@ -142,3 +143,18 @@ def test_branches_are_read_from_the_registry_and_replaced_by_kind():
     assert fewer.orifices == lab.orifices[:1] and fewer.reliefs == lab.reliefs and fewer.lines == lab.lines
     assert [type(b) for b in fewer.branches] == sorted((type(b) for b in fewer.branches),
                                                        key=[k.cls for k in BRANCH_KINDS].index)
+
+
+def test_a_recorded_profile_may_be_called_profile_as_well_as_csv():
+    from pathlib import Path
+
+    from linhydro.commands import command_from_table
+
+    here = Path(__file__).resolve().parent / "labs"
+    a = command_from_table({"kind": "csv", "file": "block_cycle.csv"}, "loadframe.x.command", here)
+    b = command_from_table({"kind": "profile", "file": "block_cycle.csv"}, "loadframe.x.command", here)
+    t = np.linspace(-1.0, 30.0, 301)
+    np.testing.assert_array_equal(a.position(t), b.position(t))
+    assert np.ptp(a.position(t)) > 0
+    with pytest.raises(LabError, match='"profile"'):
+        command_from_table({"kind": "prof"}, "loadframe.x.command", here)
