@@ -90,7 +90,8 @@ def result_text(result: SearchResult) -> str:
     L += [f"  {n}" for n in result.notes]
     if result.nothing_to_buy:
         L.append(f"  nothing to buy: the lab as it stands meets '{t.text}': {t.describe(result.base_measured)}")
-        return "\n".join(L) + "\n"
+        if not result.confirmed:        # screened anyway only for a robust design (designer.robust)
+            return "\n".join(L) + "\n"
     rows = [result.base] + sorted(result.confirmed, key=lambda e: e.cost)
     att = t.kind == "attenuation"
     L.append(f"  {'design':<58}{'cost':>7}{'error %':>9}{'ripple':>12}" + (f"{'atten.':>9}" if att else "")

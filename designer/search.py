@@ -338,7 +338,7 @@ def _confirm_job(args: tuple) -> Evaluation:
 def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[str] = ("close-coupled", "rc"),
            loadframes: Sequence[str] | None = None, max_confirm: int = 6, max_drop: float | None = None,
            executor: Executor | None = None, progress: bool = False,
-           scenarios: Sequence[Scenario | None] = (None,)) -> SearchResult:
+           scenarios: Sequence[Scenario | None] = (None,), always_screen: bool = False) -> SearchResult:
     """Screen every catalogue combination, confirm the Pareto candidates, pick the cheapest passing.
 
     Parameters
@@ -366,6 +366,9 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         The test program (:func:`nonlinear.check.resolve_scenario`; None: the lab's own
         commands): every candidate is confirmed in each and must meet the target in all; the
         linear screening uses the first.
+    always_screen : bool
+        Screen and confirm candidates even when the lab as it stands meets the target (a robust
+        design, :mod:`designer.robust`, may still need them).
 
     Returns
     -------
@@ -404,7 +407,7 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
         result.interrupted = True
         result.notes.append("interrupted while running the lab as it stands; nothing screened.")
         return result
-    if result.base.meets:
+    if result.base.meets and not always_screen:
         result.notes.append("no candidate screened: the lab as it stands meets the target (nonlinear check).")
         return result
     infeasible = same = 0

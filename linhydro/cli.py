@@ -240,6 +240,15 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
 @click.option("--scenario", "scenario_refs", multiple=True,
               help="A scenario the target must hold in, as for `check` (baseline, a [[scenario]] of the lab, "
                    "or a scenario file); repeat for a test program of several (default: baseline).")
+@click.option("--spread", is_flag=True,
+              help="Robust design: confirm the candidates over the lab's [[uncertain]] ranges by Monte Carlo "
+                   "and pick the cheapest that meets the target with --probability.")
+@click.option("--uncertain", "uncertain_file", default=None, type=click.Path(dir_okay=False),
+              help="A TOML file of [[uncertain]] tables to spread instead of the lab's own (--spread).")
+@click.option("--samples", default=16, show_default=True, type=int, help="Monte Carlo draws per candidate (--spread).")
+@click.option("--probability", "required", default=0.9, show_default=True, type=float,
+              help="Fraction of the draws a robust design must meet the target in (--spread).")
+@click.option("--seed", default=0, show_default=True, type=int, help="Seed of the draws (--spread).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("-o", "--output", "out", default=None, type=click.Path(dir_okay=False),
               help="Write the chosen design as a lab file.")
@@ -247,6 +256,7 @@ def check(lab: str, scenario: str, as_json: bool, t_end: float | None, rtol: flo
 @_loads_lab
 def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog: str | None,
            max_drop: str | None, n_confirm: int, scheduler: str | None, scenario_refs: tuple[str, ...],
+           spread: bool, uncertain_file: str | None, samples: int, required: float, seed: int,
            as_json: bool, out: str | None, overwrite: bool) -> None:
     """Size crosstalk filters: screen the catalogue linearly, confirm nonlinearly, pick the cheapest."""
     from designer.catalogue import load_catalogue
@@ -261,6 +271,8 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
         _fail(f"--output {out!r} exists; pass --overwrite to replace it.")
     if out and not Path(out).resolve().parent.is_dir():
         _fail(f"--output {out!r}: the folder {str(Path(out).resolve().parent)!r} does not exist.")
+    if uncertain_file and not spread:
+        _fail("--uncertain names what --spread draws from; pass --spread too.")
     the_lab = _lab(lab)
     target = parse_target(target_text, the_lab)
     if "step" in scenario_refs:
@@ -269,6 +281,17 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
     scenarios = [resolve_scenario(the_lab, ref) for ref in dict.fromkeys(scenario_refs or ("baseline",))]
     cat = load_catalogue(catalog)
     drop = to_si(max_drop, "Pa", "--max-drop") if max_drop else None
+    spreads = None
+    if spread:
+        from designer.robust import draw, parse_spread, read_spread_file
+
+        if not 0.0 < required <= 1.0:
+            _fail(f"--probability {required:g}: expected a fraction in (0, 1], e.g. 0.9.")
+        doc = None
+        if uncertain_file:
+            doc = read_spread_file(uncertain_file)
+        spreads = parse_spread(the_lab, doc, f"{uncertain_file}: uncertain" if uncertain_file else "uncertain")
+        draw(spreads, samples)             # checks --samples and that there is a spread before any run
     executor = None
     client = None
     if scheduler:
@@ -284,21 +307,58 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
     try:
         res = search(the_lab, target, cat, [m.strip() for m in methods.split(",") if m.strip()],
                      [x.strip() for x in at_lfs.split(",")] if at_lfs else None, n_confirm, drop, executor,
-                     progress=not as_json and sys.stderr.isatty(), scenarios=scenarios)
+                     progress=not as_json and sys.stderr.isatty(), scenarios=scenarios,
+                     always_screen=spread)
+        robust = None
+        if spreads is not None and not res.interrupted:
+            from designer.robust import robust_best, robust_check
+
+            # the nominally passing: the lab as it stands when it does, and every confirmed design that does
+            cands = sorted((e for e in [res.base, *res.confirmed] if e.meets), key=lambda e: e.cost)
+            ref = {n: x["ripple_amplitude"] for n, x in res.base.nonlinear["scenarios"].items()}
+            pool = None
+            if executor is None:
+                import os
+                from concurrent.futures import ProcessPoolExecutor
+
+                from designer.search import _worker_init
+
+                pool = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
+            try:
+                robust = robust_check(cands, target, spreads, samples, scenarios, ref, seed, executor or pool,
+                                      progress=not as_json and sys.stderr.isatty())
+            finally:
+                if pool is not None:
+                    pool.shutdown(cancel_futures=True)
+            best = robust_best(robust, required)
+            res.best = None if best is None or best.evaluation is res.base else best.evaluation
     finally:
         if client is not None:
             client.close()
+    robust_nothing = robust is not None and res.best is None and robust_best(robust, required) is not None
     if out and res.best is not None:
         write_design(the_lab, res, Path(out), overwrite=True)
     if as_json:
-        click.echo(json.dumps(to_json_ready(result_json(res)), indent=2))
+        doc = result_json(res)
+        if robust is not None:
+            from designer.robust import robust_json
+
+            doc["robust"] = robust_json(robust, spreads, required)
+        click.echo(json.dumps(to_json_ready(doc), indent=2))
     else:
         click.echo(result_text(res), nl=False)
+        if robust is not None:
+            from designer.robust import robust_text
+
+            click.echo(robust_text(robust, target, spreads, required), nl=False)
         if out and res.best is not None:
             click.echo(f"wrote {out}")
         elif out and res.nothing_to_buy:
             click.echo(f"nothing to buy, so no design file written ({out})")
-    if res.best is None and not res.nothing_to_buy:
+    if robust is not None:
+        if res.best is None and not robust_nothing:
+            sys.exit(1)
+    elif res.best is None and not res.nothing_to_buy:
         sys.exit(1)
 
 
