@@ -31,6 +31,31 @@ def _fail(msg: str) -> None:
     sys.exit(2)
 
 
+class Quantity(click.ParamType):
+    """A command-line quantity in the lab file's vocabulary: ``"500 ms"``, ``"2 kHz"``, or a bare
+    number in the SI unit the option names (``--t-end 10`` is 10 s)."""
+
+    name = "quantity"
+
+    def __init__(self, unit: str) -> None:
+        self.unit = unit
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> float:
+        if isinstance(value, int | float):
+            return float(value)
+        try:
+            return float(value)
+        except ValueError:
+            pass
+        from linhydro.units import to_si       # pint only when a unit is written
+
+        opt = param.opts[0] if param is not None and param.opts else "value"
+        try:
+            return to_si(value, self.unit, opt)
+        except LabError as exc:
+            self.fail(f"{exc.message} Give a number in {self.unit} or a quantity with its unit.", param, ctx)
+
+
 def _lab(ref: str) -> Lab:
     """The lab ``ref`` names, read once per command (:func:`_loads_lab` may have read it already)."""
     from linhydro.lab import load_lab
@@ -158,8 +183,8 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
                    "(seed 2.2.2.4.4); NAME: one of the lab's [[scenario]] tables; FILE: a TOML file holding "
                    "one [[scenario]] table.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
-@click.option("--t-end", type=float, default=None,
-              help="Simulated time [s] (default: the scenario's t_end, else the step + 5 s in the seed's "
+@click.option("--t-end", type=Quantity("s"), default=None,
+              help="Simulated time, e.g. \"8 s\" or 8 (default: the scenario's t_end, else the step + 5 s in the seed's "
                    "step-and-sines scenario, else long enough for every command).")
 @click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
 @click.option("--target", "target_text", default=None,
@@ -377,8 +402,10 @@ def wizard() -> None:
                    "(SI number or a quantity with unit); repeat for more.")
 @click.option("--signals", default="hpu.pressure,lf2.pressure,lf2.position,lf2.command", show_default=True,
               help="Comma-separated signals to record.")
-@click.option("--t-end", type=float, default=2.0, show_default=True, help="Recorded time [s].")
-@click.option("--rate", type=float, default=500.0, show_default=True, help="Sample rate [Hz].")
+@click.option("--t-end", type=Quantity("s"), default=2.0, show_default=True,
+              help='Recorded time, e.g. "2 s" or 2.')
+@click.option("--rate", type=Quantity("Hz"), default=500.0, show_default=True,
+              help='Sample rate, e.g. "2 kHz" or 500.')
 @click.option("--seed", type=int, default=0, show_default=True, help="Noise seed.")
 @click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False), help="CSV file to write.")
 @click.option("--overwrite", is_flag=True, help="Replace OUTPUT if it exists.")

@@ -121,6 +121,8 @@ def test_synth_then_calibrate(tmp_path):
     (["--t-end", "-1"], "--t-end -1: expected a positive number"),
     (["--signals", ""], "name at least one signal"),
     (["--hidden", "loadframe.lf2.nothing=1"], "--hidden: "),
+    (["--t-end", "2 gpm"], "but s ([time]) is expected"),
+    (["--rate", "fast"], "unknown unit in 'fast'"),
 ])
 def test_synth_refuses_bad_options_before_simulating(tmp_path, args, words):
     r = run("synth", "seed_baseline", *args, "-o", str(tmp_path / "m.csv"))
@@ -132,3 +134,16 @@ def test_synth_into_a_missing_folder_is_refused(tmp_path):
     out = tmp_path / "nowhere" / "m.csv"
     r = run("synth", "seed_baseline", "-o", str(out))
     assert r.returncode == 2 and "does not exist; create it first" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_times_and_rates_take_units_like_the_lab_file(tmp_path):
+    """--t-end "300 ms" --rate "0.2 kHz": 0.3 s at 200 samples per second, as 0.3 and 200 would give."""
+    import csv
+
+    out = tmp_path / "m.csv"
+    r = run("synth", "seed_baseline", "--t-end", "300 ms", "--rate", "0.2 kHz", "--signals", "lf2.pressure",
+            "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = [row for row in csv.reader(out.open()) if row and not row[0].startswith("#")]
+    t = [float(row[0]) for row in rows[1:]]
+    assert t[-1] == pytest.approx(0.3, abs=1e-9) and t[1] - t[0] == pytest.approx(1 / 200.0)
