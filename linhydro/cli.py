@@ -47,7 +47,7 @@ class Quantity(click.ParamType):
             return float(value)
         except ValueError:
             pass
-        from linhydro.units import to_si       # pint only when a unit is written
+        from linhydro.units import to_si  # pint only when a unit is written
 
         opt = param.opts[0] if param is not None and param.opts else "value"
         try:
