@@ -184,8 +184,8 @@ def bode(lab: str, src: str, dst: str, out: str, overwrite: bool, seed_capacitan
                    "one [[scenario]] table.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON (SI units).")
 @click.option("--t-end", type=Quantity("s"), default=None,
-              help="Simulated time, e.g. \"8 s\" or 8 (default: the scenario's t_end, else the step + 5 s in the seed's "
-                   "step-and-sines scenario, else long enough for every command).")
+              help="Simulated time, e.g. \"8 s\" or 8 (default: the scenario's t_end, else the step + 5 s "
+                   "in the seed's step-and-sines scenario, else long enough for every command).")
 @click.option("--rtol", type=float, default=1e-5, show_default=True, help="Relative tolerance.")
 @click.option("--target", "target_text", default=None,
               help='The judged loadframe and what it must meet, as for `design`: "frameC error < 1 %", '
