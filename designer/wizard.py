@@ -1,6 +1,8 @@
 """``linhydro wizard``: the design questions asked one at a time in a terminal.
 
-Each answer is checked as it is given (a wrong unit or an impossible value is explained and asked
+For a lab that has no file yet, answering ``new`` asks for the pump, the frames and their test
+program instead and writes a commented lab file first (:mod:`designer.new_lab`).  Each answer is
+checked as it is given (a wrong unit or an impossible value is explained and asked
 again, through click's prompts); then the search runs with progress bars, the result table is
 shown, and the wizard offers to write the design file and the report.  It is a thin layer over
 :func:`designer.search.search` -- the same call ``linhydro design`` makes.
@@ -16,6 +18,7 @@ import click
 
 from designer.candidates import METHODS
 from designer.catalogue import load_catalogue
+from designer.new_lab import ask_new_lab
 from designer.output import result_text, write_design
 from designer.search import search
 from designer.targets import judgeable, parse_target
@@ -42,14 +45,18 @@ def run_wizard() -> None:
     from nonlinear.check import apply_scenario, disturbers_of, resolve_scenario
 
     click.echo("linhydro wizard: size a crosstalk filter for your lab (Ctrl-C to stop).")
-    click.echo(f"Built-in labs: {', '.join(list_examples())}")
-    lab: Lab = _ask("Lab (built-in name or TOML file)", "seed_baseline", load_lab)
+    click.echo(f"Built-in labs: {', '.join(list_examples())}; or answer 'new' to describe a lab that has no "
+               "file yet.")
+    lab_or_new = _ask("Lab (built-in name or TOML file)", "seed_baseline",
+                      lambda v: "new" if v.strip().lower() == "new" else load_lab(v))
+    lab: Lab = load_lab(ask_new_lab(_ask)) if lab_or_new == "new" else lab_or_new
     names = [lf.name for lf in lab.loadframes]
 
     def pick(value: str) -> str:
-        if value not in names:
-            raise LabError("loadframe", f"{value!r} is not a loadframe of this lab; choose one of {', '.join(names)}.")
-        return value
+        for n in names:                     # names are matched without regard to case
+            if n.lower() == value.strip().lower():
+                return n
+        raise LabError("loadframe", f"{value!r} is not a loadframe of this lab; choose one of {', '.join(names)}.")
 
     steps = [lf.name for lf in lab.loadframes if isinstance(lf.command, Step)]
     sines = [lf.name for lf in lab.loadframes if isinstance(lf.command, Sine | Profile)]
