@@ -186,18 +186,19 @@ class Network:
             iz += no
         return Y, Bw, Cz, Dz
 
-    def response(self, freqs: Sequence[float] | np.ndarray, inputs: Iterable[str] | None = None,
+    def response(self, freqs_hz: Sequence[float] | np.ndarray, inputs: Iterable[str] | None = None,
                  outputs: Iterable[str] | None = None) -> np.ndarray:
-        """Complex frequency response, shape ``(len(outputs), len(inputs), len(freqs))``.
+        """Complex frequency response, shape ``(len(outputs), len(inputs), len(freqs_hz))``.
 
         Parameters
         ----------
-        freqs : array of float
-            Frequencies [Hz], all > 0.
+        freqs_hz : array of float
+            Frequencies [Hz], all > 0 (python-control's ``frequency_response`` takes rad/s; the
+            name says which this is).
         inputs, outputs : iterable of str, optional
             Signal names (default: all).
         """
-        f = np.asarray(freqs, dtype=float)
+        f = np.asarray(freqs_hz, dtype=float)
         if np.any(f <= 0):
             raise LabError("frequency", "frequencies must be > 0 Hz.")
         inputs = list(inputs) if inputs is not None else self.inputs
@@ -222,16 +223,20 @@ class Network:
             out[i] = np.moveaxis(src[:, r, :], 0, -1)
         return out
 
-    def frd(self, src: str, dst: str, freqs: Sequence[float] | np.ndarray) -> control.FrequencyResponseData:
-        """SISO frequency response from ``src`` to ``dst`` as python-control FRD."""
-        h = self.response(freqs, [src], [dst])[0, 0]
-        return control.frd(h, 2 * np.pi * np.asarray(freqs, dtype=float), inputs=_sig(src),
+    def frd_hz(self, src: str, dst: str, freqs_hz: Sequence[float] | np.ndarray) -> control.FrequencyResponseData:
+        """SISO frequency response from ``src`` to ``dst`` at ``freqs_hz`` [Hz], as python-control FRD.
+
+        The FRD itself is in rad/s, as python-control's are (``2 pi freqs_hz``); its signals are
+        named ``lf2:error`` for ``lf2.error`` (python-control allows no '.' in a signal name).
+        """
+        h = self.response(freqs_hz, [src], [dst])[0, 0]
+        return control.frd(h, 2 * np.pi * np.asarray(freqs_hz, dtype=float), inputs=_sig(src),
                            outputs=_sig(dst))
 
-    def impedance(self, node: str, freqs: Sequence[float] | np.ndarray) -> np.ndarray:
-        """Input impedance at a node, p/q_injected [Pa s/m^3], everything else connected."""
+    def impedance(self, node: str, freqs_hz: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Input impedance at a node at ``freqs_hz`` [Hz], p/q_injected [Pa s/m^3], everything else connected."""
         n = self.node_of(node)
-        return self.response(freqs, [f"{n}.flow"], [f"{n}.pressure"])[0, 0]
+        return self.response(freqs_hz, [f"{n}.flow"], [f"{n}.pressure"])[0, 0]
 
     # ---- state space ---------------------------------------------------------------------
     def state_space(self) -> control.StateSpace:

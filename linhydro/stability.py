@@ -333,13 +333,13 @@ def loadframe_margins(net: Network) -> list[LoopMargins]:
     return out
 
 
-def pump_margins(net: Network, freqs: np.ndarray | None = None) -> LoopMargins:
-    """Margins of the pump's pressure loop, from the network impedance the pump sees."""
+def pump_margins(net: Network, freqs_hz: np.ndarray | None = None) -> LoopMargins:
+    """Margins of the pump's pressure loop, from the network impedance the pump sees at ``freqs_hz`` [Hz]."""
     lab = net.lab
     pump = lab.pump
     bare = replace(pump, kp=0.0, ki=0.0, kd=0.0)
     rest = Network(lab.replace(pump=bare), net.model, net.seed_capacitance, net.segments)
-    freqs = np.logspace(-2, math.log10(5 * lab.analysis.max_frequency), 3000) if freqs is None else freqs
+    freqs = np.logspace(-2, math.log10(5 * lab.analysis.max_frequency), 3000) if freqs_hz is None else freqs_hz
     node = pump.ports[0]
     z = rest.response(freqs, [f"{node}.flow"], [f"{node}.pressure"])[0, 0]
     # the compensator as the pump applies it: PID, dead time, swashplate lag

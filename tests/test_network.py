@@ -164,3 +164,18 @@ def test_mutated_lab_files_fail_only_with_lab_error(path, value, delete):
         lab_from_dict(d)
     except LabError as exc:
         assert str(exc)          # a sentence, never empty
+
+
+def test_frequencies_in_hz_say_so_and_the_frd_is_in_rad_per_s():
+    import numpy as np
+
+    from linhydro.lab import load_lab
+    from linhydro.network import Network
+
+    net = Network(load_lab("seed_baseline"))
+    f = np.array([1.0, 5.0, 20.0])
+    h = net.response(freqs_hz=f, inputs=["lf1.command"], outputs=["lf2.error"])[0, 0]
+    frd = net.frd_hz("lf1.command", "lf2.error", freqs_hz=f)
+    np.testing.assert_allclose(frd.omega, 2 * np.pi * f)
+    np.testing.assert_allclose(frd.fresp[0, 0], h)
+    assert frd.input_labels == ["lf1:command"] and frd.output_labels == ["lf2:error"]
