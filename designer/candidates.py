@@ -114,7 +114,8 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
             prev = here
     meta = doc.setdefault("lab", {})
     meta["name"] = f"{base.name}: {design.label()}"
-    meta["description"] = f"Designed by linhydro from {base.source or base.name}: {design.label()}."
+    src = Path(base.source).name if base.source else base.name     # no absolute path in a design file
+    meta["description"] = f"Designed by linhydro from {src}: {design.label()}."
     doc.setdefault("choice", [])
     return doc
 

@@ -11,6 +11,7 @@ import tomli_w
 
 from designer.candidates import apply_design
 from designer.search import SearchResult, measure_key, peak_drop
+from designer.toml_merge import merge_into
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.units import dual
@@ -19,7 +20,11 @@ __all__ = ["write_design", "result_json", "result_text"]
 
 
 def write_design(base: Lab, result: SearchResult, path: Path, overwrite: bool = False) -> Path:
-    """Write the chosen design as a new lab file (never over an existing file unless asked)."""
+    """Write the chosen design as a new lab file (never over an existing file unless asked).
+
+    The file is the base lab's own text with the design written in (:func:`designer.toml_merge.merge_into`:
+    comments, units and order kept), or, for a lab built in code, the document as TOML.
+    """
     if result.best is None or result.best.design is None:
         raise LabError("--output", "no design met the target, so there is no design file to write.")
     if path.exists() and not overwrite:
@@ -30,7 +35,13 @@ def write_design(base: Lab, result: SearchResult, path: Path, overwrite: bool = 
         "parameter": "design", "seed": result.target.text, "chosen": result.best.design.label(),
         "reason": f"linhydro design: cheapest candidate (${result.best.cost:.0f}) confirmed by the nonlinear "
                   f"checker to meet '{result.target.text}'."})
-    text = "# Written by `linhydro design`; edit freely.\n" + tomli_w.dumps(_clean(doc))
+    header = "# Written by `linhydro design`; edit freely."
+    src = Path(base.source) if base.source else None
+    if src is not None and src.is_file():
+        # the user's own file with the design written in: their comments, units and layout kept
+        text = merge_into(src.read_text(encoding="utf-8"), _clean(doc), header)
+    else:
+        text = header + "\n" + tomli_w.dumps(_clean(doc))
     path.write_text(text, encoding="utf-8")
     return path
 
