@@ -25,7 +25,7 @@ from reports.bode import bode_section
 from reports.cases import prepare_cases, short_name
 from reports.convergence import convergence_section
 from reports.costs import cost_section, costs_of
-from reports.document import SECTION_TITLES, Section
+from reports.document import SECTION_TITLES, Section, title_of
 from reports.html import render_html
 from reports.linear_summary import linear_section
 from reports.overview import glance_section, lab_section
@@ -44,12 +44,7 @@ FILE_NAMES = {"html": "report.html", "pdf": "report.pdf"}
 BLAS_THREADS = 1
 
 
-def section_titles(lab: Lab, designs: Sequence[Lab] = ()) -> list[str]:
-    """The headings a report of ``lab`` has, in order (without their numbers).
-
-    The choices section needs ``lab.choices``, the design-changes section at least one design and the
-    audit a lab that says ``reference = "seed"``; every other section is always there.
-    """
+def _section_keys(lab: Lab, designs: Sequence[Lab] = ()) -> list[str]:
     keys = list(SECTION_TITLES)
     if not lab.choices:
         keys.remove("choices")
@@ -57,7 +52,19 @@ def section_titles(lab: Lab, designs: Sequence[Lab] = ()) -> list[str]:
         keys.remove("changes")
     if not audit_applies(lab):
         keys.remove("audit")
-    return [SECTION_TITLES[k] for k in keys]
+    return keys
+
+
+def section_titles(lab: Lab, designs: Sequence[Lab] = ()) -> list[str]:
+    """The headings a report of ``lab`` has, in order (without their numbers).
+
+    The choices section needs ``lab.choices``, the design-changes section at least one design and the
+    audit a lab that says ``reference = "seed"``; every other section is always there.  Headings that
+    name the seed's tables are the seed labs' only; another lab's read neutrally
+    (:data:`reports.document.NEUTRAL_TITLES`).
+    """
+    seed = audit_applies(lab)
+    return [title_of(k, seed) for k in _section_keys(lab, designs)]
 
 
 def _check_arguments(lab: Lab, designs: Sequence[Lab], formats: Sequence[str]) -> tuple[str, ...]:
@@ -117,13 +124,16 @@ def _sections(lab: Lab, designs: list[Lab], run_nonlinear: bool,
         ("assumptions", lambda: assumptions_section(lab)),
         ("calibration", lambda: calibration_section(lab)),
     ]
-    wanted = set(section_titles(lab, designs))
+    wanted = set(_section_keys(lab, designs))
+    seed = audit_applies(lab)
     sections = []
     for key, make in steps:
-        if SECTION_TITLES[key] not in wanted:
+        if key not in wanted:
             continue
         t0 = time.perf_counter()
-        sections.append(make())
+        sec = make()
+        sec.seed = seed
+        sections.append(sec)
         timings[key] = time.perf_counter() - t0
     return sections, timings
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 __all__ = ["Paragraph", "Table", "Figure", "Bullets", "Subheading", "Preformatted", "Block", "Section",
-           "SECTION_TITLES"]
+           "SECTION_TITLES", "NEUTRAL_TITLES", "title_of"]
 
 #: Section key -> heading, in the order of the report.  Sections that do not apply to a lab are
 #: left out (see :func:`reports.build.section_titles`).
@@ -33,6 +33,20 @@ SECTION_TITLES: dict[str, str] = {
     "assumptions": "Modelling assumptions",
     "calibration": "What was calibrated",
 }
+
+
+#: Headings for a lab that is not one of the seed's (its file does not say ``reference = "seed"``):
+#: the seed's table numbers mean nothing to its readers.
+NEUTRAL_TITLES: dict[str, str] = {
+    "choices": "What the lab file chose, and why",
+    "seed_results": "Results of every case",
+    "seed_filters": "Filters: resistance, capacitance and cutoffs",
+}
+
+
+def title_of(key: str, seed: bool = True) -> str:
+    """A section's heading: the seed's wording for a seed lab, a neutral one otherwise."""
+    return SECTION_TITLES[key] if seed else NEUTRAL_TITLES.get(key, SECTION_TITLES[key])
 
 
 @dataclass(frozen=True)
@@ -120,11 +134,12 @@ class Section:
     key: str
     blocks: list[Block] = field(default_factory=list)
     number: int = 0
+    seed: bool = True               # a report of one of the seed's labs: the seed's table names in headings
 
     @property
     def title(self) -> str:
         """The heading text (without its number)."""
-        return SECTION_TITLES[self.key]
+        return title_of(self.key, self.seed)
 
     @property
     def anchor(self) -> str:

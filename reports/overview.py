@@ -5,9 +5,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from reports.audit_table import applies as audit_applies
 from reports.cases import Case
 from reports.costs import dollars
-from reports.document import Bullets, Paragraph, Section, Table
+from reports.document import Bullets, Paragraph, Section, Table, title_of
 from reports.formatting import DASH, PSI, si_and_us
 from reports.parameters import command_text
 from reports.seed_tables import our_measures
@@ -86,8 +87,8 @@ def glance_section(cases: list[Case], costs: dict[str, dict[str, Any]]) -> Secti
          f"error under {TARGET_PERCENT:g} %"),
         tuple(rows),
         note="Ripple, error and pressures from the time-domain run of the baseline scenario (section "
-             "'Results in the form of the seed's Tables 3.1-3.2' has every measure); the filter's effect from "
-             "the linear model at the ripple frequency; cost of the parts a design adds to the base lab."))
+             f"'{title_of('seed_results', audit_applies(base.lab))}' has every measure); the filter's effect "
+             "from the linear model at the ripple frequency; cost of the parts a design adds to the base lab."))
     if base.check is not None:
         lines = [_sentence(base, d, costs.get(d.name, {})) for d in cases[1:] if d.check is not None]
         if lines:

@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 from nonlinear.seed_reference import SEED_RESULTS
+from reports.audit_table import applies as audit_applies
 from reports.cases import Case
 from reports.costs import dollars
 from reports.document import Paragraph, Section, Table
@@ -105,18 +106,20 @@ def seed_results_section(cases: list[Case], costs: dict[str, dict[str, Any]]) ->
             missing.append(f"{c.name}: {c.check_error}")
         if seed is not None:
             rows.append(("" if c.check is not None else c.name, "seed", *_row(seed)))
+    seedish = any(c.seed_key for c in cases) or audit_applies(cases[0].lab)
     if rows:
         sec.blocks.append(Table(
-            "Comparison of crosstalk reduction (the seed's Tables 3.1 and 3.2)",
+            "Comparison of crosstalk reduction (the seed's Tables 3.1 and 3.2)" if seedish
+            else "Crosstalk measures of every case",
             ("case", "", *(h for h, _ in MEASURES.values())), tuple(rows),
             note="Pressures SI with psi beside; error as max / min in % of the command amplitude; settling "
                  "time of the HPU pressure back into 2 % of the set pressure after the step. Behind a filter "
-                 "the disturber's peak and the minimum are read on the filter's line side, where the seed "
-                 "measures; the ripple at the disturbed loadframe's own node. A dash: not given or not "
-                 "applicable (the base lab costs nothing)."))
+                 "the disturber's peak and the minimum are read on the filter's line side"
+                 + (", where the seed measures" if seedish else "") + "; the ripple at the disturbed "
+                 "loadframe's own node. A dash: not given or not applicable (the base lab costs nothing)."))
     for m in missing:
         sec.blocks.append(Paragraph(f"No time-domain result for {m}"))
-    if not any(c.seed_key for c in cases):
+    if seedish and not any(c.seed_key for c in cases):
         sec.blocks.append(Paragraph("None of these labs is one of the seed's cases, so no seed values stand "
                                     "beside ours."))
     return sec
@@ -168,8 +171,10 @@ def seed_filters_section(cases: list[Case]) -> Section:
         sec.blocks.append(Paragraph("None of these labs has a filter (an orifice or accumulator in front of "
                                     "a loadframe)."))
         return sec
+    seedish = any(c.seed_key for c in cases) or audit_applies(cases[0].lab)
     sec.blocks.append(Table(
-        "Comparison of resistance and capacitance (the seed's Table 3.3)",
+        "Comparison of resistance and capacitance (the seed's Table 3.3)" if seedish
+        else "Resistance, capacitance and cutoff of every filter",
         ("case", "loadframe", "filter", "accumulator [gal]", "orifice [mm]", "R [kg/(m\u2074\u00b7s)]",
          "C gas-law [m\u00b3/Pa]", "C seed V/\u03b2 [m\u00b3/Pa]", "fc gas-law [Hz]", "fc seed C [Hz]",
          "seed formula, seed C [Hz]"),

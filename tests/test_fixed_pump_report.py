@@ -88,3 +88,7 @@ def test_the_fixed_pump_labs_report_builds(tmp_path):
     html = files["html"].read_text()
     assert "displacement_flow" in html or "Displacement" in html
     assert re.search(r"frameB", html)
+    # not one of the seed's labs: no heading or caption names the seed's tables
+    headings = re.findall(r"<h2>(.*?)</h2>", html) + re.findall(r"<caption>(.*?)</caption>", html)
+    assert headings and not [h for h in headings if "seed" in h.lower()]
+    assert "Results of every case" in html
