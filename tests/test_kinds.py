@@ -101,6 +101,8 @@ def _loadframe():
                                         "valve_null_opening": 0.01, "valve_bandwidth": "120 Hz", "kp": "150 1/m",
                                         "ki": "20 1/(m*s)", "kd": "0.4 s/m", "derivative_time_constant": "1.5 ms",
                                         "coulomb_friction": "200 N", "specimen_stiffness": "2e6 N/m",
+                                        "supply_compensation_limit": 2.0, "supply_compensation_drop": "2500 psi",
+                                        "supply_transducer_time_constant": "2 ms",
                                         "command": {"kind": "hold"}}, "loadframe[0]")
 
 

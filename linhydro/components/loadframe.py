@@ -40,6 +40,39 @@ smoothed edge's small residual; ``linhydro analyze`` says so for a frame that si
 Position loop: ``u = PID(r - x)`` (seed Table 2.4), optionally through first-order spool
 dynamics of bandwidth ``f_v``.  The supply flow drawn from the node equals Q_L for the symmetric
 valve (P_A = (P_s + P_L)/2 in steady flow).
+
+Supply-pressure flow-gain compensation (optional, ``supply_compensation_limit > 0``): the
+controller reads its supply pressure through a transducer with a first-order lag ``tau_m``
+(``tau_m dP_m/dt = P_s - P_m``; ``tau_m = 0`` an ideal one) and scales the spool command by
+the valve's lost flow gain (:func:`compensation_gain`)::
+
+    u = sat(g sat(PID(r - x))),   g = clip(sqrt(dP_nom / (P_m - P_t)), 1/g_max, g_max)
+
+``dP_nom`` the drop at which the gain is 1 and ``P_t`` the lab's tank pressure, which the
+controller takes as known (it has no return-side transducer).  With no lag and no load pressure,
+``Q_L = Q_r u_c g sqrt((P_s - P_t)/dP_r) = Q_r u_c sqrt(dP_nom/dP_r)``: the valve's flow no
+longer depends on the supply pressure, inside the gain range.  Outside it the gain saturates:
+no compensation gives the frame flow its supply does not have.
+
+Its linear port (:meth:`Loadframe.linear`), derived from the same law about the operating point
+(PID output ``u_c0``, valve spool ``u0 = g0 u_c0``, measured drop ``dP_m0 = P_s0 - P_t``)::
+
+    g0 = clip(sqrt(dP_nom / dP_m0), 1/g_max, g_max)
+    dg/dP_m = -g0 / (2 dP_m0)   inside the range, 0 where g0 sits at a limit
+    du = g0 du_c + u_c0 (dg/dP_m) dP_m = g0 du_c - (u0 / (2 dP_m0)) dP_m
+    s tau_m dP_m = dP_s - dP_m            (dP_m = dP_s for an ideal transducer)
+
+so the plant's spool input carries ``g0`` on the controller's output (the loop gain grows by
+``g0``) and a new input from the measured pressure.  Against the valve's own supply sensitivity,
+at fixed chamber pressures and u0 > 0: the P->A land gains ``q_A0 / (2 (P_s0 - p_A0))`` per
+pascal of supply, the B->T land nothing; the compensation takes ``u0/(2 dP_m0)`` off the spool,
+so ``q_A0/(2 dP_m0)`` off both lands' flow.  In the load flow ``Q_L = (q_A - q_B)/2``::
+
+    dQ_L/dP_s = q_A0 / (4 (P_s0 - p_A0)) - q_A0 / (2 dP_m0) = 0   at no load (P_s0 - p_A0 = dP_m0 / 2)
+
+-- the textbook ``Kps = Q_L0 / (2 (P_s - P_t - P_L))`` cancelled; what is left is common-mode
+(both chambers' pressure rises together, no force on the double-ended piston).  A load pressure
+leaves a remainder, a transducer lag delays the cancellation by ``1/(1 + s tau_m)``.
 """
 
 from __future__ import annotations
@@ -61,8 +94,9 @@ from linhydro.fluid import Fluid, entrained_air_excess
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
 
-__all__ = ["Loadframe", "friction_force", "friction_slope", "valve_max_area", "valve_coefficients", "valve_flows",
-           "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR", "loadframe_rates"]
+__all__ = ["Loadframe", "compensation_gain", "friction_force", "friction_slope", "valve_max_area",
+           "valve_coefficients", "valve_flows", "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR",
+           "loadframe_rates"]
 
 #: Laminar-transition drop of the valve lands [Pa] (0.1 bar).
 VALVE_P_CR = 1e4
@@ -77,10 +111,35 @@ TRACKING_TIME = 0.01
 #: the nonlinear parameter row (:func:`loadframe_rates`)
 COLUMNS = ("area", "mass", "stroke", "dead_volume", "viscous_friction", "leakage", "k_land", "p_cr", "kp", "ki",
            "kd", "tau_d", "spool_rate", "k_stop", "c_stop", "command", "c1", "c2", "c3", "c4", "null_opening",
-           "tracking_time", "coulomb", "stribeck", "breakaway_velocity", "specimen_stiffness", "overlap")
+           "tracking_time", "coulomb", "stribeck", "breakaway_velocity", "specimen_stiffness", "overlap",
+           "comp_limit", "comp_drop", "comp_rate")
 COL = columns("loadframe", COLUMNS)
 #: its states, named as the linear port names them
-STATES = ("x", "v", "pA", "pB", "integral", "derivative", "spool")
+STATES = ("x", "v", "pA", "pB", "integral", "derivative", "spool", "p_measured")
+
+
+def compensation_gain(dp_measured: float, dp_nominal: float, limit: float) -> float:
+    """The flow-gain compensation's gain ``clip(sqrt(dP_nom / dP_m), 1/g_max, g_max)`` (module docstring).
+
+    Parameters
+    ----------
+    dp_measured : float
+        Measured supply drop ``P_m - P_t`` [Pa]; at or below ``dP_nom / g_max^2`` (a collapsed
+        supply, or none) the gain sits at ``g_max``.
+    dp_nominal : float
+        Drop [Pa] at which the gain is 1.
+    limit : float
+        ``g_max`` >= 1.
+
+    Returns
+    -------
+    float
+        The gain, in ``[1/limit, limit]``.
+    """
+    if dp_measured * limit * limit <= dp_nominal:
+        return limit
+    g = math.sqrt(dp_nominal / dp_measured)
+    return max(g, 1.0 / limit)
 
 
 def friction_force(v: float, b: float, f_c: float, f_s: float, v_brk: float) -> float:
@@ -244,13 +303,25 @@ def loadframe_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v
                          p[COL.tracking_time], True)
     dy[s + 4] = dz
     dy[s + 5] = dd
+    ps = y[nodes[0]]
+    if p[COL.comp_limit] > 0.0:
+        # the supply-pressure flow-gain compensation (module docstring)
+        if p[COL.comp_rate] > 0.0:
+            pm = y[s + 7]
+            dy[s + 7] = p[COL.comp_rate] * (ps - pm)
+        else:
+            pm = ps
+            dy[s + 7] = -y[s + 7]
+        g = compensation_gain(pm - fluid[FLUID.tank_pressure], p[COL.comp_drop], p[COL.comp_limit])
+        uc = min(max(g * uc, -1.0), 1.0)
+    else:
+        dy[s + 7] = -y[s + 7]       # unused without compensation: held at 0
     if p[COL.spool_rate] > 0.0:
         us = y[s + 6]
         dy[s + 6] = p[COL.spool_rate] * (uc - us)
     else:
         us = uc
         dy[s + 6] = -y[s + 6]       # unused when the spool is static: held at 0
-    ps = y[nodes[0]]
     pt = fluid[FLUID.tank_pressure] if nodes[1] < 0 else y[nodes[1]]
     qa, qb, q_s, q_r = valve_flows(us, ps, pt, pa, pb, p[COL.k_land], p[COL.p_cr], p[COL.null_opening],
                                    p[COL.overlap])
@@ -307,6 +378,9 @@ class Loadframe:
     breakaway_velocity: float = 0.005
     specimen_stiffness: float = 0.0
     valve_overlap: float = 0.0
+    supply_compensation_limit: float = 0.0
+    supply_compensation_drop: float = 0.0
+    supply_transducer_time_constant: float = 1e-3
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("piston_area", "m^2", "area", "Piston (annulus) area of the double-ended actuator"),
@@ -347,6 +421,13 @@ class Loadframe:
               "Coulomb step is smoothed over a tenth of it", default="5 mm/s"),
         Param("specimen_stiffness", "N/m", "dimensionless", "Stiffness of the specimen the actuator works "
               "against, relaxed at mid-stroke", default="0 N/m", inclusive=True),
+        Param("supply_compensation_limit", "", "dimensionless", "Gain limit g_max of the supply-pressure "
+              "flow-gain compensation: the spool command times clip(sqrt(dP_nom/dP_measured), 1/g_max, g_max); "
+              "0: no compensation", default=0.0, inclusive=True, maximum=10.0),
+        Param("supply_compensation_drop", "Pa", "pressure", "Nominal drop dP_nom (supply less tank) at which "
+              "the compensation's gain is 1; required with the compensation", default="0 Pa", inclusive=True),
+        Param("supply_transducer_time_constant", "s", "time", "First-order lag of the supply-pressure "
+              "transducer the compensation reads (0: ideal)", default="1 ms", inclusive=True),
     )
     OPV: ClassVar[Param] = Param("operating_velocity", "m/s", "dimensionless",
                                  "Velocity to linearise the valve at (default: mean |v| of the "
@@ -371,7 +452,34 @@ class Loadframe:
         ports = (node,) if ret is None else (node, ret)
         lf = cls(name=name, ports=ports, command=command, operating_velocity=opv, return_node=ret, **vals)
         lf.check_command(path)
+        lf.check_compensation(path)
         return lf
+
+    def check_compensation(self, path: str) -> None:
+        """Refuse a compensation without its nominal drop, or with a gain limit below 1."""
+        g = self.supply_compensation_limit
+        if g == 0.0:
+            return
+        if g < 1.0:
+            raise LabError(f"{path}.supply_compensation_limit", f"got {g:g}; expected 0 (no compensation) or a "
+                           "gain limit >= 1.")
+        if self.supply_compensation_drop <= 0.0:
+            raise LabError(f"{path}.supply_compensation_drop", "missing; the compensation needs the nominal drop "
+                           "(supply less tank, e.g. \"3000 psi\") at which its gain is 1.")
+
+    @property
+    def compensated(self) -> bool:
+        """Whether its controller compensates the valve's flow gain for the supply pressure."""
+        return self.supply_compensation_limit > 0.0
+
+    def compensation_point(self, ps: float, tank: float) -> tuple[float, float]:
+        """(g0, dg/dP_m) of the compensation at supply pressure ``ps`` (module docstring); (1, 0) without."""
+        if not self.compensated:
+            return 1.0, 0.0
+        dpm = ps - tank
+        g0 = compensation_gain(dpm, self.supply_compensation_drop, self.supply_compensation_limit)
+        inside = dpm > 0 and 1.0 / self.supply_compensation_limit < g0 < self.supply_compensation_limit
+        return g0, (-g0 / (2.0 * dpm) if inside else 0.0)
 
     def check_command(self, path: str) -> None:
         """Refuse a command the actuator cannot make (beyond half the stroke from mid-stroke)."""
@@ -522,10 +630,12 @@ class Loadframe:
         jac = valve_jacobian(u0, ps, pt, pa0, pa0 - pl0, k, pcr, dl, lap)
         return {"u": u0, "pa": pa0, "pb": pa0 - pl0, "jac": jac, "q0": a * v0}
 
-    def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
         """Linearised valve + actuator, states [x, v, pA, pB(, spool)].
 
-        Returns (A, B_u, B_ps, B_pt): spool-fraction, supply- and return-pressure input columns.
+        Returns (A, B_u, B_ps, B_pt, B_m): the controller's output (times the compensation's
+        ``g0``, module docstring), supply- and return-pressure input columns, and the measured
+        supply pressure's (the compensation's ``-u0/(2 dP_m0)``; zero without it).
         """
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
         v0 = self.ctx_v0(ctx)
@@ -570,7 +680,10 @@ class Loadframe:
             A[3, 4] = j[1, 0] / cb
             A[4, 4] = -wv
             bu[4] = wv
-        return A, bu, bps, bpt
+        # the compensation: valve spool command u = g u_c, du = g0 du_c + u_c0 dg/dP_m dP_m
+        g0, dg = self.compensation_point(ps, ctx.tank_pressure)
+        bm = bu * (op["u"] / g0 * dg)
+        return A, bu * g0, bps, bpt, bm
 
     def plant_state_space(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
         """Open position loop plant: spool command u -> position x, supply pressure held.
@@ -584,6 +697,7 @@ class Loadframe:
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row, states and outputs for :func:`loadframe_rates`; ports (supply, return node or "")."""
+        tau_m = self.supply_transducer_time_constant
         vals = {"area": self.piston_area, "mass": self.rod_mass, "stroke": self.stroke,
                 "dead_volume": self.dead_volume, "viscous_friction": self.viscous_friction,
                 "leakage": self.leakage_coefficient, "k_land": self.k_land, "p_cr": VALVE_P_CR, "kp": self.kp,
@@ -592,21 +706,25 @@ class Loadframe:
                 "null_opening": self.valve_null_opening, "tracking_time": TRACKING_TIME,
                 "coulomb": self.coulomb_friction, "stribeck": self.stribeck_friction,
                 "breakaway_velocity": self.breakaway_velocity, "specimen_stiffness": self.specimen_stiffness,
-                "overlap": self.valve_overlap}
+                "overlap": self.valve_overlap, "comp_limit": self.supply_compensation_limit,
+                "comp_drop": self.supply_compensation_drop,
+                "comp_rate": 1.0 / tau_m if tau_m else 0.0}
         vals.update(zip(("command", "c1", "c2", "c3", "c4"), command_row(self.command, ctx.series), strict=True))
         ps = ctx.pressure_scale
         scale = (self.stroke, self.stroke * 10, ps, ps, self.stroke / self.ki if self.ki else 1.0,
-                 self.stroke * self.derivative_time_constant, 1.0)
+                 self.stroke * self.derivative_time_constant, 1.0, ps)
         return NonlinearForm((self.ports[0], self.return_node or ""), tuple(vals[c] for c in COLUMNS), STATES,
                              scale, ("flow", "spool", "command"))
 
     def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
                           ) -> tuple[float, ...]:
-        """At rest at mid-stroke, both chambers at the mean of its supply and return pressures."""
+        """At rest at mid-stroke, both chambers at the mean of its supply and return pressures; the
+        compensation's transducer (if it has a lag) reading the supply."""
         ps = pressure[self.ports[0]]
         pt = pressure[self.return_node] if self.return_node else pressure["tank"]
         pm = 0.5 * (ps + pt)
-        return (0.0, 0.0, pm, pm, 0.0, 0.0, 0.0)
+        lagged = self.compensated and self.supply_transducer_time_constant > 0
+        return (0.0, 0.0, pm, pm, 0.0, 0.0, 0.0, ps if lagged else 0.0)
 
     def pid(self) -> tuple[np.ndarray, ...]:
         """(A, B, C, D) of the position controller from error [m] to spool fraction."""
@@ -619,7 +737,7 @@ class Loadframe:
         held).  Inputs [p_s(, p_r), command]; outputs: the flow into it at each port
         (``q_s``, and ``-q_r`` at the return), then ``flow``, ``position``, ``error``, ``spool``.
         """
-        Ap, bu, bps, bpt = self._plant(ctx)
+        Ap, bu, bps, bpt, bm = self._plant(ctx)
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
         op = self.operating_state(ps, pt, self.ctx_v0(ctx))
         jac = op["jac"]
@@ -637,27 +755,43 @@ class Loadframe:
         ic = nports                       # column of the command input
         ac, bc, cc, dc = self.pid()
         npl, nc = Ap.shape[0], ac.shape[0]
-        n = npl + nc
+        g0, dg = self.compensation_point(ps, ctx.tank_pressure)
+        kg = op["u"] / g0 * dg            # du/dP_m (module docstring)
+        lagged = self.compensated and self.supply_transducer_time_constant > 0
+        n = npl + nc + (1 if lagged else 0)
+        ctl = slice(npl, npl + nc)
         static = self.valve_bandwidth == 0
         A = np.zeros((n, n))
         A[:npl, :npl] = Ap
-        A[npl:, npl:] = ac
-        A[npl:, 0] = -bc[:, 0]            # controller integrates e = r - x
+        A[ctl, ctl] = ac
+        A[ctl, 0] = -bc[:, 0]             # controller integrates e = r - x
         B = np.zeros((n, nports + 1))
         B[:npl, 0] = bps
         if ret:
             B[:npl, 1] = bpt
-        B[npl:, ic] = bc[:, 0]
-        # spool command u_c = cc z + dc (r - x) enters the plant through bu
-        A[:npl, npl:] += np.outer(bu, cc[0])
+        B[ctl, ic] = bc[:, 0]
+        # spool command u_c = cc z + dc (r - x) enters the plant through bu (g0 in it)
+        A[:npl, ctl] += np.outer(bu, cc[0])
         A[:npl, 0] += -bu * dc[0, 0]
         B[:npl, ic] += bu * dc[0, 0]
+        # the measured supply pressure enters through bm: its transducer's lag, or the supply itself
+        im = n - 1
+        if lagged:
+            A[im, im] = -1.0 / self.supply_transducer_time_constant
+            B[im, 0] = 1.0 / self.supply_transducer_time_constant
+            A[:npl, im] += bm
+        else:
+            B[:npl, 0] += bm
         spool_c = np.zeros(n)
         spool_d = np.zeros(nports + 1)
         if static:
-            spool_c[npl:] = cc[0]
-            spool_c[0] = -dc[0, 0]
-            spool_d[ic] = dc[0, 0]
+            spool_c[ctl] = g0 * cc[0]
+            spool_c[0] = -g0 * dc[0, 0]
+            spool_d[ic] = g0 * dc[0, 0]
+            if lagged:
+                spool_c[im] = kg
+            else:
+                spool_d[0] += kg
         else:
             spool_c[4] = 1.0
         rows = nports + 4
@@ -683,6 +817,7 @@ class Loadframe:
         D[k + 2, ic] = 1.0
         C[k + 3] = spool_c
         D[k + 3] = spool_d
-        states = ("x", "v", "pA", "pB") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
+        states = (("x", "v", "pA", "pB") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
+                  + (("p_measured",) if lagged else ()))
         return LinearPort(A, B, C, D, nports, np.zeros(nports), ("command",),
                           ("flow", "position", "error", "spool"), states)
