@@ -9,6 +9,12 @@ accumulator is the size of one the lab already has there keeps that accumulator 
 precharge and every other field as the user wrote them): an RC stage of the owned size is "keep
 the accumulator, add an orifice in front of it".  :func:`enumerate_designs` offers that candidate
 for every orifice on offer (``owned``).
+
+Software mitigation (issue 18): a design may also switch on a loadframe's supply-pressure flow-gain
+compensation (:class:`Compensation`, the :class:`linhydro.components.Loadframe` parameters
+``supply_compensation_*``), with the transducer's time constant from the catalogue.  Method
+``compensation`` tries it alone on each single frame and on every frame; ``compensation+rc`` and
+``compensation+close-coupled`` try it on the frames named by ``compensate`` beside each filter.
 """
 
 from __future__ import annotations
@@ -16,16 +22,21 @@ from __future__ import annotations
 import copy
 import itertools
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from linhydro.errors import LabError
 from linhydro.lab import Lab, lab_from_dict
 
-__all__ = ["Stage", "Design", "apply_design", "build", "enumerate_designs", "owned_volumes", "METHODS"]
+__all__ = ["Stage", "Compensation", "Design", "apply_design", "build", "enumerate_designs", "owned_volumes",
+           "METHODS", "COMPENSATION_LIMITS"]
 
-METHODS = ("close-coupled", "rc", "rc2", "rc3")
+METHODS = ("close-coupled", "rc", "rc2", "rc3", "compensation", "compensation+rc", "compensation+close-coupled")
+
+#: the compensation's gain limits g_max tried: a tight one, and one that holds the gain through any
+#: dip to a quarter of the nominal drop
+COMPENSATION_LIMITS = (1.25, 2.0)
 
 
 @dataclass(frozen=True)
@@ -37,19 +48,30 @@ class Stage:
 
 
 @dataclass(frozen=True)
+class Compensation:
+    """A loadframe's supply-pressure flow-gain compensation: gain limit g_max, transducer lag [s]."""
+
+    limit: float
+    time_constant: float
+
+
+@dataclass(frozen=True)
 class Design:
-    """Filters per loadframe."""
+    """Filters per loadframe, and the loadframes whose controllers compensate for their supply pressure."""
 
     method: str
     stages: dict[str, tuple[Stage, ...]]
+    compensation: dict[str, Compensation] = field(default_factory=dict)
 
     def label(self) -> str:
-        """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``."""
+        """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``, ``lf2: compensated (g <= 2, 2 ms transducer)``."""
         parts = []
         for lf, stages in self.stages.items():
             s = " | ".join((f"{st.diameter * 1e3:.4g} mm + " if st.diameter else "")
                            + f"{st.volume / 3.785411784e-3:.3g} gal" for st in stages)
             parts.append(f"{lf}: {s}")
+        for lf, c in self.compensation.items():
+            parts.append(f"{lf}: compensated (g <= {c.limit:g}, {c.time_constant * 1e3:.3g} ms transducer)")
         return f"{self.method} ({'; '.join(parts)})"
 
 
@@ -112,6 +134,14 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
                 accs.append({"name": f"acc_{lf_name}_{k + 1}", "node": here, "volume": _fmt(st.volume, "m^3"),
                              "precharge": pre, "polytropic_exponent": n})
             prev = here
+    for lf_name, comp in design.compensation.items():
+        lf = next((x for x in doc.get("loadframe", []) if x.get("name") == lf_name), None)
+        if lf is None:
+            raise LabError("design", f"the lab has no loadframe {lf_name!r}.")
+        # the gain is 1 at the pump's set pressure: the loop keeps its tuning there
+        lf["supply_compensation_limit"] = comp.limit
+        lf["supply_compensation_drop"] = _fmt(base.pump.set_pressure - base.tank_pressure, "Pa")
+        lf["supply_transducer_time_constant"] = _fmt(comp.time_constant, "s")
     meta = doc.setdefault("lab", {})
     meta["name"] = f"{base.name}: {design.label()}"
     meta["description"] = f"Designed by linhydro from {base.source or base.name}: {design.label()}."
@@ -138,7 +168,8 @@ def owned_volumes(lab: Lab, loadframes: Sequence[str]) -> dict[str, float]:
 
 
 def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
-                      diameters: Sequence[float], owned: dict[str, float] | None = None) -> Iterator[Design]:
+                      diameters: Sequence[float], owned: dict[str, float] | None = None,
+                      transducers: Sequence[float] = (), compensate: Sequence[str] | None = None) -> Iterator[Design]:
     """Every catalogue combination of the given methods, the same filter at each loadframe.
 
     Parameters
@@ -153,6 +184,11 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
         Loadframe -> volume of the accumulator the lab already has there (:func:`owned_volumes`).
         With an RC method, each diameter on offer is also tried in front of those accumulators,
         kept as they are (frames without one are left alone by these candidates).
+    transducers : sequence of float
+        Time constants [s] of the pressure transducers on offer (the compensation methods).
+    compensate : sequence of str, optional
+        The frames a combined method (``compensation+rc``) compensates beside its filters
+        (default: every frame of ``loadframes``).
 
     Yields
     ------
@@ -160,26 +196,57 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
         Each candidate once.
     """
     seen: set[str] = set()
-    for d in _enumerate(loadframes, methods, volumes, diameters, owned or {}):
+    for d in _enumerate(loadframes, methods, volumes, diameters, owned or {}, transducers,
+                        list(compensate) if compensate else list(loadframes)):
         if d.label() not in seen:
             seen.add(d.label())
             yield d
 
 
 def _enumerate(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
-               diameters: Sequence[float], owned: dict[str, float]) -> Iterator[Design]:
+               diameters: Sequence[float], owned: dict[str, float], transducers: Sequence[float],
+               compensate: Sequence[str]) -> Iterator[Design]:
     keep = {lf: v for lf, v in owned.items() if lf in loadframes}
     for method in methods:
         if method not in METHODS:
             raise LabError("--methods", f"unknown method {method!r}; expected {', '.join(METHODS)}.")
-        if method == "close-coupled":
-            stage_sets: Iterator[tuple[Stage, ...]] = ((Stage(None, v),) for v in volumes)
-        else:
-            n = {"rc": 1, "rc2": 2, "rc3": 3}[method]
-            pairs = [Stage(d, v) for d in diameters for v in volumes]
-            stage_sets = itertools.product(pairs, repeat=n)
-        for stages in stage_sets:
-            yield Design(method, {lf: tuple(stages) for lf in loadframes})
-        if method == "rc" and keep:
-            for d in diameters:
-                yield Design("rc", {lf: (Stage(d, v),) for lf, v in keep.items()})
+        if method.startswith("compensation"):
+            if not transducers:
+                raise LabError("--methods", f"{method} needs pressure transducers; the catalogue offers none "
+                               "([[pressure_transducer]] tables with time_constant and cost).")
+            yield from _compensated(method, loadframes, volumes, diameters, keep, transducers, compensate)
+            continue
+        yield from _filters(method, loadframes, volumes, diameters, keep)
+
+
+def _filters(method: str, loadframes: Sequence[str], volumes: Sequence[float], diameters: Sequence[float],
+             keep: dict[str, float]) -> Iterator[Design]:
+    """The hardware candidates of one filter method."""
+    if method == "close-coupled":
+        stage_sets: Iterator[tuple[Stage, ...]] = ((Stage(None, v),) for v in volumes)
+    else:
+        n = {"rc": 1, "rc2": 2, "rc3": 3}[method]
+        pairs = [Stage(d, v) for d in diameters for v in volumes]
+        stage_sets = itertools.product(pairs, repeat=n)
+    for stages in stage_sets:
+        yield Design(method, {lf: tuple(stages) for lf in loadframes})
+    if method == "rc" and keep:
+        for d in diameters:
+            yield Design("rc", {lf: (Stage(d, v),) for lf, v in keep.items()})
+
+
+def _compensated(method: str, loadframes: Sequence[str], volumes: Sequence[float], diameters: Sequence[float],
+                 keep: dict[str, float], transducers: Sequence[float], compensate: Sequence[str]
+                 ) -> Iterator[Design]:
+    """The software candidates: the compensation alone on each frame and on all, or beside each filter."""
+    if method == "compensation":
+        groups = [[lf] for lf in loadframes] + ([list(loadframes)] if len(loadframes) > 1 else [])
+        for tau in transducers:
+            for g in COMPENSATION_LIMITS:
+                for grp in groups:
+                    yield Design(method, {}, {lf: Compensation(g, tau) for lf in grp})
+        return
+    hw = method.split("+", 1)[1]
+    for d in _filters(hw, loadframes, volumes, diameters, keep):
+        for tau in transducers:
+            yield Design(method, d.stages, {lf: Compensation(COMPENSATION_LIMITS[-1], tau) for lf in compensate})

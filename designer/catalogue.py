@@ -1,7 +1,9 @@
 """Parts catalogue: accumulator sizes and orifice diameters with their installed costs.
 
 The built-in catalogue (``designer/data/catalogue.toml``) starts from the seed's prices; a user's
-own TOML file of the same form replaces it.  Costs of a design are the catalogue prices of the
+own TOML file of the same form replaces it.  Pressure transducers (``[[pressure_transducer]]``, by
+their time constant) price a loadframe's supply-pressure compensation, one per compensated frame;
+a catalogue without them cannot price the compensation methods.  Costs of a design are the catalogue prices of the
 accumulators and orifices it has that the lab it starts from (its baseline) does not own: an
 owned part is matched by where it sits and its size (and an accumulator's precharge), not by
 name (:func:`design_cost`).
@@ -26,7 +28,8 @@ __all__ = ["Part", "Catalogue", "load_catalogue", "design_cost"]
 
 @dataclass(frozen=True)
 class Part:
-    """One catalogue entry: an accumulator (size = total volume [m^3]) or an orifice (diameter [m])."""
+    """One catalogue entry: an accumulator (size = total volume [m^3]), an orifice (diameter [m]) or a
+    pressure transducer (time constant [s])."""
 
     kind: str
     size: float
@@ -36,26 +39,33 @@ class Part:
 
 @dataclass(frozen=True)
 class Catalogue:
-    """Accumulators and orifices on offer."""
+    """Accumulators, orifices and pressure transducers on offer."""
 
     accumulators: tuple[Part, ...]
     orifices: tuple[Part, ...]
     path: str
+    transducers: tuple[Part, ...] = ()
 
     def price(self, kind: str, size: float, rel_tol: float = 1e-3) -> float:
         """Cost of the part of ``kind`` whose size matches ``size`` (within ``rel_tol``)."""
-        parts = self.accumulators if kind == "accumulator" else self.orifices
+        parts = {"accumulator": self.accumulators, "orifice": self.orifices,
+                 "pressure_transducer": self.transducers}[kind]
         for p in parts:
             if abs(p.size - size) <= rel_tol * p.size:
                 return p.cost
-        unit = "L" if kind == "accumulator" else "mm"
+        unit = {"accumulator": "L", "orifice": "mm", "pressure_transducer": "ms"}[kind]
         val = size * 1e3
+        if not parts:
+            raise LabError(f"catalogue {self.path}", f"offers no {kind.replace('_', ' ')}s; add "
+                           f"[[{kind}]] tables to price one.")
         raise LabError(f"catalogue {self.path}", f"has no {kind} of {val:.4g} {unit}; it offers "
                        + ", ".join(f"{p.size * 1e3:.4g} {unit}" for p in parts) + ".")
 
 
-def _parts(doc: dict, key: str, size_key: str, unit: str, path: str) -> tuple[Part, ...]:
+def _parts(doc: dict, key: str, size_key: str, unit: str, path: str, required: bool = True) -> tuple[Part, ...]:
     rows = doc.get(key, [])
+    if not required and key not in doc:
+        return ()
     if not isinstance(rows, list) or not rows:
         raise LabError(f"{path}: {key}", f"expected one or more [[{key}]] tables with {size_key} and cost.")
     out = []
@@ -86,7 +96,8 @@ def load_catalogue(path: str | Path | None = None) -> Catalogue:
     except tomllib.TOMLDecodeError as exc:
         raise LabError(str(p), f"is not valid TOML: {exc}.") from None
     return Catalogue(_parts(doc, "accumulator", "volume", "m^3", str(p)),
-                     _parts(doc, "orifice", "diameter", "m", str(p)), str(p))
+                     _parts(doc, "orifice", "diameter", "m", str(p)), str(p),
+                     _parts(doc, "pressure_transducer", "time_constant", "s", str(p), required=False))
 
 
 def _same(a: float, b: float) -> bool:
@@ -134,7 +145,10 @@ def design_cost(design: Lab, baseline: Lab, catalogue: Catalogue) -> dict[str, o
     moves its downstream end onto a new tap; it is still the part the lab owns).  Each owned part
     is matched once.  The seed's Table 3.2 instead charges a design for every accumulator, even one
     identical to the baseline's (its case 3A: $1600 where the two 0.25 gal accumulators at the
-    loadframes are already in the lab, $1000 here).  Return-side accumulators are not costed.
+    loadframes are already in the lab, $1000 here).  Return-side accumulators are not costed.  A
+    loadframe whose controller compensates for its supply pressure buys a pressure transducer of its
+    time constant, unless the baseline's frame of that name already compensates with one; the
+    controller feature itself costs nothing.
     """
     own_accs = [a for a in baseline.accumulators if a.side == "pressure"]
     own_ors = list(baseline.orifices)
@@ -155,6 +169,18 @@ def design_cost(design: Lab, baseline: Lab, catalogue: Catalogue) -> dict[str, o
             kept.append(_part("orifice", o))
         else:
             bought.append({**_part("orifice", o), "cost": catalogue.price("orifice", o.diameter)})
+    own_lfs = {lf.name: lf for lf in baseline.loadframes}
+    for lf in design.loadframes:
+        if not lf.compensated:
+            continue
+        part = {"kind": "pressure_transducer", "name": f"{lf.name}_supply_transducer", "node": lf.ports[0],
+                "size": lf.supply_transducer_time_constant}
+        mine = own_lfs.get(lf.name)
+        if mine is not None and mine.compensated and _same(mine.supply_transducer_time_constant,
+                                                           lf.supply_transducer_time_constant):
+            kept.append(part)
+        else:
+            bought.append({**part, "cost": catalogue.price("pressure_transducer", lf.supply_transducer_time_constant)})
     removed = [_part("accumulator", a) for a in own_accs] + [_part("orifice", o) for o in own_ors]
     return {"total": float(sum(i["cost"] for i in bought)), "parts": bought, "kept": kept, "removed": removed}
 

@@ -17,6 +17,14 @@ nothing (:func:`designer.catalogue.design_cost`).
 
 The drop limit (``max_drop``) and the drop the table shows are one quantity: the steady drop
 across a new orifice at the peak flow its loadframe draws (:func:`peak_flow`).
+
+Software mitigation (the ``compensation`` methods, issue 18): a compensated frame's supply
+pressure is not what changes -- its valve's response to it is -- so these candidates are ranked by
+the crosstalk the target judges, the peak over 0.1-30 Hz of the transfer from the disturber's
+command to the disturbed frame's tracking error (:func:`control_figures`, which also gives every
+position loop's margins with the compensation in and whether the whole linear network is stable).
+They form their own linear Pareto front, confirmed beside the filters' (up to ``max_confirm``
+each); the confirmed designs share one (cost, measured) front.
 """
 
 from __future__ import annotations
@@ -42,7 +50,7 @@ from linhydro.network import Network, choose_segments
 from linhydro.ripple_prediction import ripple_prediction
 
 __all__ = ["Evaluation", "SearchResult", "screen", "confirm", "search", "pareto", "peak_flow", "peak_drop",
-           "measure_key"]
+           "measure_key", "control_figures"]
 
 PROXY_FREQS = np.logspace(-1, math.log10(30.0), 40)
 
@@ -220,6 +228,53 @@ def screen(lab: Lab, design: Design | None, target: Target, catalogue: Catalogue
     return Evaluation(design, design_lab, parts["total"], lin, parts=parts)
 
 
+def control_figures(lab: Lab, target: Target, segments: dict[str, int] | None = None,
+                    scenario: Scenario | None = None) -> dict[str, Any]:
+    """The linear figures of a frame's controller: error crosstalk, loop margins, network stability.
+
+    Parameters
+    ----------
+    lab : Lab
+        The candidate (or the lab as it stands).
+    target : Target
+        Names the disturbed frame; its disturber as in the screening (:func:`screen`).
+    segments : dict, optional
+        Segments per line of the lumped model.
+    scenario : Scenario, optional
+        Whose commands (None: the lab's own).
+
+    Returns
+    -------
+    dict
+        ``"error_crosstalk"``: the peak of |e_j / r_i| over 0.1-30 Hz (disturber's command -> the
+        disturbed frame's tracking error, both in metres) and ``"error_crosstalk_hz"`` where it
+        peaks; ``"loop_margins"``: each position loop's gain and phase margins (supply held, the
+        compensation's gain in, :func:`linhydro.stability.loadframe_margins`);
+        ``"network_stable"``: every pole of the whole linear network in the left half plane (a
+        compensated frame no longer eases its draw as the supply falls: it removes damping from
+        the line).
+    """
+    from linhydro.stability import loadframe_margins
+    from nonlinear.check import apply_scenario
+
+    lab = apply_scenario(lab, scenario)
+    net = Network(lab, segments=segments)
+    dist, dstb = _roles(lab, target, scenario)
+    out: dict[str, Any] = {"error_crosstalk": 0.0, "error_crosstalk_hz": None}
+    if dist != dstb:
+        h = np.abs(net.response(PROXY_FREQS, [f"{dist}.command"], [f"{dstb}.error"])[0, 0])
+        out["error_crosstalk"] = float(h.max())
+        out["error_crosstalk_hz"] = float(PROXY_FREQS[int(h.argmax())])
+    out["loop_margins"] = [m.as_dict() for m in loadframe_margins(net)]
+    ev = np.linalg.eigvals(net.state_space().A)
+    out["network_stable"] = bool(np.all(ev.real < 1e-9 * np.abs(ev).max()))
+    return out
+
+
+def _compensated(ev: Evaluation) -> bool:
+    return ev.design is not None and bool(ev.design.compensation)
+
+
 def peak_drop(ev: Evaluation) -> float:
     """The largest steady drop [Pa] across a new orifice of ``ev`` at its loadframe's peak flow (0 without one)."""
     return max((v["peak_drop"] for v in ev.linear.get("orifice_drops", {}).values()), default=0.0)
@@ -322,7 +377,10 @@ def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
         try:
-            out.append(screen(lab, d, target, catalogue, base, seg, base_ripple, scenarios[0], scenarios[1:]))
+            ev = screen(lab, d, target, catalogue, base, seg, base_ripple, scenarios[0], scenarios[1:])
+            if d.compensation:
+                ev.linear.update(control_figures(lab, target, seg, scenarios[0]))
+            out.append(ev)
         except LabError:      # e.g. an orifice so small the loadframe is starved at its mean flow
             bad += 1
     return out, bad
@@ -350,11 +408,13 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     catalogue : Catalogue
         Parts on offer with their costs.
     methods : sequence of str
-        Any of ``close-coupled``, ``rc``, ``rc2``, ``rc3`` (rc2/rc3 grow as the catalogue squared/cubed).
+        Any of ``close-coupled``, ``rc``, ``rc2``, ``rc3`` (rc2/rc3 grow as the catalogue squared/cubed),
+        ``compensation``, ``compensation+rc``, ``compensation+close-coupled``.
     loadframes : sequence of str, optional
         Where filters go (default: every loadframe, as the seed did).
     max_confirm : int
-        Nonlinear runs at most.
+        Nonlinear runs at most (for each kind of mitigation: filters, and designs with the
+        compensation).
     max_drop : float, optional
         Largest steady drop [Pa] a new orifice may take at its loadframe's peak flow
         (:func:`peak_flow`; the "drop @ peak flow" column).
@@ -391,7 +451,11 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     dias = [p.size for p in catalogue.orifices]
     base_ev = screen(base, None, target, catalogue, base, segments, scenario=scenarios[0])
     base_ripple = base_ev.linear["ripple_amplitude"]
-    designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes)))
+    designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes),
+                                     [p.size for p in catalogue.transducers],
+                                     None if target.every else [target.loadframe]))
+    if any(d.compensation for d in designs):
+        base_ev.linear.update(control_figures(base, target, segments, scenarios[0]))
     result = SearchResult(target, base_ev, [], [], None)
     # the lab as it stands first: if it meets the target there is nothing to buy
     try:
@@ -425,9 +489,14 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
                     elif max_drop is None or peak_drop(ev) <= max_drop:
                         result.screened.append(ev)
                 bar.update(len(job))
-        front = pareto(result.screened, lambda e: (e.cost, e.linear["crosstalk_proxy"]
-                                                   if target.kind == "error" else e.linear["ripple_amplitude"]))
-        todo = front[:max_confirm]
+        hardware = [e for e in result.screened if not _compensated(e)]
+        software = [e for e in result.screened if _compensated(e)]
+        front = pareto(hardware, lambda e: (e.cost, e.linear["crosstalk_proxy"]
+                                            if target.kind == "error" else e.linear["ripple_amplitude"]))
+        soft_front = pareto(software, lambda e: (e.cost, e.linear["error_crosstalk"]
+                                                 if target.kind == "error" else e.linear["ripple_amplitude"]))
+        todo = front[:max_confirm] + soft_front[:max_confirm]
+        front = front + soft_front
         kept = (f"{len(result.screened)} within the drop limit at peak flow" if max_drop is not None
                 else f"{len(result.screened)} left (no drop limit)")
         result.notes.append(f"{len(designs)} candidates screened ({infeasible} infeasible: the loadframe "
