@@ -64,14 +64,15 @@ class Design:
     compensation: dict[str, Compensation] = field(default_factory=dict)
 
     def label(self) -> str:
-        """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``, ``lf2: compensated (g <= 2, 2 ms transducer)``."""
+        """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``, ``lf2: compensated g<=2, 2 ms`` (the gain
+        limit and the transducer's time constant)."""
         parts = []
         for lf, stages in self.stages.items():
             s = " | ".join((f"{st.diameter * 1e3:.4g} mm + " if st.diameter else "")
                            + f"{st.volume / 3.785411784e-3:.3g} gal" for st in stages)
             parts.append(f"{lf}: {s}")
         for lf, c in self.compensation.items():
-            parts.append(f"{lf}: compensated (g <= {c.limit:g}, {c.time_constant * 1e3:.3g} ms transducer)")
+            parts.append(f"{lf}: compensated g<={c.limit:g}, {c.time_constant * 1e3:.3g} ms")
         return f"{self.method} ({'; '.join(parts)})"
 
 

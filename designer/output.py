@@ -77,7 +77,8 @@ def result_json(result: SearchResult) -> dict[str, Any]:
 
 
 def _part_text(p: dict[str, Any]) -> str:
-    size = f"{p['size'] / 3.785411784e-3:.3g} gal" if p["kind"] == "accumulator" else f"{p['size'] * 1e3:.3g} mm"
+    unit = {"accumulator": "gal", "pressure_transducer": "ms"}.get(p["kind"], "mm")
+    size = f"{p['size'] / 3.785411784e-3:.3g} gal" if unit == "gal" else f"{p['size'] * 1e3:.3g} {unit}"
     cost = f", ${p['cost']:.0f}" if "cost" in p else ""
     return f"{p['name']} ({p['kind']} {size} at {p['node']}{cost})"
 
@@ -119,4 +120,8 @@ def result_text(result: SearchResult) -> str:
             L.append(f"    {name}: steady drop {dual(d['mean_drop'], 'pressure', 3)} at the mean flow "
                      f"{dual(d['mean_flow'], 'flow', 3)}, {dual(d['peak_drop'], 'pressure', 3)} at the peak "
                      f"{dual(d['peak_flow'], 'flow', 3)} (pressure the loadframe loses)")
+        for m in b.linear.get("loop_margins", []):      # a compensated design's loops, its gain in
+            gm, pm = m["gain_margin_db"], m["phase_margin_deg"]
+            L.append(f"    {m['loop']}: gain margin " + (f"{gm:.1f} dB" if gm is not None else "infinite")
+                     + ", phase margin " + (f"{pm:.0f} deg" if pm is not None else "infinite"))
     return "\n".join(L) + "\n"

@@ -75,7 +75,7 @@ def test_the_candidates_of_each_compensation_method(catalogue):
                                    transducers=taus, compensate=["lf2"]))
     assert len(combo) == 2 * len(taus)
     assert all(set(d.compensation) == {"lf2"} and set(d.stages) == {"lf1", "lf2"} for d in combo)
-    assert "lf2: compensated (g <= 2" in combo[0].label()
+    assert "lf2: compensated g<=2, " in combo[0].label()
 
 
 def test_a_catalogue_without_transducers_is_refused_in_one_sentence(tmp_path):
