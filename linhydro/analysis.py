@@ -102,6 +102,13 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
     "loadframe.breakaway_velocity": ("assumed", "linhydro; used only with stribeck_friction > 0 (and to smooth "
                                                 "the Coulomb step)"),
     "loadframe.specimen_stiffness": ("off", "no specimen"),
+    "loadframe.supply_compensation_limit": ("off", "no supply-pressure compensation in the controller, as the seed"),
+    "loadframe.supply_compensation_drop": ("off", "read only with the compensation, which then requires it"),
+    "loadframe.supply_transducer_time_constant": ("assumed", "1 ms, an industrial strain-gauge transducer with its "
+                                                              "filter; read only with the compensation"),
+    "loadframe.dp_feedback_gain": ("off", "no dP stabilisation in the controller, as the seed"),
+    "loadframe.dp_feedback_time_constant": ("off", "no high-pass: the differential pressure itself (read only "
+                                                   "with the dP stabilisation)"),
     "loadframe.operating_velocity": ("derived", "the mean |v| of the motion the frame tracks "
                                                 "(Loadframe.tracked_velocity)"),
     "node.volume": ("off", "no oil beyond analysis.node_volume"),

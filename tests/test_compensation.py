@@ -104,15 +104,20 @@ def _operating(lf: Loadframe, v0: float) -> tuple[np.ndarray, np.ndarray, object
     """The rates' row and states at the linear model's point (moving at v0), and the linear port.
 
     The controller's output there is u_c0 = u0 / g0: an error e = u_c0 / kp with the integral at 0
-    and the derivative filter at its steady d = e tau (its term kd/tau (e - d/tau) is then 0).
+    and the derivative filter at its steady d = e tau (its term kd/tau (e - d/tau) is then 0); the
+    dP feedback's high-pass at the steady load p_L0 (it passes none of it).
     """
     ctx = LinearContext(FLUID, {"s": PS}, {}, tank_pressure=PT, supply_flow="exact", velocity={lf.name: v0})
     op = lf.operating_state(PS, PT, v0)
-    e = op["u"] / lf.compensation_point(PS, PT)[0] / lf.kp
+    # the dP feedback's high-pass passes nothing of the steady load; without it the PID carries k p_L0 more
+    pl0 = op["pa"] - op["pb"]
+    filtered = lf.dp_feedback_time_constant > 0
+    e = (op["u"] / lf.compensation_point(PS, PT)[0] + (0.0 if filtered else lf.dp_feedback_gain * pl0)) / lf.kp
     st = dict.fromkeys(STATES, 0.0)
     st.update(v=v0, pA=op["pa"], pB=op["pb"], derivative=e * lf.derivative_time_constant,
               spool=op["u"] if lf.valve_bandwidth else 0.0,
-              p_measured=PS if lf.supply_transducer_time_constant > 0 else 0.0)
+              p_measured=PS if lf.compensated and lf.supply_transducer_time_constant > 0 else 0.0,
+              dp_filter=pl0 if filtered and lf.dp_feedback_gain else 0.0)
     return _row(lf, e), np.array([st[s] for s in STATES]), lf.linear(ctx)
 
 
@@ -121,7 +126,9 @@ def _operating(lf: Loadframe, v0: float) -> tuple[np.ndarray, np.ndarray, object
     {"valve_bandwidth": "80 Hz", "ki": "5 1/(m*s)", "kd": "0.05 s/m"},  # spool dynamics, I and D terms
     {"supply_transducer_time_constant": "0 s"},                          # an ideal transducer
     {"supply_compensation_drop": "600 psi"},                             # g0 at its lower limit: no dg/dP
-], ids=["static", "spool+pid", "ideal", "limited"])
+    {"dp_feedback_gain": "3e-7 1/Pa", "dp_feedback_time_constant": "20 ms"},          # dP stabilisation
+    {"dp_feedback_gain": "3e-7 1/Pa", "valve_bandwidth": "80 Hz", "supply_compensation_limit": 0.0},
+], ids=["static", "spool+pid", "ideal", "limited", "dp-highpass", "dp-plain"])
 def test_the_linear_port_is_the_rates_jacobian_at_the_moving_operating_point(extra):
     # The linear model is taken at a frame moving at v0 (not a rest point of the rates): at that
     # state, with the controller's output u_c0 = u0/g0 from its error, the rates' Jacobian in the

@@ -103,6 +103,7 @@ def _loadframe():
                                         "coulomb_friction": "200 N", "specimen_stiffness": "2e6 N/m",
                                         "supply_compensation_limit": 2.0, "supply_compensation_drop": "2500 psi",
                                         "supply_transducer_time_constant": "2 ms",
+                                        "dp_feedback_gain": "2e-7 1/Pa", "dp_feedback_time_constant": "50 ms",
                                         "command": {"kind": "hold"}}, "loadframe[0]")
 
 

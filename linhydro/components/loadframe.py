@@ -73,6 +73,19 @@ so ``q_A0/(2 dP_m0)`` off both lands' flow.  In the load flow ``Q_L = (q_A - q_B
 -- the textbook ``Kps = Q_L0 / (2 (P_s - P_t - P_L))`` cancelled; what is left is common-mode
 (both chambers' pressure rises together, no force on the double-ended piston).  A load pressure
 leaves a remainder, a transducer lag delays the cancellation by ``1/(1 + s tau_m)``.
+
+dP stabilisation (optional, ``dp_feedback_gain = k > 0``): the actuator's differential pressure,
+high-passed with time constant ``tau_p`` so a static load is not fed back, is taken off the
+controller's output before the compensation scales it (the ``delta-P stabilization`` of commercial
+servo controllers; the pressure-feedback servovalve of Merritt, *Hydraulic Control Systems*, 1967,
+done in the controller: it adds ``k Kq`` to the valve's flow-pressure coefficient and so damps
+the hydraulic mode)::
+
+    u_c = sat(sat(PID(r - x)) - k (p_A - p_B - w)),   tau_p dw/dt = p_A - p_B - w
+
+(``w = 0``, the plain differential pressure, for ``tau_p = 0``).  Linear: the same law, the filter a
+state.  Both controller options sit in the linear port's states after the PID's, as ``dp_filter``
+and ``p_measured``.
 """
 
 from __future__ import annotations
@@ -112,10 +125,10 @@ TRACKING_TIME = 0.01
 COLUMNS = ("area", "mass", "stroke", "dead_volume", "viscous_friction", "leakage", "k_land", "p_cr", "kp", "ki",
            "kd", "tau_d", "spool_rate", "k_stop", "c_stop", "command", "c1", "c2", "c3", "c4", "null_opening",
            "tracking_time", "coulomb", "stribeck", "breakaway_velocity", "specimen_stiffness", "overlap",
-           "comp_limit", "comp_drop", "comp_rate")
+           "comp_limit", "comp_drop", "comp_rate", "dp_gain", "dp_rate")
 COL = columns("loadframe", COLUMNS)
 #: its states, named as the linear port names them
-STATES = ("x", "v", "pA", "pB", "integral", "derivative", "spool", "p_measured")
+STATES = ("x", "v", "pA", "pB", "integral", "derivative", "spool", "p_measured", "dp_filter")
 
 
 def compensation_gain(dp_measured: float, dp_nominal: float, limit: float) -> float:
@@ -303,6 +316,17 @@ def loadframe_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v
                          p[COL.tracking_time], True)
     dy[s + 4] = dz
     dy[s + 5] = dd
+    if p[COL.dp_gain] != 0.0:
+        # the dP stabilisation: the (high-passed) differential pressure fed back (module docstring)
+        dpl = pa - pb
+        if p[COL.dp_rate] > 0.0:
+            dy[s + 8] = p[COL.dp_rate] * (dpl - y[s + 8])
+            dpl -= y[s + 8]
+        else:
+            dy[s + 8] = -y[s + 8]
+        uc = min(max(uc - p[COL.dp_gain] * dpl, -1.0), 1.0)
+    else:
+        dy[s + 8] = -y[s + 8]       # unused without it: held at 0
     ps = y[nodes[0]]
     if p[COL.comp_limit] > 0.0:
         # the supply-pressure flow-gain compensation (module docstring)
@@ -381,6 +405,8 @@ class Loadframe:
     supply_compensation_limit: float = 0.0
     supply_compensation_drop: float = 0.0
     supply_transducer_time_constant: float = 1e-3
+    dp_feedback_gain: float = 0.0
+    dp_feedback_time_constant: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("piston_area", "m^2", "area", "Piston (annulus) area of the double-ended actuator"),
@@ -428,6 +454,11 @@ class Loadframe:
               "the compensation's gain is 1; required with the compensation", default="0 Pa", inclusive=True),
         Param("supply_transducer_time_constant", "s", "time", "First-order lag of the supply-pressure "
               "transducer the compensation reads (0: ideal)", default="1 ms", inclusive=True),
+        Param("dp_feedback_gain", "1/Pa", "dimensionless", "dP stabilisation: spool fraction taken off the "
+              "command per pascal of the actuator's differential pressure p_A - p_B (high-passed); 0: none",
+              default="0 1/Pa", inclusive=True),
+        Param("dp_feedback_time_constant", "s", "time", "Time constant of the dP feedback's high-pass (a static "
+              "load is not fed back); 0: the differential pressure itself", default="0 s", inclusive=True),
     )
     OPV: ClassVar[Param] = Param("operating_velocity", "m/s", "dimensionless",
                                  "Velocity to linearise the valve at (default: mean |v| of the "
@@ -708,11 +739,12 @@ class Loadframe:
                 "breakaway_velocity": self.breakaway_velocity, "specimen_stiffness": self.specimen_stiffness,
                 "overlap": self.valve_overlap, "comp_limit": self.supply_compensation_limit,
                 "comp_drop": self.supply_compensation_drop,
-                "comp_rate": 1.0 / tau_m if tau_m else 0.0}
+                "comp_rate": 1.0 / tau_m if tau_m else 0.0, "dp_gain": self.dp_feedback_gain,
+                "dp_rate": 1.0 / self.dp_feedback_time_constant if self.dp_feedback_time_constant else 0.0}
         vals.update(zip(("command", "c1", "c2", "c3", "c4"), command_row(self.command, ctx.series), strict=True))
         ps = ctx.pressure_scale
         scale = (self.stroke, self.stroke * 10, ps, ps, self.stroke / self.ki if self.ki else 1.0,
-                 self.stroke * self.derivative_time_constant, 1.0, ps)
+                 self.stroke * self.derivative_time_constant, 1.0, ps, ps)
         return NonlinearForm((self.ports[0], self.return_node or ""), tuple(vals[c] for c in COLUMNS), STATES,
                              scale, ("flow", "spool", "command"))
 
@@ -724,7 +756,7 @@ class Loadframe:
         pt = pressure[self.return_node] if self.return_node else pressure["tank"]
         pm = 0.5 * (ps + pt)
         lagged = self.compensated and self.supply_transducer_time_constant > 0
-        return (0.0, 0.0, pm, pm, 0.0, 0.0, 0.0, ps if lagged else 0.0)
+        return (0.0, 0.0, pm, pm, 0.0, 0.0, 0.0, ps if lagged else 0.0, 0.0)
 
     def pid(self) -> tuple[np.ndarray, ...]:
         """(A, B, C, D) of the position controller from error [m] to spool fraction."""
@@ -758,8 +790,11 @@ class Loadframe:
         g0, dg = self.compensation_point(ps, ctx.tank_pressure)
         kg = op["u"] / g0 * dg            # du/dP_m (module docstring)
         lagged = self.compensated and self.supply_transducer_time_constant > 0
-        n = npl + nc + (1 if lagged else 0)
+        kdp = self.dp_feedback_gain
+        filtered = kdp != 0.0 and self.dp_feedback_time_constant > 0
+        n = npl + nc + (1 if filtered else 0) + (1 if lagged else 0)
         ctl = slice(npl, npl + nc)
+        iw = npl + nc                     # the dP feedback's high-pass state, if it has one
         static = self.valve_bandwidth == 0
         A = np.zeros((n, n))
         A[:npl, :npl] = Ap
@@ -782,12 +817,23 @@ class Loadframe:
             A[:npl, im] += bm
         else:
             B[:npl, 0] += bm
+        # the dP stabilisation: u_c -= kdp (pA - pB - w), tau dw/dt = pA - pB - w
+        A[:npl, 2] -= kdp * bu
+        A[:npl, 3] += kdp * bu
+        if filtered:
+            rate = 1.0 / self.dp_feedback_time_constant
+            A[:npl, iw] += kdp * bu
+            A[iw, 2], A[iw, 3], A[iw, iw] = rate, -rate, -rate
         spool_c = np.zeros(n)
         spool_d = np.zeros(nports + 1)
         if static:
             spool_c[ctl] = g0 * cc[0]
             spool_c[0] = -g0 * dc[0, 0]
             spool_d[ic] = g0 * dc[0, 0]
+            spool_c[2] -= g0 * kdp
+            spool_c[3] += g0 * kdp
+            if filtered:
+                spool_c[iw] += g0 * kdp
             if lagged:
                 spool_c[im] = kg
             else:
@@ -818,6 +864,6 @@ class Loadframe:
         C[k + 3] = spool_c
         D[k + 3] = spool_d
         states = (("x", "v", "pA", "pB") + (() if static else ("spool",)) + ("integral", "derivative")[:nc]
-                  + (("p_measured",) if lagged else ()))
+                  + (("dp_filter",) if filtered else ()) + (("p_measured",) if lagged else ()))
         return LinearPort(A, B, C, D, nports, np.zeros(nports), ("command",),
                           ("flow", "position", "error", "spool"), states)
