@@ -124,4 +124,6 @@ def result_text(result: SearchResult) -> str:
             gm, pm = m["gain_margin_db"], m["phase_margin_deg"]
             L.append(f"    {m['loop']}: gain margin " + (f"{gm:.1f} dB" if gm is not None else "infinite")
                      + ", phase margin " + (f"{pm:.0f} deg" if pm is not None else "infinite"))
+        for name, per_pa in b.linear.get("transducer_noise", {}).items():
+            L.append(f"    {name}: {per_pa * 1e9:.3g} um of tracking error per kPa of noise on its supply transducer")
     return "\n".join(L) + "\n"

@@ -252,7 +252,9 @@ def control_figures(lab: Lab, target: Target, segments: dict[str, int] | None = 
         compensation's gain in, :func:`linhydro.stability.loadframe_margins`);
         ``"network_stable"``: every pole of the whole linear network in the left half plane (a
         compensated frame no longer eases its draw as the supply falls: it removes damping from
-        the line).
+        the line); ``"transducer_noise"``: for each compensated frame, the peak over 0.1-30 Hz of
+        its tracking error per pascal of noise on its supply transducer [m/Pa]
+        (:meth:`linhydro.components.Loadframe.transducer_noise_response`).
     """
     from linhydro.stability import loadframe_margins
     from nonlinear.check import apply_scenario
@@ -268,6 +270,8 @@ def control_figures(lab: Lab, target: Target, segments: dict[str, int] | None = 
     out["loop_margins"] = [m.as_dict() for m in loadframe_margins(net)]
     ev = np.linalg.eigvals(net.state_space().A)
     out["network_stable"] = bool(np.all(ev.real < 1e-9 * np.abs(ev).max()))
+    out["transducer_noise"] = {lf.name: float(np.abs(lf.transducer_noise_response(net.ctx, PROXY_FREQS)).max())
+                               for lf in lab.loadframes if lf.compensated}
     return out
 
 

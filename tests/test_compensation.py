@@ -186,6 +186,22 @@ def test_an_ideal_transducer_cancels_the_supply_sensitivity_at_no_load():
     assert abs(kps(lf)) <= 1e-6 * kps(off)
 
 
+@pytest.mark.parametrize("tau", ["2 ms", "0 s"])
+def test_transducer_noise_moves_the_error_by_the_compensations_spool_term(tau):
+    # between the integral's corner (ki/kp = 0.02 rad/s) and the loop's bandwidth (~50 rad/s) the
+    # loop holds the spool's disturbance -u0/(2 dP_m0) n with its own gain g0 kp: e/n = u0/(2 dP_m0 g0 kp)
+    lf = _frame(supply_transducer_time_constant=tau)
+    v0 = 0.04
+    ctx = LinearContext(FLUID, {"s": PS}, {}, tank_pressure=PT, supply_flow="exact", velocity={lf.name: v0})
+    u0 = lf.operating_state(PS, PT, v0)["u"]
+    g0 = lf.compensation_point(PS, PT)[0]
+    closed = u0 / (2 * (PS - PT) * g0 * lf.kp)
+    e = lf.transducer_noise_response(ctx, np.array([0.3]))[0]
+    # the loop's finite gain at 0.3 Hz leaves ~(1.9/50)^2/2 ~ 0.1 %
+    assert abs(e) == pytest.approx(closed, rel=5e-3)
+    assert np.all(replace(lf, supply_compensation_limit=0.0).transducer_noise_response(ctx, np.array([0.3])) == 0)
+
+
 @pytest.mark.parametrize("key, value, words", [
     ("supply_compensation_limit", 0.5, "gain limit >= 1"),
     ("supply_compensation_drop", "0 psi", "nominal drop"),

@@ -108,6 +108,8 @@ def test_the_margins_with_the_compensation_in_are_the_loops_with_its_gain(base):
     assert comp["network_stable"] and plain["network_stable"]
     # the compensation acts on the error crosstalk, and not on the pressure at the frame
     assert comp["error_crosstalk"] < 0.2 * plain["error_crosstalk"]
+    assert set(comp["transducer_noise"]) == {"lf2"} and comp["transducer_noise"]["lf2"] > 0
+    assert plain["transducer_noise"] == {}
 
 
 def test_design_lists_a_confirmed_compensation_beside_the_rc_design():

@@ -716,6 +716,40 @@ class Loadframe:
         bm = bu * (op["u"] / g0 * dg)
         return A, bu * g0, bps, bpt, bm
 
+    def transducer_noise_response(self, ctx: LinearContext, freqs: np.ndarray) -> np.ndarray:
+        """Tracking error per pascal of noise on the compensation's supply transducer [m/Pa], supply held.
+
+        The noise enters where the supply pressure enters the transducer (its lag's input, or the
+        spool's ``-u0/(2 dP_m0)`` for an ideal one, module docstring), and the closed position loop
+        answers it.  Below the loop's bandwidth and above its integral's corner this is
+        ``u0 / (2 dP_m0 g0 kp)``.  Zero without the compensation.
+
+        Parameters
+        ----------
+        ctx : LinearContext
+            The operating point.
+        freqs : ndarray
+            Frequencies [Hz].
+
+        Returns
+        -------
+        ndarray of complex
+            The error's response at each frequency.
+        """
+        freqs = np.asarray(freqs, dtype=float)
+        if not self.compensated:
+            return np.zeros(freqs.shape, dtype=complex)
+        lp = self.linear(ctx)
+        n_in = np.zeros(lp.A.shape[0])
+        if "p_measured" in lp.states:
+            n_in[lp.states.index("p_measured")] = 1.0 / self.supply_transducer_time_constant
+        else:
+            bm = self._plant(ctx)[4]
+            n_in[:bm.size] = bm
+        c = lp.C[lp.nports + lp.outputs.index("error")]
+        eye = np.eye(lp.A.shape[0])
+        return np.array([c @ np.linalg.solve(2j * math.pi * f * eye - lp.A, n_in) for f in freqs])
+
     def plant_state_space(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
         """Open position loop plant: spool command u -> position x, supply pressure held.
 
