@@ -779,8 +779,14 @@ class Loadframe:
         ps = ctx.pressure_scale
         scale = (self.stroke, self.stroke * 10, ps, ps, self.stroke / self.ki if self.ki else 1.0,
                  self.stroke * self.derivative_time_constant, 1.0, ps, ps)
+        # the controller options' states when unused are held at 0 on their own (a block of one):
+        # they add no column to the others' Jacobian groups
+        used = list(range(7)) + ([7] if self.compensated and tau_m > 0 else []) + (
+            [8] if self.dp_feedback_gain != 0 and self.dp_feedback_time_constant > 0 else [])
+        blocks = ((((0, 1), tuple(used), tuple(used), True),)
+                  + tuple(((), (i,), (), False) for i in range(len(STATES)) if i not in used))
         return NonlinearForm((self.ports[0], self.return_node or ""), tuple(vals[c] for c in COLUMNS), STATES,
-                             scale, ("flow", "spool", "command"))
+                             scale, ("flow", "spool", "command"), blocks=blocks)
 
     def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
                           ) -> tuple[float, ...]:
