@@ -1,0 +1,146 @@
+"""Low-rank screening (designer.lowrank_screen) against the full solve of each candidate (designer.search.screen).
+
+Both paths solve the same linear nodal equations in double precision; the low-rank path only orders
+the arithmetic differently (one factorised base, a small bordered system per candidate).  Their
+figures therefore agree to a few units of eps times the condition of the nodal systems: the seed
+baseline's nodal admittance at 0.1-30 Hz has a condition number below 1e6 (asserted below), so
+1e-9 relative is a bound with room (measured: about 1e-13).  The attenuation is a difference of
+logarithms and is compared in dB with the same 1e-9 (of 20 log10 e times the relative error).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from designer.candidates import Design, Stage, build, enumerate_designs, owned_volumes
+from designer.catalogue import load_catalogue
+from designer.lowrank_screen import LowRankScreen, lowrank_supported, port_response, screen_designs
+from designer.search import PROXY_FREQS, _screen_chunk, pareto, screen
+from designer.targets import parse_target
+from linhydro.lab import load_lab
+from linhydro.network import Network, choose_segments
+
+RTOL = 1e-9
+
+
+def _designs(lab, cat, methods):
+    lfs = [lf.name for lf in lab.loadframes]
+    return list(enumerate_designs(lfs, methods, [p.size for p in cat.accumulators], [p.size for p in cat.orifices],
+                                  owned_volumes(lab, lfs)))
+
+
+def _full(base, d, target, cat, seg, base_ripple):
+    lab = build(base, d)
+    s2 = {**seg, **{ln.name: seg.get(ln.name, 1) for ln in lab.lines}}
+    return screen(lab, d, target, cat, base, s2, base_ripple)
+
+
+def _same_figures(full, fast):
+    for key in ("ripple_amplitude", "crosstalk_proxy"):
+        assert fast.linear[key] == pytest.approx(full.linear[key], rel=RTOL, abs=0.0), key
+    if "attenuation_db" in full.linear:
+        assert fast.linear["attenuation_db"] == pytest.approx(full.linear["attenuation_db"], rel=0.0, abs=RTOL)
+    assert fast.linear["orifice_drops"].keys() == full.linear["orifice_drops"].keys()
+    for name, dr in full.linear["orifice_drops"].items():
+        for k, v in dr.items():
+            assert fast.linear["orifice_drops"][name][k] == pytest.approx(v, rel=1e-12), (name, k)
+    assert fast.parts == full.parts and fast.cost == full.cost
+
+
+@pytest.fixture(scope="module")
+def seed():
+    base = load_lab("seed_baseline")
+    cat = load_catalogue()
+    target = parse_target("lf2 error < 1 %", base)
+    seg = choose_segments(base)
+    ref = screen(base, None, target, cat, base, seg)
+    return base, cat, target, seg, ref.linear["ripple_amplitude"]
+
+
+def test_the_base_nodal_system_is_well_conditioned_enough_for_the_tolerance(seed):
+    base, *_ = seed
+    Y = Network(base)._assemble(2j * np.pi * PROXY_FREQS)[0]
+    assert np.linalg.cond(Y).max() < 1e6          # eps * cond < 2.2e-10: the 1e-9 bound holds
+
+
+def test_port_response_is_the_loadframes_own_frequency_response(seed):
+    base, *_ = seed
+    net = Network(base)
+    s = 2j * np.pi * np.array([0.3, 10.0, 20.0, 95.0])
+    for comp, lp in net.parts:
+        ref = lp.response(s)
+        assert np.allclose(port_response(lp, s), ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max()), comp.name
+
+
+def test_same_figures_and_ranking_as_the_full_solve_on_the_seed_catalogue(seed):
+    """Every candidate of the default methods (close-coupled, rc) on the built-in catalogue."""
+    base, cat, target, seg, ref = seed
+    designs = _designs(base, cat, ("close-coupled", "rc"))
+    fast = screen_designs(base, designs, target, cat, seg, ref)
+    assert all(ev is not None for ev in fast)
+    full = [_full(base, d, target, cat, seg, ref) for d in designs]
+    for a, b in zip(full, fast, strict=True):
+        _same_figures(a, b)
+    for key in ("ripple_amplitude", "crosstalk_proxy"):
+        order = sorted(range(len(designs)), key=lambda i: (full[i].linear[key], full[i].cost))
+        assert order == sorted(range(len(designs)), key=lambda i: (fast[i].linear[key], fast[i].cost)), key
+        front_full = pareto(full, lambda e, k=key: (e.cost, e.linear[k]))
+        front_fast = pareto(fast, lambda e, k=key: (e.cost, e.linear[k]))
+        assert [e.design.label() for e in front_full] == [e.design.label() for e in front_fast]
+    # the filters do something: the figures span decades, so equal rankings are not trivial
+    rip = [e.linear["ripple_amplitude"] for e in full]
+    assert max(rip) / min(rip) > 10
+
+
+def test_second_order_filters_the_full_solve_and_both_small_systems_agree(seed):
+    """rc2: a sample against the full solve; every candidate between the closed-form ladder and the
+    general bordered system (the path frames with return nodes take)."""
+    base, cat, target, seg, ref = seed
+    designs = [d for d in _designs(base, cat, ("rc2",))]
+    eng = LowRankScreen(base, target, cat, seg, ref)
+    ladder = eng.screen(designs)
+    eng.ladder = False
+    general = eng.screen(designs)
+    for a, b in zip(ladder, general, strict=True):
+        for key in ("ripple_amplitude", "crosstalk_proxy"):
+            assert a.linear[key] == pytest.approx(b.linear[key], rel=RTOL)
+    for i in range(0, len(designs), 97):
+        _same_figures(_full(base, designs[i], target, cat, seg, ref), ladder[i])
+
+
+def test_frames_with_return_lines(seed):
+    _, cat, _, _, _ = seed
+    base = load_lab("seed_baseline_return_lines")
+    target = parse_target("lf2 error < 1 %", base)
+    seg = choose_segments(base)
+    ref = screen(base, None, target, cat, base, seg).linear["ripple_amplitude"]
+    designs = _designs(base, cat, ("close-coupled", "rc"))[::4]
+    fast = screen_designs(base, designs, target, cat, seg, ref)
+    for d, ev in zip(designs, fast, strict=True):
+        _same_figures(_full(base, d, target, cat, seg, ref), ev)
+
+
+def test_what_it_cannot_represent_goes_to_the_full_solve(seed):
+    _, cat, _, _, _ = seed
+    rc = load_lab("seed_rc_filter")                 # an orifice of its own feeds each frame
+    target = parse_target("lf2 error < 1 %", rc)
+    seg = choose_segments(rc)
+    designs = _designs(rc, cat, ("rc",))[:3]
+    assert screen_designs(rc, designs, target, cat, seg) == [None] * 3
+    ref = screen(rc, None, target, cat, rc, seg).linear["ripple_amplitude"]
+    evs, bad = _screen_chunk((rc, designs, target, cat, seg, ref, [None]))
+    assert bad == 0 and [e.design for e in evs] == designs
+    for d, ev in zip(designs, evs, strict=True):
+        _same_figures(_full(rc, d, target, cat, seg, ref), ev)
+    zema = load_lab("zema_rig")                     # a fixed-displacement pump: every pressure moves
+    assert not lowrank_supported(zema)
+
+
+def test_the_candidates_lab_is_built_when_read(seed):
+    base, cat, target, seg, ref = seed
+    d = Design("rc", {"lf1": (Stage(4e-3, 1.892705892e-3),), "lf2": (Stage(4e-3, 1.892705892e-3),)})
+    ev = screen_designs(base, [d], target, cat, seg, ref)[0]
+    assert ev._lab is None
+    assert ev.lab.raw == build(base, d).raw and ev.lab.name == build(base, d).name
+    assert math.isfinite(ev.linear["attenuation_db"]) and ev.linear["attenuation_db"] > 0
