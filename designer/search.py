@@ -316,9 +316,16 @@ def _worker_init() -> None:
 
 def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     """Screen a chunk of designs (run in a worker); returns the evaluations and the infeasible count."""
+    from designer.lowrank_screen import screen_designs
+
     base, designs, target, catalogue, segments, base_ripple, scenarios = args
     out, bad = [], 0
-    for d in designs:
+    # low-rank updates of the base where they represent the design, the full solve where not
+    fast = screen_designs(base, designs, target, catalogue, segments, base_ripple, scenarios)
+    for d, ev in zip(designs, fast, strict=True):
+        if ev is not None:
+            out.append(ev)
+            continue
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
         try:
@@ -412,7 +419,11 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
     try:
         chunk = max(1, min(50, len(designs) // (4 * (os.cpu_count() or 1)) or 1))
-        jobs = [designs[i:i + chunk] for i in range(0, len(designs), chunk)]
+        from designer.lowrank_screen import lowrank_supported
+
+        jobs = ([[d for d in designs if d.method == m] for m in dict.fromkeys(d.method for d in designs)]
+                if lowrank_supported(apply_scenario(base, scenarios[0]))     # one base solve per job
+                else [designs[i:i + chunk] for i in range(0, len(designs), chunk)])
         futs = [ex.submit(_screen_chunk, (base, job, target, catalogue, segments, base_ripple, scenarios))
                 for job in jobs]
         with tqdm(total=len(designs), desc="linear screening", disable=not progress, unit="design") as bar:
