@@ -97,6 +97,10 @@ from linhydro.network import Network
 __all__ = ["DeferredEvaluation", "LowRankScreen", "lowrank_supported", "port_response", "screen_designs"]
 
 
+#: candidates solved together (memory: a few arrays of candidates x frequencies x the small system)
+_CHUNK = 2048
+
+
 class DeferredEvaluation(Evaluation):
     """An :class:`~designer.search.Evaluation` whose lab is built (:func:`designer.candidates.build`)
     the first time it is read: screening needs only the figures, confirmation the lab."""
@@ -186,7 +190,7 @@ class LowRankScreen:
         self.sine = isinstance(lf.command, Sine)
         if self.sine:
             f = lf.command.frequency
-            fh = lf.command.flow_harmonics(lf.piston_area, 1)[0][0]
+            fh, self.q_harmonic = lf.command.flow_harmonics(lf.piston_area, 1)[0]
             self.problems.append(("track", f"{lf.name}.command", f"{lf.name}.position", np.array([f])))
             self.problems.append(("ripple", f"{lf.name}.demand", f"{lf.ports[0]}.pressure", np.array([fh])))
         if self.dist != self.dstb:
@@ -291,24 +295,38 @@ class LowRankScreen:
         return replace(self.ctx, pressure=pressure, flow=flow or {})
 
     def _orifice(self, lf_name: str, k: int, prev: str, here: str, d: float) -> Orifice:
+        """The orifice :func:`apply_design` writes for stage ``k``, read from its table (the table is
+        parsed once per diameter; name and nodes, which are not parsed quantities, set after)."""
         key = ("or", lf_name, k, prev, here, d)
         o = self._cache.get(key)
         if o is None:
             name = f"orifice_{lf_name}_{k + 1}"
-            o = Orifice.from_table(name, {"name": name, "from": prev, "to": here, "diameter": _fmt(d, "m"),
-                                          "cd": 0.6}, f"orifice.{name}")
+            o = replace(self._parsed("or", _fmt(d, "m"), 0.6, lambda: Orifice.from_table(
+                name, {"name": name, "from": prev, "to": here, "diameter": _fmt(d, "m"), "cd": 0.6},
+                f"orifice.{name}")), name=name, ports=(prev, here))
             self._cache[key] = o
         return o
 
     def _new_acc(self, lf_name: str, k: int, here: str, v: float, pre: Any, n: Any) -> Accumulator:
+        """The accumulator :func:`apply_design` writes for stage ``k`` (parsed once per volume, precharge
+        and exponent; name and node set after)."""
         key = ("acc", lf_name, k, here, v, str(pre), str(n))
         a = self._cache.get(key)
         if a is None:
             name = f"acc_{lf_name}_{k + 1}"
-            a = Accumulator.from_table(name, {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre,
-                                              "polytropic_exponent": n}, f"accumulator.{name}")
+            a = replace(self._parsed("acc", _fmt(v, "m^3"), (str(pre), str(n)), lambda: Accumulator.from_table(
+                name, {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre,
+                       "polytropic_exponent": n}, f"accumulator.{name}")), name=name, ports=(here,))
             self._cache[key] = a
         return a
+
+    def _parsed(self, kind: str, size: str, rest: Any, parse: Any) -> Any:
+        key = ("parsed", kind, size, rest)
+        x = self._cache.get(key)
+        if x is None:
+            x = parse()
+            self._cache[key] = x
+        return x
 
     def _cap(self, comp: Accumulator | Volume, p: float) -> float:
         key = ("cap", id(comp), p)
@@ -503,7 +521,9 @@ class LowRankScreen:
             shape = tuple((name, len(st) if fr.rc else 0) for (name, st), fr in zip(d.stages.items(), frames,
                                                                                     strict=True))
             groups.setdefault(shape, []).append((i, frames, parts, ors))
-        for shape, members in groups.items():
+        chunks = [(shape, members[i:i + _CHUNK]) for shape, members in groups.items()
+                  for i in range(0, len(members), _CHUNK)]
+        for shape, members in chunks:
             mm = [m[1] for m in members]
             figs = (self._solve_ladder(shape, mm) if self.ladder and all(self._one_port(nm) for nm, _ in shape)
                     else self._solve_group(shape, mm))
@@ -528,11 +548,9 @@ class LowRankScreen:
 
     def _evaluation(self, design: Design, fig: dict[str, float], stage_parts: list, ors: list,
                     fixed: tuple[list, list]) -> Evaluation:
-        lf = self.frames[self.dstb]
         ripple = 0.0
-        if self.sine:
-            tracked = replace(lf.command, amplitude=lf.command.amplitude * fig["track"])
-            ripple = float(fig["ripple"] * tracked.flow_harmonics(lf.piston_area, 1)[0][1])
+        if self.sine:      # the harmonic of the tracked sine: linear in the tracked amplitude
+            ripple = float(fig["ripple"] * (self.q_harmonic * fig["track"]))
         lin: dict[str, Any] = {"ripple_amplitude": ripple, "crosstalk_proxy": fig.get("proxy", 0.0)}
         if self.base_ripple:
             lin["attenuation_db"] = -20 * math.log10(ripple / self.base_ripple) if ripple > 0 else math.inf
@@ -541,7 +559,9 @@ class LowRankScreen:
         # only match what the lab owns on those nodes (a part matches by its node), the rest is kept
         bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
         kept = fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1]
-        removed = sorted((x for pk in stage_parts for x in pk[3]), key=lambda x: self.acc_order[x["name"]])
+        removed = [x for pk in stage_parts for x in pk[3]]
+        if len(removed) > 1:
+            removed.sort(key=lambda x: self.acc_order[x["name"]])
         parts = {"total": float(sum(i["cost"] for i in bought)), "parts": [dict(x) for x in bought],
                  "kept": [dict(x) for x in kept], "removed": [dict(x) for x in removed]}
         return DeferredEvaluation(design, self.base, parts["total"], lin, parts)
