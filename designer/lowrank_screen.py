@@ -650,75 +650,83 @@ class LowRankScreen:
 
         Each RC filter is a ladder (series ``g_k``, shunt ``s c_k``, the loadframe's port admittance
         ``Y_L`` at the end) condensed node by node from the loadframe to the tap: a shunt ``Y`` behind
-        ``g`` is ``g Y / (g + Y)`` at the node before it, a flow ``J`` injected there ``J g / (g + Y)``
-        (Norton).  The tap then carries a 1-port shunt ``d`` (the condensed ladder less what the design
-        takes off the node) and a source ``J_eq``, so ``Lambda_TT`` is diagonal and ``Lambda_TF`` is
-        gone: ``(I + G_TT D) p_T = x_T + G_TT J_eq``, solved in closed form for one or two touched
-        nodes.  The ladder's node pressures follow back from the tap's.
+        ``g`` is ``rho Y`` at the node before it, ``rho = g / (g + Y)``, and a flow ``J`` injected at
+        its far end arrives as ``rho J`` (Norton).  The tap then carries a 1-port shunt ``d`` (the
+        condensed ladder less what the design takes off the node) and a source ``J_eq``, so
+        ``Lambda_TT`` is diagonal and ``Lambda_TF`` is gone: ``(I + G_TT D) p_T = x_T + G_TT J_eq``,
+        solved in closed form for one or two touched nodes.  The ladder's node pressures follow back
+        from the tap's: ``p_k = J_k / (g_k + Y_k) + rho_k p_(k-1)``.
         """
         nc, nf = len(members), self.s.size
         if not nf:
             return [{} for _ in range(nc)]
         net = self.net
-        T = [net._index[self.frames[nm].ports[0]] for nm, _ in shape]
+        names = [nm for nm, _ in shape]
+        T = [net._index[self.frames[nm].ports[0]] for nm in names]
         t = len(T)
         cols = [self.T_all.index(i) for i in T]
         G_T = self.G_T[:, :, cols]                         # (nf, nn, t)
         G_TT = G_T[:, T, :]                                # (nf, t, t)
         s = self.s[None, :]
-        rc = {nm for nm, m in shape if m}
+        d = np.zeros((t, nc, nf), complex)
+        ladders: dict[str, tuple] = {}
+        for j, (nm, m) in enumerate(shape):
+            if not m:
+                d[j] = np.array([mm[j].c_delta for mm in members])[:, None] * s
+                continue
+            Mc = self._gather(nm, members, j)            # (nc, nf, rows, cols)
+            Mb, _k = self._base_lf_model(nm)
+            g = np.array([mm[j].g for mm in members])        # (nc, m)
+            c = np.array([mm[j].c for mm in members])
+            y = Mc[:, :, 0, 0]
+            rho, den = [None] * m, [None] * m
+            for k in range(m - 1, -1, -1):
+                y_in = c[:, k][:, None] * s + y
+                den[k] = g[:, k][:, None] + y_in
+                rho[k] = g[:, k][:, None] / den[k]
+                y = rho[k] * y_in
+            ctap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(self.frames[nm].ports[0], True)
+            d[j] = y + ctap[:, None] * s - Mb[None, :, 0, 0]
+            ladders[nm] = (rho, den, Mc)
+        # I + G_TT D, for every candidate and frequency
+        A = [[(1.0 if a == b else 0.0) + G_TT[None, :, a, b] * d[b] for b in range(t)] for a in range(t)]
+        rc = set(ladders)
         figs: list[dict[str, float]] = [{} for _ in range(nc)]
         for pname, inp, outp, _fr in self.problems:
             sl = self.slices[pname]
-            sp = s[:, sl]
             obj, _, qty = inp.rpartition(".")
-            moved_input = obj in rc and qty in ("command", "demand")
-            x_full = self.x_ref[pname]["full"]
-            if moved_input:
+            moved = obj in rc and qty in ("command", "demand")
+            x_full = self.x_ref[pname]["full"]              # (nf_p, nn)
+            if moved:
                 x_full = np.zeros_like(x_full)
-            d = np.zeros((t, nc, sp.shape[1]), complex)
-            J_eq = np.zeros_like(d)
-            ladders: dict[str, tuple] = {}
-            for j, (nm, m) in enumerate(shape):
-                if not m:
-                    d[j] = np.array([mm[j].c_delta for mm in members])[:, None] * sp
-                    continue
-                Mc = self._gather(nm, members, j)[:, sl]        # (nc, nf, rows, cols)
-                Mb, _k = self._base_lf_model(nm)
-                g = np.array([mm[j].g for mm in members])        # (nc, m)
-                c = np.array([mm[j].c for mm in members])
-                src = np.zeros((nc, sp.shape[1]), complex)
-                if obj == nm and qty == "command":
-                    src = -Mc[:, :, 0, 1]
-                elif obj == nm and qty == "demand":
-                    src = src - 1.0
-                y_in = c[:, m - 1][:, None] * sp + Mc[:, :, 0, 0]
-                J = src
-                nodes = [None] * m
-                for k in range(m - 1, -1, -1):
-                    gk = g[:, k][:, None]
-                    nodes[k] = (gk, y_in, J)
-                    den = gk + y_in
-                    y_thr, J = gk * y_in / den, J * gk / den
-                    if k:
-                        y_in = c[:, k - 1][:, None] * sp + y_thr
-                ctap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(self.frames[nm].ports[0], True)
-                d[j] = y_thr + ctap[:, None] * sp - Mb[None, sl, 0, 0]
-                J_eq[j] = J
-                ladders[nm] = (j, nodes, Mc)
-            # (I + G_TT D) p_T = x_T + G_TT J_eq
-            Gs = G_TT[sl]                                   # (nf, t, t)
-            x_T = x_full[:, T].T[:, None, :]                # (t, 1, nf)
-            A = [[(1.0 if a == b else 0.0) + Gs[None, :, a, b] * d[b] for b in range(t)] for a in range(t)]
-            r = [x_T[a] + sum(Gs[None, :, a, b] * J_eq[b] for b in range(t)) for a in range(t)]
-            p_T = _small_solve(A, r)
-            u = [J_eq[a] - d[a] * p_T[a] for a in range(t)]
+            src = None
+            J_eq: list[Any] = [None] * t
+            if moved:
+                rho, den, Mc = ladders[obj]
+                src = -Mc[:, sl, 0, 1] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
+                tau = src
+                for r_ in rho:
+                    tau = tau * r_[:, sl]
+                J_eq[names.index(obj)] = tau
+            Gs = G_TT[sl]
+            x_T = x_full[:, T]                              # (nf_p, t)
+            As = [[x[:, sl] if isinstance(x, np.ndarray) else x for x in row] for row in A]
+            r = [x_T[None, :, a] + sum(Gs[None, :, a, b] * J_eq[b] for b in range(t) if J_eq[b] is not None)
+                 for a in range(t)]
+            p_T = _small_solve(As, r)
+            u = [(0.0 if J_eq[a] is None else J_eq[a]) - d[a][:, sl] * p_T[a] for a in range(t)]
 
-            def node_p(nm: str, _ladders: dict = ladders, _p_T: list = p_T) -> np.ndarray:
-                j, nodes, _ = _ladders[nm]
-                p = _p_T[j]
-                for gk, y_in, J in nodes:
-                    p = (J + gk * p) / (gk + y_in)
+            def node_p(nm: str, _p_T: list = p_T, _sl: slice = sl, _src: Any = src, _obj: str = obj) -> np.ndarray:
+                rho, den, _ = ladders[nm]
+                p = _p_T[names.index(nm)]
+                m = len(rho)
+                for k in range(m):
+                    p = rho[k][:, _sl] * p
+                    if _src is not None and _obj == nm:
+                        Jk = _src
+                        for r_ in rho[k + 1:]:
+                            Jk = Jk * r_[:, _sl]
+                        p = p + Jk / den[k][:, _sl]
                 return p
 
             oobj, _, oqty = outp.rpartition(".")
@@ -734,17 +742,17 @@ class LowRankScreen:
                     val = x_full[None, :, rr] + sum(G_T[None, sl, rr, a] * u[a] for a in range(t))
             elif oobj in rc:
                 _, lp = self.parts[oobj]
-                j, _, Mc = ladders[oobj]
+                Mc = ladders[oobj][2]
                 row = 1 + list(lp.outputs).index(oqty)
-                val = Mc[:, :, row, 0] * node_p(oobj)
-                if moved_input and obj == oobj and qty == "command":
-                    val = val + Mc[:, :, row, 1]
+                val = Mc[:, sl, row, 0] * node_p(oobj)
+                if moved and obj == oobj and qty == "command":
+                    val = val + Mc[:, sl, row, 1]
             else:
                 iz = net.ext_outputs.index(outp)
                 Cz, Dz = self.Cz[sl, iz, :], self.Dz[sl, iz, :]
                 CG = np.einsum("fa,fab->fb", Cz, G_T[sl])          # (nf, t)
                 val = np.einsum("fa,fa->f", Cz, x_full)[None] + sum(CG[None, :, a] * u[a] for a in range(t))
-                if not moved_input:
+                if not moved:
                     val = val + (Dz @ self.x_ref[pname]["w"])[None]
             res = np.abs(val)
             best = res.max(axis=1) if pname == "proxy" else res[:, 0]
