@@ -9,13 +9,14 @@ logarithms and is compared in dB with the same 1e-9 (of 20 log10 e times the rel
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from designer.candidates import Design, Stage, build, enumerate_designs, owned_volumes
 from designer.catalogue import load_catalogue
-from designer.lowrank_screen import LowRankScreen, lowrank_supported, port_response, screen_designs
+from designer.lowrank_screen import DeferredEvaluation, LowRankScreen, lowrank_supported, port_response, screen_designs
 from designer.search import PROXY_FREQS, _screen_chunk, pareto, screen
 from designer.targets import parse_target
 from linhydro.lab import load_lab
@@ -30,10 +31,10 @@ def _designs(lab, cat, methods):
                                   owned_volumes(lab, lfs)))
 
 
-def _full(base, d, target, cat, seg, base_ripple):
+def _full(base, d, target, cat, seg, base_ripple, scenarios=(None,)):
     lab = build(base, d)
     s2 = {**seg, **{ln.name: seg.get(ln.name, 1) for ln in lab.lines}}
-    return screen(lab, d, target, cat, base, s2, base_ripple)
+    return screen(lab, d, target, cat, base, s2, base_ripple, scenarios[0], scenarios[1:])
 
 
 def _same_figures(full, fast):
@@ -119,6 +120,34 @@ def test_frames_with_return_lines(seed):
     fast = screen_designs(base, designs, target, cat, seg, ref)
     for d, ev in zip(designs, fast, strict=True):
         _same_figures(_full(base, d, target, cat, seg, ref), ev)
+
+
+@pytest.mark.parametrize("first", ["baseline", "a_steps"])
+def test_scenarios_set_the_commands_and_the_orifices_peak_flows(seed, first):
+    """Two sine frames (tests/labs/two_sines.toml); in a_steps frameA steps, and its orifice then passes
+    the open valve's flow: the scenario first sets the figures' commands, each sets a peak flow."""
+    from nonlinear.check import resolve_scenario
+
+    _, cat, _, _, _ = seed
+    base = load_lab(Path(__file__).parent / "labs" / "two_sines.toml")
+    target = parse_target("frameB error < 1 %", base)
+    seg = choose_segments(base)
+    steps = resolve_scenario(base, "a_steps")
+    scenarios = [None, steps] if first == "baseline" else [steps, None]
+    ref = screen(base, None, target, cat, base, seg, scenario=scenarios[0]).linear["ripple_amplitude"]
+    designs = _designs(base, cat, ("close-coupled", "rc"))[::3]
+    fast = screen_designs(base, designs, target, cat, seg, ref, scenarios)
+    assert all(ev is not None for ev in fast)
+    for d, ev in zip(designs, fast, strict=True):
+        _same_figures(_full(base, d, target, cat, seg, ref, scenarios), ev)
+
+
+def test_the_search_screens_by_low_rank_updates(seed):
+    base, cat, target, seg, ref = seed
+    designs = _designs(base, cat, ("rc",))[:5]
+    evs, bad = _screen_chunk((base, designs, target, cat, seg, ref, [None]))
+    assert bad == 0 and all(isinstance(e, DeferredEvaluation) for e in evs)
+    assert [e.design for e in evs] == designs
 
 
 def test_what_it_cannot_represent_goes_to_the_full_solve(seed):
