@@ -29,8 +29,9 @@ import nonlinear.check  # noqa: F401  (imported before timing, as the search has
 from designer.candidates import build, enumerate_designs, owned_volumes
 from designer.catalogue import load_catalogue
 from designer.lowrank_screen import screen_designs
-from designer.search import pareto, screen
+from designer.search import Evaluation, pareto, screen
 from designer.targets import parse_target
+from linhydro.errors import LabError
 from linhydro.lab import load_lab
 from linhydro.network import choose_segments
 
@@ -62,7 +63,7 @@ def main() -> None:
             fast = screen_designs(base, designs, target, cat, seg, ref)
             times.append(time.perf_counter() - t0)
             cpus.append(time.process_time() - c0)
-        n_fast = sum(ev is not None for ev in fast)
+        n_fast = sum(ev is not None for ev in fast)     # figures, or infeasible as the full solve finds
         step = max(1, len(designs) // a.full_sample) if a.full_sample else 1
         idx = list(range(0, len(designs), step))
         t0, c0 = time.perf_counter(), time.process_time()
@@ -70,7 +71,10 @@ def main() -> None:
         for i in idx:
             lab = build(base, designs[i])
             s2 = {**seg, **{ln.name: seg.get(ln.name, 1) for ln in lab.lines}}
-            full.append(screen(lab, designs[i], target, cat, base, s2, ref))
+            try:
+                full.append(screen(lab, designs[i], target, cat, base, s2, ref))
+            except LabError:             # infeasible, as the search counts it
+                full.append(None)
         t_full, c_full = time.perf_counter() - t0, time.process_time() - c0
     print(f"lab {a.lab}, methods {a.methods}, built-in catalogue: {len(designs)} candidates "
           f"({n_fast} by low-rank updates, {len(designs) - n_fast} left to the full solve)")
@@ -82,8 +86,14 @@ def main() -> None:
           f"{len(designs) / times[b]:.0f} candidates/s ({len(designs) / cpus[b]:.0f} per CPU second)")
     print(f"speed-up:     {len(designs) / times[b] / (len(idx) / t_full):.0f}x wall, "
           f"{len(designs) / cpus[b] / (len(idx) / c_full):.0f}x CPU")
-    # the full path's own figures where the low-rank one declined
-    got = [fast[i] or f for i, f in zip(idx, full, strict=True)]
+    # the full path's own figures where the low-rank one declined; infeasible candidates compared apart
+    bad_full = [k for k, f in enumerate(full) if f is None]
+    bad_fast = [k for k, i in enumerate(idx) if isinstance(fast[i], LabError)]
+    print(f"infeasible:   {len(bad_full)} by the full solve, {len(bad_fast)} by the low-rank screen, "
+          f"{'the same' if bad_full == bad_fast else 'NOT the same'} candidates")
+    keep = [k for k, f in enumerate(full) if f is not None]
+    full = [full[k] for k in keep]
+    got = [fast[idx[k]] if isinstance(fast[idx[k]], Evaluation) else full[n] for n, k in enumerate(keep)]
     worst = 0.0
     for e, f in zip(full, got, strict=True):
         for key in ("ripple_amplitude", "crosstalk_proxy"):

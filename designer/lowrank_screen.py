@@ -139,6 +139,14 @@ class _Unrepresentable(Exception):
     """The candidate needs the full solve."""
 
 
+class _Starved(Exception):
+    """The loadframe has no linearisation at the pressure the filter leaves it (``error``)."""
+
+    def __init__(self, error: LabError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
 class LowRankScreen:
     """The base lab factorised once per frequency, and :meth:`screen` for many candidates.
 
@@ -352,9 +360,15 @@ class LowRankScreen:
             lf = self.frames[name]
             pressure = dict(self.op.pressure)
             pressure[lf.ports[0]] = ps
-            lp = lf.linear(self._ctx(pressure, dict(self.op.flow)))
+            try:
+                lp = lf.linear(self._ctx(pressure, dict(self.op.flow)))
+            except LabError as exc:
+                self._cache[key] = exc
+                raise
             m = (port_response(lp, self.s), lp.nports)
             self._cache[key] = m
+        if isinstance(m, LabError):
+            raise m
         return m
 
     def _base_lf_model(self, name: str) -> tuple[np.ndarray, int]:
@@ -459,7 +473,10 @@ class LowRankScreen:
         if rc:
             tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
             fr = _Frame(True, g=tuple(g), c=tuple(c), c_tap=self._cap(tap, p_n), lf_key=p_prev)
-            self._lf_model(name, p_prev)           # raises LabError for a frame starved behind it
+            try:
+                self._lf_model(name, p_prev)
+            except LabError as exc:            # starved behind the filter: the full solve stops there too
+                raise _Starved(exc) from None
         else:
             fr = _Frame(False, c_delta=self._cap(accs[0], p_n) - self._removed_c(node, False))
         return fr, parts, ors
@@ -488,7 +505,7 @@ class LowRankScreen:
         return d
 
     # ---- many candidates ----------------------------------------------------------------------
-    def screen(self, designs: Sequence[Design]) -> list[Evaluation | None]:
+    def screen(self, designs: Sequence[Design]) -> list[Evaluation | LabError | None]:
         """Figures of every design (see module docstring); None where the full solve is needed.
 
         Parameters
@@ -498,25 +515,35 @@ class LowRankScreen:
 
         Returns
         -------
-        list of Evaluation or None
-            One entry per design, in order.
+        list of Evaluation, LabError or None
+            One entry per design, in order: its evaluation; the LabError its full screen stops at
+            (a loadframe with no operating state at the pressure the filter leaves it: the search
+            counts it infeasible); None for the full solve.
         """
-        out: list[Evaluation | None] = [None] * len(designs)
+        out: list[Evaluation | LabError | None] = [None] * len(designs)
         if not self.supported:
             return out
         groups: dict[tuple, list[tuple[int, list[_Frame], list, list]]] = {}
         for i, d in enumerate(designs):
+            starved: LabError | None = None
             try:
                 frames, parts, ors = [], [], []
                 for name, stages in d.stages.items():
                     if not stages:
                         raise _Unrepresentable("a frame without stages")
                     self._check_frame(name, stages)
-                    fr, pk, o = self._frame_data(name, stages)
+                    try:
+                        fr, pk, o = self._frame_data(name, stages)
+                    except _Starved as exc:
+                        starved = starved or exc.error
+                        continue
                     frames.append(fr)
                     parts += pk
                     ors += o
             except (_Unrepresentable, LabError):
+                continue
+            if starved is not None:
+                out[i] = starved
                 continue
             shape = tuple((name, len(st) if fr.rc else 0) for (name, st), fr in zip(d.stages.items(), frames,
                                                                                     strict=True))
@@ -877,7 +904,7 @@ def port_response(lp: LinearPort, s: np.ndarray) -> np.ndarray:
 
 def screen_designs(base: Lab, designs: Sequence[Design], target: Target, catalogue: Catalogue,
                    segments: dict[str, int], base_ripple: float | None = None,
-                   scenarios: Sequence[Scenario | None] = (None,)) -> list[Evaluation | None]:
+                   scenarios: Sequence[Scenario | None] = (None,)) -> list[Evaluation | LabError | None]:
     """:func:`designer.search.screen`'s figures of many designs by low-rank updates of the base.
 
     Parameters
@@ -899,8 +926,9 @@ def screen_designs(base: Lab, designs: Sequence[Design], target: Target, catalog
 
     Returns
     -------
-    list of Evaluation or None
-        One per design, in order; None for a design the fast path does not represent (screen it
-        with :func:`designer.search.screen`).
+    list of Evaluation, LabError or None
+        One per design, in order; a LabError where the design's full screen raises it (a frame
+        starved behind its filter: infeasible); None for a design the fast path does not
+        represent (screen it with :func:`designer.search.screen`).
     """
     return LowRankScreen(base, target, catalogue, segments, base_ripple, scenarios).screen(designs)

@@ -323,8 +323,11 @@ def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     # low-rank updates of the base where they represent the design, the full solve where not
     fast = screen_designs(base, designs, target, catalogue, segments, base_ripple, scenarios)
     for d, ev in zip(designs, fast, strict=True):
-        if ev is not None:
+        if isinstance(ev, LabError):    # the loadframe starves behind the filter, as the full screen finds
+            bad += 1
+        elif ev is not None:
             out.append(ev)
+        if ev is not None:
             continue
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}

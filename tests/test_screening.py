@@ -150,6 +150,24 @@ def test_the_search_screens_by_low_rank_updates(seed):
     assert [e.design for e in evs] == designs
 
 
+def test_a_frame_starved_behind_its_filter_is_infeasible_as_in_the_full_solve(seed):
+    """Three 2 mm orifices in series drop more than lf2's supply can spare at its mean flow."""
+    from linhydro.errors import LabError
+
+    base, cat, target, seg, ref = seed
+    v = 1.892705892e-3
+    starved = Design("rc3", {lf: (Stage(2e-3, v),) * 3 for lf in ("lf1", "lf2")})
+    fine = Design("rc3", {lf: (Stage(3e-3, v), Stage(2e-3, v), Stage(2e-3, v)) for lf in ("lf1", "lf2")})
+    got = screen_designs(base, [starved, fine], target, cat, seg, ref)
+    assert isinstance(got[0], LabError) and isinstance(got[1], DeferredEvaluation)
+    with pytest.raises(LabError) as full:
+        _full(base, starved, target, cat, seg, ref)
+    assert full.value.field == got[0].field and full.value.message == got[0].message
+    _same_figures(_full(base, fine, target, cat, seg, ref), got[1])
+    evs, bad = _screen_chunk((base, [starved, fine], target, cat, seg, ref, [None]))
+    assert bad == 1 and [e.design for e in evs] == [fine]
+
+
 def test_what_it_cannot_represent_goes_to_the_full_solve(seed):
     _, cat, _, _, _ = seed
     rc = load_lab("seed_rc_filter")                 # an orifice of its own feeds each frame
