@@ -37,7 +37,9 @@ and the correction flow ``u = beta_T - Lambda_TT p_T - Lambda_TF p_F``; taking i
     [ I + G_TT Lambda_TT   G_TT Lambda_TF ] [p_T]   [ x_T + G_TT beta_T ]
     [ Lambda_FT            Lambda_FF      ] [p_F] = [ beta_F            ]
 
-a system of size ``|T| + |F|`` (2 to 8 for the seed's two frames) per candidate and frequency.
+a system of size ``|T| + |F|`` (2 to 8 for the seed's two frames) per candidate and frequency,
+solved batched (:meth:`LowRankScreen._solve_group`); for frames without a return node the
+ladder is condensed in closed form instead (:meth:`LowRankScreen._solve_ladder`).
 Eliminating ``p_F`` from it is the Schur complement of the filter: the RC chain condenses to a
 ``|T|``-port admittance ``Lambda_TT - Lambda_TF Lambda_FF^-1 Lambda_FT`` at the frame's node
 (a 1-port shunt for a frame without a return node), and what remains is the Sherman-Morrison-
@@ -56,12 +58,19 @@ at that flow), the oil volumes' and the loadframe's port model (:meth:`Loadframe
 new supply pressure) are the components' own, on components read from the same lab-file tables
 :func:`~designer.candidates.apply_design` writes.
 
-What it cannot represent -- a fixed-displacement pump (its pressures move with every branch), a
-branch without a closed-form drop, an orifice the lab already has in front of a frame (the design
-replaces it), anything else on a designed frame's node than its loadframe, pressure-side
-accumulators, its oil and lines, a stage without an orifice after the first -- is returned as
-``None`` for the caller to screen with the full solve; so is a candidate whose linearisation
-fails (a loadframe starved behind a small orifice), so that the full path reports it as it does.
+Where the lab already has an orifice in front of the frame, the design's first orifice takes its
+place (:func:`~designer.candidates.apply_design`; the lab's own, kept, when it is the same size):
+the frame's node ``N`` then stays a base node, the chain runs from the orifice's upstream node
+``U``, and ``T = {U, N}`` with the old orifice's conductance taken out of ``Lambda``; only the
+stages' intermediate nodes are new.
+
+What it cannot represent -- a fixed-displacement pump or a relief valve (the pressures move with
+every branch), a branch without a closed-form drop, two designed frames on one node, anything
+else on an RC-designed frame's node than its loadframe, pressure-side accumulators, its oil and
+lines (or, in place of an orifice, anything but that orifice), a stage without an orifice in an
+RC filter, names the filter would take already taken -- is returned as ``None`` for the caller to
+screen with the full solve.  A frame starved behind its filter (its loadframe has no operating
+state at the pressure left to it) is returned as the LabError the full screen stops at.
 
 The figures are those of :func:`designer.search.screen` -- the tracked sine's first supply-flow
 harmonic at the frame's node (:func:`linhydro.ripple_prediction.ripple_prediction`), the
@@ -133,6 +142,7 @@ class _Frame:
     c: tuple[float, ...] = ()     # RC: capacitance at each new node (accumulator + oil) [m^3/Pa]
     c_tap: float = 0.0            # RC: the tap's oil [m^3/Pa]
     lf_key: float = 0.0           # RC: the loadframe's supply pressure (its port-model cache key)
+    inplace: bool = False         # RC: the filter takes the place of the lab's orifice in front of the frame
 
 
 class _Unrepresentable(Exception):
@@ -189,6 +199,7 @@ class LowRankScreen:
         self.raw_accs = list(zip(raw_accs, base.accumulators, strict=True))
         self.base_or_names = {o.name for o in base.orifices}
         self.acc_order = {a.name: i for i, a in enumerate(base.accumulators)}
+        self.or_order = {o.name: i for i, o in enumerate(base.orifices)}
         self._cache: dict[Any, Any] = {}
         self._gathered: tuple[Any, dict[int, np.ndarray]] = (None, {})
         self.ladder = True            # the elementwise ladder for frames without a return node
@@ -213,7 +224,8 @@ class LowRankScreen:
         # base nodes any candidate may touch: every frame's supply node and return node
         self.T_all: list[int] = []
         for x in self.lab.loadframes:
-            for n in x.ports:
+            ups = [b.ports[0] for b in self.lab.orifices if b.ports[1] == x.ports[0] and b.ports[0] != TANK]
+            for n in (*x.ports, *ups):
                 if n != TANK and self.net._index[n] not in self.T_all:
                     self.T_all.append(self.net._index[n])
         self._factorise()
@@ -240,17 +252,19 @@ class LowRankScreen:
             return "no such frame"
         lf = self.frames[name]
         node = lf.ports[0]
-        if node == lab.pump.ports[0]:
-            return "frame on the pump's node"
         rc = any(st.diameter for st in stages)
+        if rc and node == lab.pump.ports[0]:
+            return "frame on the pump's node"
         if rc and not all(st.diameter for st in stages):
             return "a stage without an orifice in an RC filter"
         if not rc and len(stages) != 1:
             return "more than one close-coupled stage"
-        for c in lab.components():
-            if node not in c.ports or c is lf:
+        feeding = [b for b in lab.two_ports if b.ports[1] == node]
+        inplace = feeding[0] if rc and len(feeding) == 1 and isinstance(feeding[0], Orifice) else None
+        for c in lab.components() if rc else ():    # close-coupled: only the node's accumulators change
+            if node not in c.ports or c is lf or c is inplace:
                 continue
-            if isinstance(c, Line):
+            if isinstance(c, Line) and inplace is None:
                 continue
             if isinstance(c, Accumulator) and c.side == "pressure":
                 continue
@@ -258,14 +272,16 @@ class LowRankScreen:
                 continue
             return f"{c.name} on the frame's node"
         if rc:
-            feeding = [b for b in lab.two_ports if b.ports[1] == node]
-            if len(feeding) != 1 or not isinstance(feeding[0], Line):
-                return "the frame's node is not fed by exactly one line"
+            if len(feeding) != 1 or not isinstance(feeding[0], Line | Orifice):
+                return "the frame's node is not fed by exactly one line or orifice"
+            if inplace is not None and (TANK in inplace.ports or inplace.opening is not None):
+                return "the orifice in front of the frame is a switching valve or drains to the tank"
             names = set(lab.nodes())
-            new = [f"{node}_tap"] + [f"{node}_f{k + 1}" for k in range(len(stages) - 1)]
+            new = [f"{node}_f{k + 1}" for k in range(len(stages) - 1)] + ([] if inplace else [f"{node}_tap"])
             if names & set(new):
                 return "the filter's node names are taken"
-            if {f"orifice_{name}_{k + 1}" for k in range(len(stages))} & self.base_or_names:
+            others = self.base_or_names - ({inplace.name} if inplace else set())
+            if {f"orifice_{name}_{k + 1}" for k in range(len(stages))} & others:
                 return "the filter's orifice names are taken"
         stay = {a.name for a in lab.accumulators if not (a.side == "pressure" and a.ports[0] == node)}
         if {f"acc_{name}_{k + 1}" for k in range(len(stages))} & stay:
@@ -395,7 +411,8 @@ class LowRankScreen:
 
     def _frame_static(self, name: str) -> tuple:
         """(node, precharge and exponent new accumulators get, the pressure-side accumulators on the
-        node, its pressure, the frame's mean flow), as :func:`apply_design` reads them."""
+        node, its pressure, the frame's mean flow, the lab's orifice in front of it (or None), the node
+        an RC filter starts from and its pressure), as :func:`apply_design` reads them."""
         key = ("frame", name)
         hit = self._cache.get(key)
         if hit is None:
@@ -403,7 +420,12 @@ class LowRankScreen:
             old = [(t, a) for t, a in self.raw_accs if a.side == "pressure" and a.ports[0] == node]
             pre = old[0][0]["precharge"] if old else "1000 psi"
             n = old[0][0].get("polytropic_exponent", 1.4) if old else 1.4
-            hit = (node, pre, n, tuple(a for _, a in old), self.op.pressure[node], self.q_frame[name])
+            feeding = [b for b in self.lab.two_ports if b.ports[1] == node]
+            inplace = feeding[0] if len(feeding) == 1 and isinstance(feeding[0], Orifice) else None
+            start = inplace.ports[0] if inplace is not None else f"{node}_tap"
+            p_start = self.op.pressure[start] if inplace is not None else self.op.pressure[node]
+            hit = (node, pre, n, tuple(a for _, a in old), self.op.pressure[node], self.q_frame[name], inplace,
+                   start, p_start)
             self._cache[key] = hit
         return hit
 
@@ -414,11 +436,16 @@ class LowRankScreen:
         hit = self._cache.get(key)
         if hit is not None:
             return hit
-        node, pre, n, owned, p_n, q = self._frame_static(name)
+        node, pre, n, owned, p_n, q, inplace, start, _ = self._frame_static(name)
         here = node if k == m - 1 else f"{node}_f{k + 1}"
-        prev = f"{node}_tap" if k == 0 else f"{node}_f{k}"
+        prev = start if k == 0 else f"{node}_f{k}"
         o, g, p_here = None, 0.0, p_n
-        if st.diameter is not None:
+        own_or = inplace if k == 0 and st.diameter is not None else None
+        if own_or is not None and abs(own_or.diameter - st.diameter) <= 1e-9 * st.diameter:
+            o = self._cache.setdefault(("own_or", name, here), replace(own_or, ports=(prev, here)))
+            p_here = p_prev - self._drop(o, q)
+            g = self._conductance(o, q)
+        elif st.diameter is not None:
             o = self._orifice(name, k, prev, here, st.diameter)
             p_here = p_prev - self._drop(o, q)
             g = self._conductance(o, q)
@@ -429,21 +456,22 @@ class LowRankScreen:
             oil = (self.parts[f"{node}_oil"][0] if here == node
                    else self._volume(here, self.lab.analysis.node_volume))
             c = self._cap(acc, p_here) + self._cap(oil, p_here)
-        parts = self._stage_parts(acc, o, owned if here == node else ())
+        parts = self._stage_parts(acc, o, owned if here == node else (), () if own_or is None else (own_or,))
         hit = (o, p_here, g, acc, c, parts)
         self._cache[key] = hit
         return hit
 
-    def _stage_parts(self, acc: Accumulator, o: Orifice | None, owned: tuple) -> tuple:
+    def _stage_parts(self, acc: Accumulator, o: Orifice | None, owned: tuple, owned_or: tuple) -> tuple:
         """What design_cost makes of one stage's accumulator and orifice against what the lab owns on
-        its node: (accumulators bought, orifices bought, kept, removed)."""
-        key = ("parts", id(acc), id(o), tuple(map(id, owned)))
+        its node (and the orifice it replaces): lists of accumulators bought, orifices bought,
+        accumulators kept, orifices kept, accumulators removed, orifices removed."""
+        key = ("parts", id(acc), id(o), tuple(map(id, owned)), tuple(map(id, owned_or)))
         hit = self._cache.get(key)
         if hit is None:
             local = design_cost(SimpleNamespace(accumulators=(acc,), orifices=() if o is None else (o,)),
-                                SimpleNamespace(accumulators=owned, orifices=()), self.catalogue)
-            hit = ([x for x in local["parts"] if x["kind"] == "accumulator"],
-                   [x for x in local["parts"] if x["kind"] == "orifice"], local["kept"], local["removed"])
+                                SimpleNamespace(accumulators=owned, orifices=owned_or), self.catalogue)
+            hit = tuple([x for x in local[part] if x["kind"] == kind] for part in ("parts", "kept", "removed")
+                        for kind in ("accumulator", "orifice"))
             self._cache[key] = hit
         return hit
 
@@ -457,10 +485,10 @@ class LowRankScreen:
 
     def _frame_data(self, name: str, stages: tuple) -> tuple[_Frame, list[tuple], list[Orifice]]:
         """The local stamps of ``stages`` at frame ``name``, its stages' part entries and its new orifices."""
-        node, _pre, _n, _owned, p_n, _q = self._frame_static(name)
+        node, _pre, _n, _owned, p_n, _q, inplace, _start, p_start = self._frame_static(name)
         m = len(stages)
         rc = stages[0].diameter is not None
-        p_prev = p_n
+        p_prev = p_start if rc else p_n
         g, c, parts, ors, accs = [], [], [], [], []
         for k, st in enumerate(stages):
             o, p_prev, gk, acc, ck, pk = self._stage(name, k, m, p_prev, st)
@@ -470,9 +498,12 @@ class LowRankScreen:
             accs.append(acc)
             if o is not None:
                 ors.append(o)
-        if rc:
+        if rc and inplace is not None:
+            fr = _Frame(True, g=tuple(g), c=tuple(c), lf_key=p_prev, inplace=True)
+        if rc and inplace is None:
             tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
             fr = _Frame(True, g=tuple(g), c=tuple(c), c_tap=self._cap(tap, p_n), lf_key=p_prev)
+        if rc:
             try:
                 self._lf_model(name, p_prev)
             except LabError as exc:            # starved behind the filter: the full solve stops there too
@@ -528,6 +559,8 @@ class LowRankScreen:
             starved: LabError | None = None
             try:
                 frames, parts, ors = [], [], []
+                if len({self.frames[n].ports[0] if n in self.frames else n for n in d.stages}) < len(d.stages):
+                    raise _Unrepresentable("two designed frames on one node")
                 for name, stages in d.stages.items():
                     if not stages:
                         raise _Unrepresentable("a frame without stages")
@@ -552,21 +585,23 @@ class LowRankScreen:
                   for i in range(0, len(members), _CHUNK)]
         for shape, members in chunks:
             mm = [m[1] for m in members]
-            figs = (self._solve_ladder(shape, mm) if self.ladder and all(self._one_port(nm) for nm, _ in shape)
-                    else self._solve_group(shape, mm))
-            fixed = self._untouched_parts(tuple(name for name, _ in shape))
+            ladder = self.ladder and all(self._one_port(nm) and not (m and self._frame_static(nm)[6] is not None)
+                                         for nm, m in shape)
+            figs = self._solve_ladder(shape, mm) if ladder else self._solve_group(shape, mm)
+            fixed = self._untouched_parts(shape)
             for (i, _fr, parts, ors), fig in zip(members, figs, strict=True):
                 out[i] = self._evaluation(designs[i], fig, parts, ors, fixed)
         return out
 
-    def _untouched_parts(self, names: tuple[str, ...]) -> tuple[list, list]:
+    def _untouched_parts(self, shape: tuple) -> tuple[list, list]:
         """design_cost's kept entries of the parts no designed frame touches: (accumulators, orifices)."""
-        key = ("untouched", names)
+        key = ("untouched", shape)
         hit = self._cache.get(key)
         if hit is None:
-            nodes = {self.frames[n].ports[0] for n in names}
+            nodes = {self.frames[n].ports[0] for n, _ in shape}
+            gone = {id(self._frame_static(n)[6]) for n, m in shape if m and self._frame_static(n)[6] is not None}
             accs = tuple(a for _, a in self.raw_accs if not (a.side == "pressure" and a.ports[0] in nodes))
-            ors = tuple(self.base.orifices)
+            ors = tuple(o for o in self.base.orifices if id(o) not in gone)
             kept = design_cost(SimpleNamespace(accumulators=accs, orifices=ors),
                                SimpleNamespace(accumulators=accs, orifices=ors), self.catalogue)["kept"]
             hit = ([x for x in kept if x["kind"] == "accumulator"], [x for x in kept if x["kind"] == "orifice"])
@@ -585,10 +620,15 @@ class LowRankScreen:
         # design_cost of the designed lab, from its stages' entries: the parts on the designed nodes can
         # only match what the lab owns on those nodes (a part matches by its node), the rest is kept
         bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
-        kept = fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1]
-        removed = [x for pk in stage_parts for x in pk[3]]
+        kept = (fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1]
+                + [x for pk in stage_parts for x in pk[3]])
+        removed = [x for pk in stage_parts for x in pk[4]]
         if len(removed) > 1:
             removed.sort(key=lambda x: self.acc_order[x["name"]])
+        removed_or = [x for pk in stage_parts for x in pk[5]]
+        if len(removed_or) > 1:
+            removed_or.sort(key=lambda x: self.or_order[x["name"]])
+        removed += removed_or
         parts = {"total": float(sum(i["cost"] for i in bought)), "parts": [dict(x) for x in bought],
                  "kept": [dict(x) for x in kept], "removed": [dict(x) for x in removed]}
         return DeferredEvaluation(design, self.base, parts["total"], lin, parts)
@@ -602,9 +642,12 @@ class LowRankScreen:
         # unknowns: T (base nodes touched), then each RC frame's new nodes (N_f1 .. N)
         T: list[int] = []
         F: dict[str, list[int]] = {}
+        inplace = {name: self._frame_static(name)[6] for name, m in shape if m}
         for name, m in shape:
             lf = self.frames[name]
             ports = [n for n in lf.ports if n != TANK] if m else [lf.ports[0]]
+            if m and inplace[name] is not None:
+                ports.append(inplace[name].ports[0])
             for n in ports:
                 i = net._index[n]
                 if i not in T:
@@ -613,10 +656,15 @@ class LowRankScreen:
         nF = t
         for name, m in shape:
             if m:
-                F[name] = list(range(nF, nF + m))
-                nF += m
+                # new nodes: N_f1 .. and the frame's (N, moved off the tap); in place of the lab's
+                # orifice the frame's node stays where it was (a base node), only N_f1 .. are new
+                k_new = m - 1 if inplace[name] is not None else m
+                F[name] = list(range(nF, nF + k_new))
+                nF += k_new
         n = nF
         tpos = {net.nodes[i]: k for k, i in enumerate(T)}
+        fnode = {name: (tpos[self.frames[name].ports[0]] if inplace[name] is not None else F[name][-1])
+                 for name in inplace}
         cols = [self.T_all.index(i) for i in T]
         G_T = self.G_T[:, :, cols]                         # (nf, nn, t)
         G_TT = G_T[:, T, :]                                # (nf, t, t)
@@ -640,6 +688,15 @@ class LowRankScreen:
             g = np.array([mm[j].g for mm in members])         # (nc, m)
             c = np.array([mm[j].c for mm in members])         # (nc, m)
             chain = [iN] + F[name]
+            own = inplace[name]
+            if own is not None:          # the lab's orifice comes out; the chain runs from its upstream node
+                iU = tpos[own.ports[0]]
+                g_old = float(self.parts[own.name][1].D[0, 0])
+                Lam[:, :, iU, iU] -= g_old
+                Lam[:, :, iN, iN] -= g_old
+                Lam[:, :, iU, iN] += g_old
+                Lam[:, :, iN, iU] += g_old
+                chain = [iU] + F[name] + [iN]
             for kk in range(m):
                 a, b = chain[kk], chain[kk + 1]
                 gk = g[:, kk][:, None]
@@ -650,7 +707,7 @@ class LowRankScreen:
                 Lam[:, :, b, b] += c[:, kk][:, None] * s[None, :]
             # the loadframe at its new supply pressure, on the last new node (and its return node)
             Mc = self._gather(name, members, j)               # (nc, nf, rows, cols)
-            ci = [F[name][-1]] + [tpos[p] for p in keep[1:]]
+            ci = [fnode[name]] + [tpos[p] for p in keep[1:]]
             ic = np.ix_(ci, ci)
             Lam[:, :, ic[0], ic[1]] += Mc[:, :, :k, :k]
         # P Lambda + J
@@ -661,8 +718,8 @@ class LowRankScreen:
         figs: list[dict[str, float]] = [{} for _ in range(nc)]
         for pname, inp, outp, _fr in self.problems:
             sl = self.slices[pname]
-            val = self._problem(shape, members, F, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname, inp,
-                                outp, sl)
+            val = self._problem(shape, members, fnode, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname,
+                                inp, outp, sl)
             res = np.abs(val)
             for ci_, row in enumerate(res):
                 figs[ci_][pname] = float(row.max()) if pname == "proxy" else float(row[0])
@@ -800,7 +857,7 @@ class LowRankScreen:
         self._gathered[1][j] = out
         return out
 
-    def _problem(self, shape: tuple, members: list, F: dict[str, list[int]], tpos: dict[str, int], T: list[int],
+    def _problem(self, shape: tuple, members: list, fnode: dict[str, int], tpos: dict[str, int], T: list[int],
                  G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str, inp: str,
                  outp: str, sl: slice) -> np.ndarray:
         """One transfer (input -> output) of every candidate at the problem's frequencies."""
@@ -818,12 +875,12 @@ class LowRankScreen:
             x_full = np.zeros_like(x_full)
             lf = self.frames[obj]
             if qty == "demand":
-                beta[:, :, F[obj][-1]] = -1.0
+                beta[:, :, fnode[obj]] = -1.0
             else:
                 j = [nm for nm, _ in shape].index(obj)
                 Mc = self._gather(obj, members, j)[:, sl]
                 keep = [p for p in lf.ports if p != TANK]
-                ci = [F[obj][-1]] + [tpos[p] for p in keep[1:]]
+                ci = [fnode[obj]] + [tpos[p] for p in keep[1:]]
                 k = len(keep)
                 for r, c_ in enumerate(ci):
                     beta[:, :, c_] -= Mc[:, :, r, k]
@@ -837,7 +894,7 @@ class LowRankScreen:
             node = net.node_of(oobj)
             lf_here = next((nm for nm in rc if self.frames[nm].ports[0] == node), None)
             if lf_here is not None:
-                return p[:, :, F[lf_here][-1]]
+                return p[:, :, fnode[lf_here]]
             if node in tpos:
                 return p[:, :, tpos[node]]
             r = net._index[node]
@@ -851,7 +908,7 @@ class LowRankScreen:
             keep = [pp for pp in lf.ports if pp != TANK]
             k = len(keep)
             row = k + list(lp.outputs).index(oqty)
-            ci = [F[oobj][-1]] + [tpos[pp] for pp in keep[1:]]
+            ci = [fnode[oobj]] + [tpos[pp] for pp in keep[1:]]
             z = sum(Mc[:, :, row, r] * p[:, :, c_] for r, c_ in enumerate(ci))
             if moved_input and obj == oobj and qty == "command":
                 z = z + Mc[:, :, row, k]

@@ -168,18 +168,46 @@ def test_a_frame_starved_behind_its_filter_is_infeasible_as_in_the_full_solve(se
     assert bad == 1 and [e.design for e in evs] == [fine]
 
 
-def test_what_it_cannot_represent_goes_to_the_full_solve(seed):
+@pytest.mark.parametrize("name", ["seed_rc_filter", "seed_second_order_3a"])
+def test_a_filter_in_place_of_the_labs_own_orifice(seed, name):
+    """The lab has an orifice in front of each frame: an RC design's first orifice takes its place
+    (kept as the lab's own when it is the same size, 4 mm here), the chain runs from its upstream node."""
     _, cat, _, _, _ = seed
-    rc = load_lab("seed_rc_filter")                 # an orifice of its own feeds each frame
-    target = parse_target("lf2 error < 1 %", rc)
-    seg = choose_segments(rc)
-    designs = _designs(rc, cat, ("rc",))[:3]
-    assert screen_designs(rc, designs, target, cat, seg) == [None] * 3
-    ref = screen(rc, None, target, cat, rc, seg).linear["ripple_amplitude"]
-    evs, bad = _screen_chunk((rc, designs, target, cat, seg, ref, [None]))
+    base = load_lab(name)
+    target = parse_target("lf2 error < 1 %", base)
+    seg = choose_segments(base)
+    ref = screen(base, None, target, cat, base, seg).linear["ripple_amplitude"]
+    designs = _designs(base, cat, ("close-coupled", "rc"))
+    designs = designs[::3] + [d for d in designs if d.method == "rc" and d.stages["lf1"][0].diameter == 4e-3][:2]
+    designs += _designs(base, cat, ("rc2",))[5::150]
+    fast = screen_designs(base, designs, target, cat, seg, ref)
+    assert all(isinstance(ev, DeferredEvaluation) for ev in fast)
+    for d, ev in zip(designs, fast, strict=True):
+        _same_figures(_full(base, d, target, cat, seg, ref), ev)
+    assert any(p["kind"] == "orifice" for ev in fast for p in ev.parts["kept"])        # the lab's own, kept
+    assert any(p["kind"] == "orifice" for ev in fast for p in ev.parts["removed"])     # or replaced
+
+
+def test_what_it_cannot_represent_goes_to_the_full_solve(seed):
+    import copy
+
+    from linhydro.lab import lab_from_dict
+
+    _, cat, _, _, _ = seed
+    rc = load_lab("seed_rc_filter")
+    doc = copy.deepcopy(dict(rc.raw))
+    for ln in doc["line"]:
+        if ln["name"] == "hardline_2":
+            ln["from"] = "lf1"         # the line to lf2 now leaves lf1's node, behind lf1's orifice
+    lab = lab_from_dict(doc, source=rc.source)
+    target = parse_target("lf2 error < 1 %", lab)
+    seg = choose_segments(lab)
+    designs = _designs(lab, cat, ("rc",))[:3]
+    assert screen_designs(lab, designs, target, cat, seg) == [None] * 3
+    ref = screen(lab, None, target, cat, lab, seg).linear["ripple_amplitude"]
+    evs, bad = _screen_chunk((lab, designs, target, cat, seg, ref, [None]))
     assert bad == 0 and [e.design for e in evs] == designs
-    for d, ev in zip(designs, evs, strict=True):
-        _same_figures(_full(rc, d, target, cat, seg, ref), ev)
+    assert not any(isinstance(e, DeferredEvaluation) for e in evs)
     zema = load_lab("zema_rig")                     # a fixed-displacement pump: every pressure moves
     assert not lowrank_supported(zema)
 
