@@ -325,9 +325,9 @@ def _screen_chunk(args: tuple) -> tuple[list[Evaluation], int]:
     for d, ev in zip(designs, fast, strict=True):
         if isinstance(ev, LabError):    # the loadframe starves behind the filter, as the full screen finds
             bad += 1
-        elif ev is not None:
-            out.append(ev)
+            continue
         if ev is not None:
+            out.append(ev)
             continue
         lab = build(base, d)
         seg = {**segments, **{ln.name: segments.get(ln.name, 1) for ln in lab.lines}}
