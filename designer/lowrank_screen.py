@@ -468,8 +468,8 @@ class LowRankScreen:
         key = ("parts", id(acc), id(o), tuple(map(id, owned)), tuple(map(id, owned_or)))
         hit = self._cache.get(key)
         if hit is None:
-            local = design_cost(SimpleNamespace(accumulators=(acc,), orifices=() if o is None else (o,)),
-                                SimpleNamespace(accumulators=owned, orifices=owned_or), self.catalogue)
+            local = design_cost(SimpleNamespace(accumulators=(acc,), orifices=() if o is None else (o,), loadframes=()),
+                                SimpleNamespace(accumulators=owned, orifices=owned_or, loadframes=()), self.catalogue)
             hit = tuple([x for x in local[part] if x["kind"] == kind] for part in ("parts", "kept", "removed")
                         for kind in ("accumulator", "orifice"))
             self._cache[key] = hit
@@ -559,6 +559,9 @@ class LowRankScreen:
             starved: LabError | None = None
             try:
                 frames, parts, ors = [], [], []
+                if getattr(d, "compensation", None):
+                    # a controller change moves the frame's own linear port: the full solve's
+                    raise _Unrepresentable("a compensating controller")
                 if len({self.frames[n].ports[0] if n in self.frames else n for n in d.stages}) < len(d.stages):
                     raise _Unrepresentable("two designed frames on one node")
                 for name, stages in d.stages.items():
@@ -602,8 +605,8 @@ class LowRankScreen:
             gone = {id(self._frame_static(n)[6]) for n, m in shape if m and self._frame_static(n)[6] is not None}
             accs = tuple(a for _, a in self.raw_accs if not (a.side == "pressure" and a.ports[0] in nodes))
             ors = tuple(o for o in self.base.orifices if id(o) not in gone)
-            kept = design_cost(SimpleNamespace(accumulators=accs, orifices=ors),
-                               SimpleNamespace(accumulators=accs, orifices=ors), self.catalogue)["kept"]
+            kept = design_cost(SimpleNamespace(accumulators=accs, orifices=ors, loadframes=()),
+                               SimpleNamespace(accumulators=accs, orifices=ors, loadframes=()), self.catalogue)["kept"]
             hit = ([x for x in kept if x["kind"] == "accumulator"], [x for x in kept if x["kind"] == "orifice"])
             self._cache[key] = hit
         return hit

@@ -219,3 +219,16 @@ def test_the_candidates_lab_is_built_when_read(seed):
     assert ev._lab is None
     assert ev.lab.raw == build(base, d).raw and ev.lab.name == build(base, d).name
     assert math.isfinite(ev.linear["attenuation_db"]) and ev.linear["attenuation_db"] > 0
+
+
+def test_a_compensating_controller_goes_to_the_full_solve(seed):
+    """Compensation changes the frame's own linear port, which the low-rank update does not model."""
+    from designer.candidates import Compensation
+
+    base, cat, target, seg, ref = seed
+    v = 1.892705892e-3
+    d = Design("compensation+rc", {"lf2": (Stage(6e-3, v),)}, {"lf2": Compensation(2.0, 2e-3)})
+    assert screen_designs(base, [d], target, cat, seg, ref) == [None]
+    evs, bad = _screen_chunk((base, [d], target, cat, seg, ref, [None]))
+    assert bad == 0 and [e.design for e in evs] == [d]
+    assert evs[0].parts["parts"] and any(p["kind"] == "pressure_transducer" for p in evs[0].parts["parts"])
