@@ -24,11 +24,16 @@ def _worst_error(rep: dict[str, Any]) -> float:
     return max(abs(m["tracking_error_min_percent"]), abs(m["tracking_error_max_percent"]))
 
 
+def _compensated(case: Case, lf: str | None) -> bool:
+    """Whether the frame's controller compensates for its supply pressure (issue 18's software filter)."""
+    return any(x.name == lf and getattr(x, "compensated", False) for x in case.lab.loadframes)
+
+
 def _filter_at(case: Case, lf: str | None) -> str:
-    for flt in case.analysis["filters"]:
-        if flt["loadframe"] == lf:
-            return flt["kind"]
-    return "none"
+    kind = next((flt["kind"] for flt in case.analysis["filters"] if flt["loadframe"] == lf), "none")
+    if _compensated(case, lf):
+        return "supply compensation" if kind == "none" else f"{kind} + supply compensation"
+    return kind
 
 
 def _line_ripple_db(case: Case, lf: str | None) -> str:
@@ -43,12 +48,18 @@ def _sentence(base: Case, d: Case, cost: dict[str, Any]) -> str:
     a, b = our_measures(base.check), our_measures(d.check)  # type: ignore[arg-type]
     r0, r1 = a["ripple_lf2"], b["ripple_lf2"]
     e0, e1 = _worst_error(base.check), _worst_error(d.check)  # type: ignore[arg-type]
-    change = "cuts" if r1 < r0 else "raises"
-    db = f" ({20 * math.log10(r1 / r0):+.1f} dB)" if r0 and r1 else ""
     price = f", for {dollars(cost['total'])} of parts" if "total" in cost else ""
-    return (f"{d.name} {change} the pressure ripple at {lf} from {r0 / PSI:.3g} psi to {r1 / PSI:.3g} psi{db} "
-            f"and the worst tracking error from {e0:.2f} % to {e1:.2f} %{price}; its pressure stays between "
-            f"{si_and_us(b['min_pressure'], 'pressure', 3)} and {si_and_us(b['peak_pressure'], 'pressure', 3)}.")
+    if r0 and r1 and abs(20 * math.log10(r1 / r0)) < 0.1:
+        ripple = f"leaves the pressure ripple at {lf} as it is ({r1 / PSI:.3g} psi)"
+    else:
+        change = "cuts" if r1 < r0 else "raises"
+        db = f" ({20 * math.log10(r1 / r0):+.1f} dB)" if r0 and r1 else ""
+        ripple = f"{change} the pressure ripple at {lf} from {r0 / PSI:.3g} psi to {r1 / PSI:.3g} psi{db}"
+    how = (" -- its controller rides the supply's sag instead of smoothing it" if _compensated(d, lf)
+           and not _compensated(base, lf) else "")
+    return (f"{d.name} {ripple} and the worst tracking error from {e0:.2f} % to {e1:.2f} %{price}{how}; its "
+            f"pressure stays between {si_and_us(b['min_pressure'], 'pressure', 3)} and "
+            f"{si_and_us(b['peak_pressure'], 'pressure', 3)}.")
 
 
 def glance_section(cases: list[Case], costs: dict[str, dict[str, Any]]) -> Section:
@@ -93,6 +104,16 @@ def glance_section(cases: list[Case], costs: dict[str, dict[str, Any]]) -> Secti
         lines = [_sentence(base, d, costs.get(d.name, {})) for d in cases[1:] if d.check is not None]
         if lines:
             sec.blocks.append(Bullets(tuple(lines)))
+    if any(_compensated(c, lf) for c in cases) and any(c.analysis["filters"] for c in cases):
+        sec.blocks.append(Paragraph(
+            "Hardware and software side by side, and where each stops working. A filter (accumulator, orifice) "
+            "stores oil near the frame and smooths the supply's sag; it stops working when its orifice's drop "
+            "starves the frame at peak flow, or when its accumulator is too small for the step's volume. "
+            "Supply compensation leaves the sag as it is and scales the frame's valve command by "
+            "sqrt(dP_nominal / dP_measured) so its flow does not fall with it; it stops working when that "
+            "gain reaches its limit, when the valve is already fully open (no command gives more flow), and "
+            "always when the pump itself is at its maximum flow: no controller can give flow the pump does "
+            "not have. Its transducer's lag sets how much of the sag it cancels."))
     return sec
 
 
