@@ -86,6 +86,7 @@ def test_probability_counts_the_draws_that_meet_the_target(monkeypatch):
     assert 1.0e9 <= r.worst["fluid.bulk_modulus"] < 1.05e9           # the worst is the softest oil
 
 
+@pytest.mark.slow
 def test_design_spread_on_the_seed_over_two_scenarios_reports_the_probability(tmp_path):
     run = subprocess.run([sys.executable, "-m", "linhydro.cli", "design", "seed_baseline",
                           "--target", "lf2 error < 1 %", "--scenario", "baseline",
