@@ -196,27 +196,10 @@ def parse_spread(lab: Lab, doc: dict[str, Any] | None = None, where: str = "unce
 
 
 def read_spread_file(path: str | Path) -> dict[str, Any]:
-    """A spread file (``design --uncertain FILE``): ``[[uncertain]]`` tables only, as for a lab.
+    """A spread file (``design --uncertain FILE``): ``[[uncertain]]`` tables only, as for a lab."""
+    from linhydro.lab import read_tables_file
 
-    Raises
-    ------
-    LabError
-        The file does not exist, is not TOML, or holds other tables.
-    """
-    import tomllib
-
-    p = Path(path)
-    if not p.is_file():
-        raise LabError("--uncertain", f"the spread file {str(path)!r} does not exist.")
-    try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise LabError("--uncertain", f"{str(path)!r} is not a valid TOML file ({exc}).") from None
-    extra = sorted(set(doc) - {"uncertain"})
-    if extra or "uncertain" not in doc:
-        raise LabError("--uncertain", f"{str(path)!r} holds " + (f"[{extra[0]}]" if extra else "no tables")
-                       + "; a spread file holds [[uncertain]] tables only.")
-    return doc
+    return read_tables_file(path, "uncertain", "--uncertain", "spread file")
 
 
 def draw(spreads: Sequence[Spread], samples: int, seed: int = 0) -> np.ndarray:

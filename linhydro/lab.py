@@ -26,7 +26,8 @@ from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
 from linhydro.transducer import Transducer
 
-__all__ = ["Lab", "Analysis", "Scenario", "parse_scenarios", "load_lab", "list_examples", "example_path"]
+__all__ = ["Lab", "Analysis", "Scenario", "parse_scenarios", "load_lab", "list_examples", "example_path",
+           "read_tables_file"]
 
 #: the lab file's tables: its own, and every registered two-port kind's (the registry's BRANCH_KINDS)
 _SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", *(k.section for k in BRANCH_KINDS),
@@ -481,6 +482,41 @@ def example_path(name: str) -> Path:
         raise LabError("", f"no built-in example called {name!r}; the examples are: "
                        f"{', '.join(list_examples())} (see `linhydro examples`).")
     return p
+
+
+def read_tables_file(path: str | Path, key: str, option: str, what: str) -> dict[str, Any]:
+    """A TOML file that holds only ``[[key]]`` tables (a scenario file, a spread file).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    key : str
+        The one top-level key it may hold (``"scenario"``, ``"uncertain"``).
+    option : str
+        The command-line option that named it, for the error messages (``"--scenario"``).
+    what : str
+        What the file is called in them (``"scenario file"``).
+
+    Raises
+    ------
+    LabError
+        The file does not exist, is not TOML, or holds other tables (or none).
+    """
+    import tomllib
+
+    p = Path(path)
+    if not p.is_file():
+        raise LabError(option, f"the {what} {str(path)!r} does not exist.")
+    try:
+        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise LabError(option, f"{str(path)!r} is not a valid TOML file ({exc}).") from None
+    extra = sorted(set(doc) - {key})
+    if extra or key not in doc:
+        raise LabError(option, f"{str(path)!r} holds " + (f"[{extra[0]}]" if extra else "no tables")
+                       + f"; a {what} holds [[{key}]] tables only.")
+    return doc
 
 
 def load_lab(ref: str | Path) -> Lab:

@@ -35,7 +35,6 @@ command amplitude (seed Fig. 2.28), peak flows and the steady drop across each o
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -45,7 +44,7 @@ import numpy as np
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
-from linhydro.lab import Lab, Scenario, parse_scenarios
+from linhydro.lab import Lab, Scenario, parse_scenarios, read_tables_file
 from nonlinear.calibration.data import write_signals_csv
 from nonlinear.measures import (
     Traces,
@@ -124,15 +123,7 @@ def resolve_scenario(lab: Lab, ref: str | None) -> Scenario | None:
             return sc
     p = Path(ref)
     if p.suffix == ".toml" or p.is_file():
-        if not p.is_file():
-            raise LabError("--scenario", f"the scenario file {ref!r} does not exist.")
-        try:
-            doc = tomllib.loads(p.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise LabError("--scenario", f"{ref!r} is not a valid TOML file ({exc}).") from None
-        extra = sorted(set(doc) - {"scenario"})
-        if extra:
-            raise LabError("--scenario", f"{ref!r} holds [{extra[0]}]; a scenario file holds [[scenario]] tables only.")
+        doc = read_tables_file(p, "scenario", "--scenario", "scenario file")
         found = parse_scenarios(doc, lab.loadframes, p.parent, where=str(p))
         if len(found) != 1:
             raise LabError("--scenario", f"{ref!r} holds {len(found)} [[scenario]] tables; a scenario file holds "

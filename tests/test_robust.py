@@ -4,6 +4,7 @@ probability of meeting a target and its interval, and `design --spread` end to e
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -122,3 +123,15 @@ def test_design_spread_refuses_bad_options_before_simulating(args, words):
     assert run.returncode == 2
     assert words in run.stderr
     assert "Traceback" not in run.stderr
+
+
+@pytest.mark.parametrize("text, words", [
+    ('[lab]\nname = "x"\n', "holds [lab]; a spread file holds [[uncertain]] tables only"),
+    ("", "holds no tables"),
+    ("[[uncertain]\n", "is not a valid TOML file"),
+])
+def test_a_spread_file_holds_uncertain_tables_only(tmp_path, text, words):
+    f = tmp_path / "spread.toml"
+    f.write_text(text)
+    with pytest.raises(LabError, match=re.escape(words)):
+        robust.read_spread_file(f)
