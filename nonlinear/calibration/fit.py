@@ -8,8 +8,11 @@ measured, non-command signal, each scaled by its own spread and by 1/sqrt(its sa
 that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh alike.  Each signal is
 compared on its own time base (:meth:`Measurements.time_of`); the model runs once, to the latest
 measured time, at the highest sample rate of any signal (at most 4 kHz).
-95 % confidence intervals come from the Jacobian at the optimum with each signal's own residual
-variance (the sandwich ``(J^T J)^-1 (sum_n s_n^2 J_n^T J_n) (J^T J)^-1``); a
+95 % confidence intervals come from the Jacobian at the optimum and a HAC (Newey-West) sandwich
+``(J^T J)^-1 Omega (J^T J)^-1`` whose ``Omega`` is the long-run covariance of the scores
+(:mod:`nonlinear.calibration.covariance`): they hold when the residual is coloured, as a model
+error the fit does not model always is (the i.i.d. form held the truth in 32-36 % of coloured
+records where it claimed 95 %, ``tests/test_coverage.py``); a
 parameter whose interval spans more than a factor 10 (a signed one: more than pi), or a
 near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
 """
@@ -27,6 +30,7 @@ from scipy.optimize import least_squares
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.transducer import QUANTITY_UNITS
+from nonlinear.calibration.covariance import mean_test, sandwich_covariance
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.paths import get_param, param_decl, with_params
 from nonlinear.calibration.residuals import residual_report
@@ -44,7 +48,7 @@ class FitResult:
     lab: Lab
     before: dict[str, dict[str, Any]]
     after: dict[str, dict[str, Any]]
-    evaluations: int
+    evaluations: int        # every simulation the fit ran (the search's, and the three around it)
     warnings: list[str] = field(default_factory=list)
 
 
@@ -198,11 +202,11 @@ def _scales(meas: Measurements, weighting: str = "spread") -> dict[str, float]:
 def offset_estimate(measured: np.ndarray, modelled: np.ndarray) -> tuple[float, float]:
     """A sensor offset's least-squares value, the mean misfit, and its standard error [SI].
 
-    The standard error std / sqrt(N) is exact for a white residual and too narrow for a correlated
-    one (the whiteness test says which).
+    The standard error is the HAC one of the mean (:func:`nonlinear.calibration.covariance.mean_test`):
+    std / sqrt(N) holds for a white residual only, and a misfit the model leaves is not white.
     """
-    r = measured - modelled
-    return float(np.mean(r)), float(np.std(r)) / math.sqrt(r.size)
+    test = mean_test(measured - modelled)
+    return float(test["mean"]), float(test["se"])
 
 
 def offset_signal(path: str) -> str | None:
@@ -236,27 +240,24 @@ def bound_reached(x: float, lo: float, hi: float) -> str:
     return ""
 
 
-def _covariance(J: np.ndarray, r: np.ndarray, sizes: list[int], n_params: int) -> np.ndarray:
-    """Covariance of the least-squares estimate with each signal's own residual variance.
+def time_groups(meas: Measurements, names: list[str]) -> list[list[tuple[int, int]]]:
+    """The stacked residual's blocks (start, size), one per signal of ``names``, grouped by time base.
 
-    The residual ``r`` (Jacobian ``J``) stacks the signals in blocks of ``sizes``; their noise
-    levels differ whatever the weighting, so one pooled ``s^2 (J^T J)^-1`` gives a parameter that a
-    single noisy signal carries too narrow an interval.  The sandwich
-    ``(J^T J)^-1 (sum_n s_n^2 J_n^T J_n) (J^T J)^-1`` (White 1980; Seber & Wild, *Nonlinear
-    Regression*, 1989, section 2.1) takes ``s_n^2`` from block n's residual (``n_params`` fitted
-    values, offsets included, take their share of the degrees of freedom); with equal variances it
-    is the pooled formula.  Raises numpy's LinAlgError when ``J^T J`` is singular.
+    Signals on one time base are simultaneous: :func:`nonlinear.calibration.covariance.sandwich_covariance`
+    adds their scores sample by sample, so one model error seen in two signals counts once.
     """
-    m, k = J.shape
-    bread = np.linalg.inv(J.T @ J)
-    dof = max(1.0 - n_params / m, 1e-3)
-    meat = np.zeros((k, k))
+    groups: list[tuple[np.ndarray, list[tuple[int, int]]]] = []
     i0 = 0
-    for size in sizes:
-        jb, rb = J[i0:i0 + size], r[i0:i0 + size]
-        meat += float(rb @ rb) / (size * dof) * (jb.T @ jb)
+    for n in names:
+        t, size = meas.time_of(n), meas.signals[n].size
+        for base, blocks in groups:
+            if base.size == t.size and np.array_equal(base, t):
+                blocks.append((i0, size))
+                break
+        else:
+            groups.append((t, [(i0, size)]))
         i0 += size
-    return bread @ meat @ bread
+    return [blocks for _, blocks in groups]
 
 
 def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40,
@@ -270,7 +271,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     A sensor offset (``transducer.<signal>.offset``, bounds ignored) is signed and enters the
     residual linearly: for any value of the other parameters its best value is its signal's mean
     misfit, so it is projected out (variable projection) and the log-space search runs over the
-    rest; its interval is +-1.96 std/sqrt(N) of that signal's residual (exact for a white one).
+    rest; its interval is +-1.96 times the HAC standard error of that signal's mean misfit.
 
     ``weighting`` "spread" scales each signal's residual by the signal's standard deviation (psi
     and mm weigh alike); "noise" by its measurement noise (:func:`noise_level`), the maximum-
@@ -355,7 +356,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
                 f"lab's command does)." for n in meas.signals if n.endswith(".command") and n in meas.times]
     cond = float(np.linalg.cond(jtj)) if k else 0.0
     try:
-        cov = _covariance(J, r_best, [meas.signals[nm].size for nm in names], k + len(offsets))
+        cov = (sandwich_covariance(J, r_best, time_groups(meas, names), k + len(offsets)) if k
+               else np.zeros((0, 0)))
     except np.linalg.LinAlgError:
         cov = np.full((k, k), np.inf)
     params = {}
@@ -382,4 +384,4 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
     if cond > 1e10:
         warnings.append(f"the parameters are nearly interchangeable in these data (condition number {cond:.2g}).")
-    return FitResult(params, best, before, after, count[0], warnings)
+    return FitResult(params, best, before, after, count[0] + 3, warnings)   # + before, projection, after
