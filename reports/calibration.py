@@ -258,8 +258,9 @@ def _rounds(trace_result: TraceResult) -> list[dict[str, Any]]:
     out = []
     for i, r in enumerate(trace_result.rounds, start=1):
         fitted = list(r.get("fitted", []))
-        best = min(fitted, key=lambda f: f["bic"]) if fitted else None
-        accepted = best is not None and best["bic"] <= r["bic_before"] - BIC_MARGIN
+        # the loop names what it accepted (a candidate at its range's end is never it)
+        best = next((f for f in fitted if f["path"] == r.get("accepted")), None)
+        accepted = best is not None
         out.append({"round": i, "bic_before": r["bic_before"], "ranked": r.get("ranked", []), "fitted": fitted,
                     "accepted": best if accepted else None,
                     "gain": (r["bic_before"] - best["bic"]) if accepted and best else None,

@@ -215,3 +215,42 @@ def test_a_soft_hose_is_found_in_the_hose():
     assert [a["path"] for a in found] == [path]
     assert found[0]["value"] == pytest.approx(2e8, rel=0.02)
     assert found[0]["ci95"][0] < 2e8 < found[0]["ci95"][1]
+
+
+def _offset_free_data(lab, bias):
+    """2 s of the baseline through sensors without offsets, ``bias`` [Pa] added to LF2's pressure."""
+    from nonlinear.calibration.synth import Sensor
+
+    clean = {q: Sensor(s.noise, s.step, 0.0) for q, s in DEFAULT_SENSORS.items()}
+    m = synthesize(lab, {}, SIGNALS, 2.0, sensors=clean)
+    return Measurements(m.t, {**m.signals, "lf2.pressure": m.signals["lf2.pressure"] + bias}, "planted offset")
+
+
+def test_a_planted_offset_is_named_as_the_sensor_offset(lab):
+    # 0.3 bar on LF2's pressure transducer, nothing else: 30 kPa against 17 kPa of white noise over
+    # 1000 samples is t = 56, while the whiteness test, which removes the mean, sees nothing.  The
+    # loop names that offset, sizes it within its interval, and takes no other.
+    from nonlinear.calibration.residuals import whiteness
+
+    meas = _offset_free_data(lab, 30e3)
+    base = simulate_like(lab, meas)
+    assert whiteness(meas.signals["lf2.pressure"] - base["lf2.pressure"])["white"]
+    res = trace(lab, meas)
+    assert [a["path"] for a in res.accepted] == ["transducer.lf2:pressure.offset"]
+    lo, hi = res.accepted[0]["ci95"]
+    assert lo < 30e3 < hi and hi - lo < 10e3
+    assert res.unexplained is None
+
+
+def test_a_bias_no_effect_explains_is_named_unexplained(lab):
+    # the same offset, with no sensor offset in the library: the residual is white but its mean is
+    # 0.3 bar off, and the loop says so instead of passing it.  (What it does take meanwhile is
+    # no answer either: an overlap of LF1's valve -- a frame not recorded here -- of 0.19 with an
+    # unbounded interval, which lowers the pooled BIC by 53 through the supply pressure's level.)
+    library = tuple(e for e in LIBRARY if e.name != "sensor offset")
+    res = trace(lab, _offset_free_data(lab, 30e3), library=library)
+    assert not any(a["path"].endswith(".offset") for a in res.accepted)
+    assert res.unexplained and set(res.unexplained) == {"lf2.pressure"}
+    m = res.unexplained["lf2.pressure"]["mean"]
+    assert m["biased"] and abs(m["mean"] - 30e3) < 3 * m["se"] + 1e3
+    assert res.unexplained["lf2.pressure"]["whiteness"]["white"]

@@ -11,17 +11,24 @@ simulation.  The loop (:func:`trace`):
 2. fit the best few (:func:`nonlinear.calibration.fit.fit`);
 3. accept the one that lowers the Bayesian information criterion
    ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
-   come within ``BIC_MARGIN`` of it are recorded as its *alternatives* (the data cannot tell
-   them apart: a gas precharge and a polytropic exponent, say, or, on weaker data, Coulomb and
-   viscous friction against a sine);
+   come within ``BIC_ALIKE`` of it are recorded as its *alternatives*, one finding with several
+   readings (the data cannot tell them apart: a gas precharge and a polytropic exponent, say, or,
+   on weaker data, Coulomb and viscous friction against a sine).  A candidate whose fitted value
+   ends at an end of its plausible range (:func:`nonlinear.calibration.fit.bound_reached`) is
+   never accepted: it stands in for something larger than that effect, and is reported as a
+   warning (``TraceResult.warnings``);
 4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
    replaced by the runners-up of its own round (swap step: a close pair can be chosen wrongly);
-5. refit the lab with them and repeat, until the residuals are white or no candidate earns its place.
+5. refit the lab with them and repeat, until every residual is white *and* unbiased (its mean
+   within a HAC t-test of zero, :func:`nonlinear.calibration.covariance.mean_test`: the whiteness
+   test removes the mean, so a constant bias passed as white) or no candidate earns its place.
 
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
 closed form, so every offset that earns its place is taken before each round's ranking and once
 more at the end (each recorded as a round of its own), without using up the rounds the physical
-effects need.
+effects need.  An offset must also pass the mean's HAC t-test: on a coloured residual the BIC
+alone (which counts every sample as independent) would take a slow wander for a bias.  A bias
+left where the library has no offset (or none earns its place) is named in ``unexplained``.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
 (internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge and polytropic
@@ -51,14 +58,24 @@ import numpy as np
 
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
+from nonlinear.calibration.covariance import mean_test
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.fit import FitResult, _scales, fit, offset_estimate, offset_signal, param_unit, simulate_like
 from nonlinear.calibration.paths import declared, get_param, with_params
 from nonlinear.calibration.residuals import whiteness
 
-__all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic"]
+__all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic",
+           "BIC_MARGIN", "BIC_ALIKE"]
 
+#: an effect is accepted when it lowers the BIC by more than this (Kass & Raftery 1995: a BIC
+#: difference above 10 is "very strong" evidence)
 BIC_MARGIN = 10.0
+#: candidates within this many BIC points of the accepted one are one finding with several readings:
+#: below 6 the evidence for one over the other is at most "positive" (Kass & Raftery 1995: 2-6
+#: positive, 6-10 strong), i.e. a posterior odds below 20:1 -- not enough to name one cause to a
+#: maintenance engineer.  (The i.i.d. BIC overstates every difference on a coloured residual, so
+#: 6 is a floor: readings further apart may still be confounded.)
+BIC_ALIKE = 6.0
 
 
 @dataclass(frozen=True)
@@ -223,6 +240,8 @@ class TraceResult:
     rounds: list[dict[str, Any]] = field(default_factory=list)
     lab: Lab | None = None
     unexplained: dict[str, Any] | None = None
+    warnings: list[str] = field(default_factory=list)     # candidates not accepted because at a bound
+    simulations: int = 0        # every simulation the loop ran, in this process and the workers
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
@@ -238,7 +257,21 @@ def _fit_job(args: tuple) -> tuple[FitResult, float]:
     lab, meas, specs, names, n, weighting, scales, start = args
     res = fit(lab, meas, specs, weighting=weighting, start=start)
     e2 = _stack(meas, simulate_like(res.lab, meas), names, scales)
+    res.evaluations += 1
     return res, bic(float(e2 @ e2), n, len(specs))
+
+
+def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> dict[str, dict[str, Any]]:
+    """Each signal's residual mean tested against zero (HAC t-test)."""
+    return {s: mean_test(meas.signals[s] - model[s]) for s in names}
+
+
+def _at_bound_warning(c: Candidate, res: FitResult) -> str:
+    v = res.params[c.path]
+    unit = f" {v['unit']}" if v["unit"] else ""
+    return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit}, the {v['at_bound']} end of the range it "
+            f"can plausibly take ({c.effect.lower:g} .. {c.effect.upper:g}{unit}): not accepted -- it stands in for "
+            f"more than that effect (a compliance, a volume or a source the model lacks).")
 
 
 def _init_worker() -> None:
@@ -280,6 +313,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     alternatives: dict[str, list[dict[str, Any]]] = {}
     runners: dict[str, list[Candidate]] = {}      # the other candidates fitted in each effect's round
     model = simulate_like(current, meas)
+    out.simulations += 1
     e = _stack(meas, model, names, scales)
     n = e.size
     k_now = 0
@@ -289,8 +323,12 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
 
     def offset_step() -> None:
         # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
-        # known in closed form (the RSS falls by N mean^2), so every offset that earns its place
-        # on BIC is taken at once, before the physical effects are ranked (and again each round).
+        # known in closed form (the signal's RSS falls by N_s mean^2), so every offset that earns
+        # its place is taken at once, before the physical effects are ranked (and again each round).
+        # It is judged on its own signal's likelihood (that signal's variance: the BIC change
+        # N_s ln(1 - N_s mean^2 / RSS_s) + ln N): in the pooled RSS a 5 um offset of a position
+        # recorded to 2 um is lost beside the pressures' misfit, scaled alike by their spreads.
+        # And the mean's HAC t-test must call it a bias (a coloured misfit's slow wander is not).
         nonlocal current, model, e, bic_now
         while True:
             gains = []
@@ -299,18 +337,21 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                     continue
                 sig = offset_signal(c.path)
                 r = (meas.signals[sig] - model[sig]) / scales[sig]
-                gains.append((r.size * float(np.mean(r)) ** 2, c, sig, r))
+                rss = float(r @ r)
+                g = r.size * float(np.mean(r)) ** 2
+                own = r.size * math.log(max(1.0 - g / rss, 1e-300)) + math.log(n) if rss > 0 else 0.0
+                gains.append((own, g, c, sig))
             if not gains:
                 return
-            gain, c, sig, r = max(gains, key=lambda g: g[0])
-            b = bic(float(e @ e) - gain, n, len(fitted) + 1)
-            if b > bic_now - BIC_MARGIN:
+            own, gain, c, sig = min(gains, key=lambda g: g[0])
+            if own > -BIC_MARGIN or not mean_test(meas.signals[sig] - model[sig])["biased"]:
                 return
+            b = bic(float(e @ e) - gain, n, len(fitted) + 1)       # the pooled BIC the loop tracks
             shift, sd = offset_estimate(meas.signals[sig], model[sig])
             value = get_param(current, c.path) + shift
             ci = [value - 1.96 * sd, value + 1.96 * sd]
             # a round of its own in the record, fitted in closed form (no signature ranking)
-            out.rounds.append({"bic_before": bic_now, "ranked": [], "closed_form": True,
+            out.rounds.append({"bic_before": bic_now, "ranked": [], "closed_form": True, "accepted": c.path,
                                "fitted": [{"effect": c.effect.name, "path": c.path, "score": None, "bic": b,
                                            "value": value, "ci95": ci}]})
             current = with_params(current, {c.path: value})
@@ -321,7 +362,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             info[c.path] = {"value": value, "ci95": ci, "at_bound": ""}
 
     for _ in range(max_rounds):
-        if all(whiteness(meas.signals[s] - model[s])["white"] for s in names):
+        if (all(whiteness(meas.signals[s] - model[s])["white"] for s in names)
+                and not any(m["biased"] for m in _unbiased(meas, model, names).values())):
             break
         offset_step()
         cands = [c for c in candidates(current, library, names) if c not in fitted and not c.effect.additive]
@@ -339,6 +381,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         sigs: list[list[np.ndarray | None]] = [[] for _ in cands]
         for i, trial in zip(owner, ex.map(_signature_job, jobs_sig), strict=True):
             sigs[i].append(trial)
+        out.simulations += len(jobs_sig)
         scores = []
         starts: dict[str, dict[str, float]] = {}
         for c, trials in zip(cands, sigs, strict=True):
@@ -370,19 +413,26 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                  weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})})
                 for _, c in picks]
         for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
+            out.simulations += res.evaluations
+            at = res.params[c.path]["at_bound"]
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
-                          "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"]})
+                          "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"], "at_bound": at})
             if c.companion_path:
                 tried[-1]["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
+            if at:          # pinned at its plausible range's end: a warning, never the answer
+                if b2 < bic_now - BIC_MARGIN:
+                    out.warnings.append(_at_bound_warning(c, res))
+                continue
             if best is None or b2 < best[0]:
                 best = (b2, c, res)
         out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
         if best is None or best[0] > bic_now - BIC_MARGIN:
             break
+        out.rounds[-1]["accepted"] = best[1].path
         # candidates that also earn their place and come within BIC_MARGIN of the best explain the
         # data as well: the data cannot tell them apart, and the report says so
-        alike = [t for t in tried if t["path"] != best[1].path and t["bic"] < min(best[0] + BIC_MARGIN,
-                                                                                 bic_now - BIC_MARGIN)]
+        alike = [t for t in tried if t["path"] != best[1].path and not t["at_bound"]
+                 and t["bic"] < min(best[0] + BIC_ALIKE, bic_now - BIC_MARGIN)]
         alternatives[best[1].path] = [{k: t[k] for k in ("effect", "path", "value", "ci95", "bic")} for t in alike]
         bic_now, c, res = best
         fitted.append(c)
@@ -399,6 +449,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 r2 = fit(lab, meas, specs, weighting=weighting,
                          start={path: get_param(res.lab, path) for path, *_ in specs})
                 e3 = _stack(meas, simulate_like(r2.lab, meas), names, scales)
+                out.simulations += r2.evaluations + 1
                 drops.append((bic(float(e3 @ e3), n, len(specs)), old, r2))
             if not drops:
                 break
@@ -421,8 +472,12 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 specs = [sp for p in keep for sp in p.specs()]
                 start = {path: get_param(res.lab, path) for path, *_ in specs if path != alt.path}
                 jobs.append((lab, meas, specs, names, n, weighting, scales, {**start, alt.path: alt.start(current)}))
-            (old, alt), (r4, b4) = min(zip(swaps, ex.map(_fit_job, jobs), strict=True), key=lambda x: x[1][1])
-            if b4 < bic_now - BIC_MARGIN:
+            done = list(zip(swaps, ex.map(_fit_job, jobs), strict=True))
+            out.simulations += sum(r.evaluations for _, (r, _) in done)
+            # a swap to a value pinned at its range's end is no better an answer than an accepted one
+            done = [d for d in done if not d[1][0].params[d[0][1].path]["at_bound"]]
+            (old, alt), (r4, b4) = min(done, key=lambda x: x[1][1]) if done else ((None, None), (None, math.inf))
+            if old is not None and alt is not None and r4 is not None and b4 < bic_now - BIC_MARGIN:
                 fitted[fitted.index(old)] = alt
                 runners[alt.path] = runners.pop(old.path, [])
                 alternatives[alt.path] = alternatives.pop(old.path, [])
@@ -430,6 +485,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 out.rounds[-1].setdefault("swapped", []).append([old.path, alt.path])
         current = res.lab
         model = simulate_like(current, meas)
+        out.simulations += 1
         e = _stack(meas, model, names, scales)
         info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
     # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
@@ -445,11 +501,16 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                     for p in fitted]
     out.lab = current
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
-    if not all(w["white"] for w in remaining.values()):
+    means = _unbiased(meas, model, names)
+    if not all(remaining[s]["white"] and not means[s]["biased"] for s in names):
         from nonlinear.calibration.residuals import spectrum_peaks
 
         rate = {s: float(1.0 / np.median(np.diff(meas.time_of(s)))) for s in names}
-        out.unexplained = {s: {"whiteness": remaining[s], "peaks": spectrum_peaks(meas.signals[s] - model[s],
-                                                                                  rate[s])}
-                           for s in names if not remaining[s]["white"]}
+        out.unexplained = {s: {"whiteness": remaining[s], "mean": means[s],
+                               "peaks": spectrum_peaks(meas.signals[s] - model[s], rate[s])}
+                           for s in names if not remaining[s]["white"] or means[s]["biased"]}
+    for p in fitted:        # a joint refit of a later round may have pushed an earlier effect to its bound
+        if info[p.path]["at_bound"]:
+            out.warnings.append(f"{p.effect.name} at {p.path} ended at the {info[p.path]['at_bound']} end of its "
+                                f"plausible range in the final joint fit; its value and interval mean little.")
     return out
