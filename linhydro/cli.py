@@ -422,7 +422,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
                   f"(pass --overwrite to replace {'it' if len(existing) == 1 else 'them'}).")
     res = fit(the_lab, meas, specs, weighting=weighting)
     rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
-           "warnings": res.warnings,
+           "simulations": res.evaluations, "warnings": res.warnings,
            "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
     tr = None
     states = None
@@ -434,19 +434,18 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
         tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting)
         # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
         states = model_states(the_lab, meas, res, tr)
-        rep["effects"] = {"accepted": tr.accepted, "rounds": tr.rounds, "unexplained": tr.unexplained}
-        for a in tr.accepted:
-            if a["at_bound"]:
-                unit = f" {a['unit']}" if a["unit"] else ""
-                rep["warnings"].append(f"{a['path']} = {a['value']:.4g}{unit} ({a['effect']}) sits at the "
-                                       f"{a['at_bound']} end of the range this effect can plausibly take: it stands "
-                                       "in for more than that effect (a compliance, a volume or a source the model "
-                                       "lacks), and its interval means little.")
+        from nonlinear.calibration.findings import findings
+
+        found = findings(the_lab, res.lab, tr.accepted, meas)
+        rep["effects"] = {"accepted": tr.accepted, "findings": [f.as_dict() for f in found], "rounds": tr.rounds,
+                          "unexplained": tr.unexplained}
+        rep["simulations"] = res.evaluations + tr.simulations
+        rep["warnings"] += tr.warnings
         for n in rep["signals"]:
             rep["signals"][n]["after_effects"] = states[-1].reports[n]
             rep["signals"][n]["after_each_effect"] = [
                 {"effect": s.effect["effect"], "path": s.effect["path"], **s.reports[n]}
-                for s in states[2:] if s.effect is not None]
+                for s in states if s.effect is not None]
         final_lab = tr.lab
     written: list[Path] = []
     if out_dir:
@@ -483,7 +482,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
         if written:
             click.echo(f"wrote {', '.join(str(p) for p in written)}", err=True)
     else:
-        click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({res.evaluations} simulations)")
+        click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({rep['simulations']} simulations)")
         for w in rep["warnings"]:
             click.echo(f"  ! {w}")
         for p, v in res.params.items():
@@ -492,20 +491,18 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
         for n, r in rep["signals"].items():
             b, a = r["before"], r["after"]
             white = "white" if a["whiteness"]["white"] else "NOT white"
-            click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % -> {a['fit_percent']:6.2f} %, NRMSE "
-                       f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
+            if res.params:
+                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % -> {a['fit_percent']:6.2f} %, NRMSE "
+                           f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
+            else:       # nothing fitted: the lab file's model is the fitted one; said once
+                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} %, NRMSE {b['nrmse']:.4f}, residual {white}")
         eff = rep.get("effects")
         if eff is not None:
-            from nonlinear.calibration.effects import BIC_MARGIN
+            from nonlinear.calibration.findings import fmt, signal_unit
 
             if eff["accepted"]:
-                for a in eff["accepted"]:
-                    unit = f" {a['unit']}" if a["unit"] else ""
-                    click.echo(f"  effect found: {a['effect']} at {a['path']} = {a['value']:.4g}{unit} "
-                               f"(95 % {a['ci95'][0]:.3g} .. {a['ci95'][1]:.3g})")
-                    for alt in a.get("alternatives", []):
-                        click.echo(f"    as well explained (BIC within {BIC_MARGIN:g}): {alt['effect']} at "
-                                   f"{alt['path']} = {alt['value']:.4g}; the data cannot tell them apart")
+                for a, f in zip(eff["accepted"], eff["findings"], strict=True):
+                    click.echo(f"  effect found: {a['effect']} at {a['path']}: {f['sentence']}")
             else:
                 click.echo("  no effect from the library earns its place (BIC).")
             if eff["accepted"]:
@@ -516,7 +513,12 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
             for n, u in (eff["unexplained"] or {}).items():
                 pk = ", ".join(f"{p['frequency_hz']:.3g} Hz" for p in u["peaks"]) or "no spectral peak"
                 p_lb = u["whiteness"]["ljung_box_p"]
-                click.echo(f"  unexplained in {n}: residual not white (Ljung-Box p = {p_lb:.2g}); peaks: {pk}")
+                white = "white" if u["whiteness"]["white"] else f"not white (Ljung-Box p = {p_lb:.2g})"
+                m = u["mean"]
+                su, sc = signal_unit(n, meas)
+                bias = (f"; its mean is off by {fmt(m['mean'] / sc)} {su} (95 %: +-{fmt(1.96 * m['se'] / sc)}, "
+                        f"HAC): a bias no effect explains" if m["biased"] else "")
+                click.echo(f"  unexplained in {n}: residual {white}{bias}; peaks: {pk}")
         for p in written:
             click.echo(f"wrote {p}")
 

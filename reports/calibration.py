@@ -41,7 +41,8 @@ from linhydro.errors import LabError
 from linhydro.lab import Lab
 from linhydro.params import Param
 from nonlinear.calibration.data import Measurements
-from nonlinear.calibration.effects import BIC_MARGIN, LIBRARY, TraceResult
+from nonlinear.calibration.effects import BIC_ALIKE, BIC_MARGIN, LIBRARY, TraceResult
+from nonlinear.calibration.findings import findings, fmt, signal_unit
 from nonlinear.calibration.fit import FitResult, simulate_like
 from nonlinear.calibration.paths import param_decl, with_params
 from nonlinear.calibration.residuals import residual_report
@@ -165,12 +166,15 @@ def model_states(lab: Lab, meas: Measurements, fit_result: FitResult,
     Returns
     -------
     list of ModelState
-        The lab file's model, the fitted model, then one model per accepted effect, adding the
+        The lab file's model, the fitted model (only if something was fitted), then one model per
+        accepted effect, adding the
         effects in the order the loop accepted them, each at its value in the final joint fit
         (the last is the loop's final model).
     """
     fitted = with_params(lab, {p: v["value"] for p, v in fit_result.params.items()})
-    states = [_state("lab file", lab, meas), _state("fitted", fitted, meas)]
+    states = [_state("lab file", lab, meas)]
+    if fit_result.params:       # nothing fitted (--no-fit): the fitted model is the lab file's; not repeated
+        states.append(_state("fitted", fitted, meas))
     so_far: dict[str, float] = {}
     for a in (trace_result.accepted if trace_result is not None else []):
         so_far[a["path"]] = float(a["value"])
@@ -284,33 +288,29 @@ def _summary_section(lab: Lab, meas: Measurements, fit_result: FitResult, trace_
                      states: list[ModelState]) -> Section:
     sec = _CalibrationSection("summary")
     paths = ", ".join(fit_result.params) or "none"
+    sims = fit_result.evaluations + (trace_result.simulations if trace_result is not None else 0)
     sec.blocks.append(Paragraph(
-        f"The lab {lab.name} ({lab.source}) was fitted to the data {meas.source}: parameters {paths}, "
-        f"{fit_result.evaluations} simulations."))
+        f"The lab {lab.name} ({lab.source}) was fitted to the data {meas.source}: parameters {paths}; "
+        f"{sims} simulations in all (the fit's {fit_result.evaluations}"
+        + (f", the loop's {trace_result.simulations}" if trace_result is not None else "")
+        + f"; the {len(states)} models compared below are simulated once more for this report)."))
     if trace_result is None:
         sec.blocks.append(Paragraph("The effect library was not searched (--no-trace)."))
     elif trace_result.accepted:
-        found = "; ".join(f"{a['effect']} at {a['path']} = {_param_value(a['value'], param_decl(a['path']))}"
-                          for a in trace_result.accepted)
         sec.blocks.append(Paragraph(f"The residual was traced to {len(trace_result.accepted)} effect"
-                                    f"{'s' if len(trace_result.accepted) != 1 else ''} the lab file lacks: {found}."))
-        for a in trace_result.accepted:
-            if a.get("alternatives"):
-                alts = "; ".join(f"{b['effect']} at {b['path']} = {_param_value(b['value'], param_decl(b['path']))}"
-                                 for b in a["alternatives"])
-                sec.blocks.append(Paragraph(f"The data explain {a['effect']} at {a['path']} as well (BIC within "
-                                            f"{BIC_MARGIN:g}) by: {alts}. They cannot tell these apart."))
+                                    f"{'s' if len(trace_result.accepted) != 1 else ''} the lab file lacks:"))
+        sec.blocks.append(Bullets(tuple(f.sentence for f in findings(lab, fit_result.lab, trace_result.accepted,
+                                                                       meas))))
     else:
         sec.blocks.append(Paragraph("No effect of the library earned its place (BIC): the fitted lab is the "
                                     "final model."))
     last = states[-1]
-    columns = ["lab file", "fitted"] + (["with the effects"] if len(states) > 2 else [])
+    shown = _shown(states)
     rows = []
     for n in last.reports:
-        cells = [f"{states[0].reports[n]['fit_percent']:.2f}", f"{states[1].reports[n]['fit_percent']:.2f}"]
-        if len(states) > 2:
-            cells.append(f"{last.reports[n]['fit_percent']:.2f}")
+        cells = [f"{st.reports[n]['fit_percent']:.2f}" for st, _ in shown]
         rows.append((n, *cells, _white(last.reports[n])))
+    columns = [lbl for _, lbl in shown]
     sec.blocks.append(Table("Fit % of each signal", ("signal", *(f"fit %: {c}" for c in columns),
                                                      "final residual"), tuple(rows),
                             note="fit % = 100 (1 - ||y - yhat|| / ||y - mean(y)||); 100 % is a perfect model."))
@@ -318,18 +318,23 @@ def _summary_section(lab: Lab, meas: Measurements, fit_result: FitResult, trace_
     if fit_result.warnings:
         sec.blocks.append(Paragraph("The fit warns:"))
         sec.blocks.append(Bullets(tuple(fit_result.warnings)))
+    if trace_result is not None and trace_result.warnings:
+        sec.blocks.append(Paragraph("The loop warns (candidates not accepted):"))
+        sec.blocks.append(Bullets(tuple(trace_result.warnings)))
     return sec
 
 
-def _errors_section(states: list[ModelState]) -> Section:
+def _errors_section(states: list[ModelState], meas: Measurements | None = None) -> Section:
     sec = _CalibrationSection("errors")
+    fitted = any(st.label == "fitted" for st in states)
     sec.blocks.append(Paragraph(
-        "For each measured signal, the error of each model in turn: the lab file as given, the lab with the "
-        "fitted parameters, then with each effect the tracing loop accepted, added in the order it accepted "
+        "For each measured signal, the error of each model in turn: the lab file as given, "
+        + ("the lab with the fitted parameters, " if fitted else "")
+        + "then with each effect the tracing loop accepted, added in the order it accepted "
         "them, each at its value in the final joint fit."))
     for n in states[-1].reports:
         rows = tuple((s.label, f"{s.reports[n]['fit_percent']:.2f}", f"{s.reports[n]['nrmse']:.4g}",
-                      _signal_value(s.reports[n]["max_error"], n), _white(s.reports[n]),
+                      _in_data_unit(s.reports[n]["max_error"], n, meas), _white(s.reports[n]),
                       f"{s.reports[n]['whiteness']['ljung_box_p']:.2g}") for s in states)
         sec.blocks.append(Table(f"{n}: measured against each model",
                                 ("model", "fit %", "NRMSE", "max |error|", "residual", "Ljung-Box p"), rows,
@@ -364,7 +369,31 @@ def _parameters_section(fit_result: FitResult, trace_result: TraceResult | None)
     return sec
 
 
-def _effects_section(lab: Lab, trace_result: TraceResult | None) -> Section:
+def _findings_table(lab: Lab, meas: Measurements, fit_result: FitResult, trace_result: TraceResult) -> Table:
+    """Each accepted effect in the data's units, beside the lab's and the calibrated value, with the ratio."""
+    rows = []
+    for f in findings(lab, fit_result.lab, trace_result.accepted, meas):
+        unit = f" {f.unit}" if f.unit else ""
+        same = math.isclose(f.lab_value, f.calibrated_value, rel_tol=1e-9)
+        ratio = (f"{f.ratio:.3f} ({f.ratio_ci95[0]:.3f} .. {f.ratio_ci95[1]:.3f})"
+                 if f.ratio is not None and f.ratio_ci95 is not None else DASH)
+        readings = "; ".join(f"{r['effect']} at {r['path']}: {r['shown']} ({r['shown_ci95'][0]} .. "
+                             f"{r['shown_ci95'][1]})" for r in f.readings) or DASH
+        rows.append((f"{f.effect} {f.where}", f.shown(f.lab_value) + unit,
+                     "same" if same else f.shown(f.calibrated_value) + unit, f.shown(f.value) + unit,
+                     f"{f.shown(f.ci95[0])} .. {f.shown(f.ci95[1])}{unit}", ratio, readings))
+    return Table("What was found, in the data's units", ("finding", "lab file", "calibrated", "found",
+                                                          "95 % interval", "found / calibrated (95 %)",
+                                                          "as well explained by"), tuple(rows),
+                 note=f"Lab file: the value the lab declared before any calibration (a calibrated lab's recorded "
+                      f"seed). Calibrated: where the loop started (after the fit step; the lab file's value when "
+                      f"nothing was fitted). Intervals: HAC (Newey-West) sandwich, valid on a coloured residual. "
+                      f"As well explained: candidates within {BIC_ALIKE:g} BIC points -- one finding, several "
+                      f"readings.")
+
+
+def _effects_section(lab: Lab, trace_result: TraceResult | None, meas: Measurements | None = None,
+                     fit_result: FitResult | None = None) -> Section:
     sec = _CalibrationSection("effects")
     if trace_result is None:
         sec.blocks.append(Paragraph("The effect library was not searched (--no-trace)."))
@@ -391,6 +420,8 @@ def _effects_section(lab: Lab, trace_result: TraceResult | None) -> Section:
                                 note="BIC gain: how much the effect lowered the BIC in the round it was accepted. "
                                      + (f"BIC of the final model: {final_bic:.1f}." if final_bic is not None
                                         else "")))
+        if meas is not None and fit_result is not None:
+            sec.blocks.append(_findings_table(lab, meas, fit_result, trace_result))
     else:
         sec.blocks.append(Paragraph("No effect was accepted."))
     if rounds:
@@ -434,10 +465,10 @@ def _acf(e: np.ndarray, h: int) -> np.ndarray:
 
 
 def _shown(states: list[ModelState]) -> list[tuple[ModelState, str]]:
-    """The models the figures show: the lab file, the fitted lab, and the final model with its effects."""
-    out = [(states[0], "lab file"), (states[1], "fitted")]
-    if len(states) > 2:
-        k = len(states) - 2
+    """The models the figures show: the lab file, the fitted lab (if fitted), and the final model with its effects."""
+    out = [(st, st.label) for st in states if st.effect is None]
+    k = sum(st.effect is not None for st in states)
+    if k:
         out.append((states[-1], f"with the effect{'s' if k > 1 else ''}"))
     return out
 
@@ -477,6 +508,9 @@ def evidence_figure(name: str, meas: Measurements, states: list[ModelState]) -> 
     t, y = meas.time_of(name), meas.signals[name]
     rate = 1.0 / float(np.median(np.diff(t)))
     kind, scale, unit = _kind_of(name)
+    if name in meas.units:          # plotted in the unit the data were recorded in
+        unit, scale = signal_unit(name, meas)
+        kind = ""                   # (no second axis: the data's unit is the one to read)
     fig = MplFigure(figsize=(10, 6.6))
     (ax_m, ax_e), (ax_s, ax_r) = fig.subplots(2, 2)
     ax_m.plot(t, y / scale, label="measured", **_MEASURED_STYLE)
@@ -551,14 +585,31 @@ def _evidence_section(meas: Measurements, states: list[ModelState]) -> Section:
     return sec
 
 
-def _unexplained_section(states: list[ModelState], traced: bool) -> Section:
+def _in_data_unit(value: float, name: str, meas: Measurements | None) -> str:
+    """A value of signal ``name`` [SI] in the unit the data recorded it in (else SI and US units)."""
+    if meas is None or name not in meas.units:
+        return _signal_value(value, name)
+    unit, scale = signal_unit(name, meas)
+    return f"{fmt(value / scale)} {unit}"
+
+
+def _unexplained_section(states: list[ModelState], traced: bool, meas: Measurements | None = None) -> Section:
     sec = _CalibrationSection("unexplained")
     last = states[-1]
     left = {n: r for n, r in last.reports.items() if not r["whiteness"]["white"]}
+    biased = {n: r["mean_test"] for n, r in last.reports.items() if r.get("mean_test", {}).get("biased")}
     model = "the final model" if traced else "the fitted model (the effect library was not searched)"
+    if biased:
+        sec.blocks.append(Paragraph(f"The residual of {model} is biased in {len(biased)} signal"
+                                    f"{'s' if len(biased) != 1 else ''} (its mean differs from zero by a t-test with "
+                                    "the HAC variance of the mean, 1 % level): a constant offset the model does not "
+                                    "carry -- a sensor's zero error, or a leakage or load the lab file lacks."))
+        sec.blocks.append(Bullets(tuple(f"{n}: mean misfit {_in_data_unit(m['mean'], n, meas)} (95 %: +-"
+                                        f"{_in_data_unit(1.96 * m['se'], n, meas)}), t = {m['t']:.1f}."
+                                        for n, m in biased.items())))
     if not left:
-        sec.blocks.append(Paragraph(f"Nothing: every residual of {model} is white -- what is left looks like the "
-                                    "sensors' noise."))
+        sec.blocks.append(Paragraph(f"Every residual of {model} is white -- what is left looks like the sensors' "
+                                    "noise" + (", besides the bias above." if biased else ".")))
         return sec
     sec.blocks.append(Paragraph(f"The residual of {model} is still not white in {len(left)} signal"
                                 f"{'s' if len(left) != 1 else ''}: something the model lacks"
@@ -670,9 +721,9 @@ def build_calibration_report(lab: Lab, meas: Measurements, fit_result: FitResult
         states = states or model_states(lab, meas, fit_result, trace_result)
     timings = {"simulations": time.perf_counter() - t0}
     t0 = time.perf_counter()
-    sections = [_summary_section(lab, meas, fit_result, trace_result, states), _errors_section(states),
-                _parameters_section(fit_result, trace_result), _effects_section(lab, trace_result),
-                _evidence_section(meas, states), _unexplained_section(states, trace_result is not None)]
+    sections = [_summary_section(lab, meas, fit_result, trace_result, states), _errors_section(states, meas),
+                _parameters_section(fit_result, trace_result), _effects_section(lab, trace_result, meas, fit_result),
+                _evidence_section(meas, states), _unexplained_section(states, trace_result is not None, meas)]
     effects = [a["effect"] for a in (trace_result.accepted if trace_result else [])]
     subtitle = (f"Data: {meas.source}. Fitted: {', '.join(fit_result.params) or 'nothing'}. Effects found: "
                 + (", ".join(effects) if effects else "none" if trace_result is not None else "not searched") + ".")

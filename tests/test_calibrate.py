@@ -110,3 +110,36 @@ def test_an_end_of_the_range_is_reached_within_a_thousandth_of_it():
     assert bound_reached(1.0003, 1.0, 1.7) == "lower"
     assert bound_reached(1.69, 1.0, 1.7) == ""
     assert bound_reached(6.0, 5.0, 8.0) == ""
+
+
+def test_a_finding_is_given_in_the_data_units_beside_the_lab_and_calibrated_value():
+    # a precharge found at 100 bar (95 %: 94-106) for data recorded in bar; the lab is a calibrated
+    # one whose [[choice]] records the label (130 bar) and whose value is the calibrated 117 bar
+    import numpy as np
+
+    from nonlinear.calibration.data import Measurements
+    from nonlinear.calibration.findings import findings
+
+    lab = load_lab("zema_rig")
+    path = "accumulator.acc.precharge"
+    doc = dict(lab.raw)
+    doc["choice"] = [*doc.get("choice", []), {"parameter": f"{path} (fitted)", "seed": "1.3e7 Pa",
+                                              "chosen": "1.17e7 Pa", "reason": "fitted"}]
+    from linhydro.lab import lab_from_dict
+
+    calibrated = with_params(lab_from_dict(doc, source="calibrated"), {path: 117e5})
+    t = np.arange(10) * 0.01
+    meas = Measurements(t, {"acc.pressure": np.zeros(10)}, "test", units={"acc.pressure": "bar"})
+    accepted = [{"effect": "gas precharge", "path": path, "value": 100e5, "ci95": [94e5, 106e5], "at_bound": "",
+                 "alternatives": [{"effect": "gas thermal behaviour", "path": "accumulator.acc.polytropic_exponent",
+                                   "value": 1.5, "ci95": [1.4, 1.6], "bic": -3.0}]}]
+    (f,) = findings(calibrated, calibrated, accepted, meas)
+    assert (f.unit, f.scale) == ("bar", 1e5)
+    assert f.lab_value == pytest.approx(130e5) and f.calibrated_value == pytest.approx(117e5)
+    assert f.ratio == pytest.approx(100 / 117) and f.ratio_ci95 == pytest.approx((94 / 117, 106 / 117))
+    assert f.sentence.startswith("The gas precharge at accumulator acc has fallen to about 100 bar (95 %: 94.0-106)")
+    assert "0.85 (0.80-0.91) of its calibrated 117 bar; the lab file says 130 bar" in f.sentence
+    assert "as well by the gas thermal behaviour at accumulator acc at 1.50 (95 %: 1.40-1.60)" in f.sentence
+    # under --no-fit on the lab file itself the two references are one, said once
+    (g,) = findings(lab, lab, accepted, meas)
+    assert "of the lab file's" in g.sentence and "the lab file says" not in g.sentence

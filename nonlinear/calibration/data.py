@@ -95,12 +95,16 @@ class Measurements:
         Where they came from.
     times : dict of str to ndarray
         Signals sampled on a time base of their own (a 10 Hz flow beside 100 Hz pressures).
+    units : dict of str to str
+        The unit each signal was recorded in (``"bar"``), as the file gave it; the values are SI
+        whatever it says.  Reports give findings in these units.  Empty: SI.
     """
 
     t: np.ndarray
     signals: dict[str, np.ndarray]
     source: str
     times: dict[str, np.ndarray] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
 
     def time_of(self, name: str) -> np.ndarray:
         """The time base [s] of the signal ``name``."""
@@ -197,7 +201,7 @@ def _assemble(t: np.ndarray, cols: dict[str, tuple[np.ndarray, str]], lab: Lab, 
     _check_time(t, f"{source}: {time_where}", min_samples, row)
     sig = {name: _convert(name, vals, unit, lab, f"{source}: {where.get(name, f'column {name!r}')}", row)
            for name, (vals, unit) in cols.items()}
-    return Measurements(t, sig, source)
+    return Measurements(t, sig, source, units={name: unit for name, (_, unit) in cols.items()})
 
 
 def _from_table(header: list[str], rows: list[list[str]], lab: Lab, source: str, min_samples: int) -> Measurements:
@@ -480,6 +484,7 @@ def _from_description(path: Path, lab: Lab, min_samples: int) -> Measurements:
     signals: dict[str, np.ndarray] = {}
     times: dict[str, np.ndarray] = {}
     origin: dict[str, str] = {}
+    units: dict[str, str] = {}
     files = []
     for n, src in enumerate(sources, start=1):
         where = f"{desc}: data.source[{n}]"
@@ -513,6 +518,7 @@ def _from_description(path: Path, lab: Lab, min_samples: int) -> Measurements:
             signals[name] = _convert(name, vals[keep], unit, lab, f"{sw} ({fname!r}, {place})",
                                      lambda i, k=keep, r=row: r(int(k[i])))
             origin[name] = f"{fname!r}, {place}"
+            units[name] = unit
             if not same:
                 times[name] = t
     assert t_main is not None
@@ -521,7 +527,7 @@ def _from_description(path: Path, lab: Lab, min_samples: int) -> Measurements:
         window = (f"; cropped to {data.get('start', 'the start')} .. {data.get('stop', 'the end')} "
                   f"({t_main[0]:g} s .. {t_main[-1]:g} s on the main time base)")
     text = f"{desc}" + (f" ({note})" if note else "") + f": {', '.join(files)}{window}"
-    return Measurements(t_main, signals, text, times)
+    return Measurements(t_main, signals, text, times, units)
 
 
 

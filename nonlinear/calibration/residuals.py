@@ -10,7 +10,10 @@ For each measured signal y and model output yhat (e = y - yhat, N samples):
   time base is interpolated onto the signal's times where the two overlap (``inputs_t``), and
   one that cannot be placed is skipped with a note in ``notes``;
 * the residual spectrum's significant peaks (amplitude above 5x the median of the spectrum);
-* where in time its energy sits (share in each tenth of the record).
+* where in time its energy sits (share in each tenth of the record);
+* whether its mean is zero: a t-test with the HAC variance of the mean
+  (:func:`nonlinear.calibration.covariance.mean_test`) -- the whiteness test removes the mean, so a
+  constant bias passes it.
 """
 
 from __future__ import annotations
@@ -95,7 +98,10 @@ def residual_report(t: np.ndarray, y: np.ndarray, yhat: np.ndarray,
     rate = 1.0 / float(np.median(np.diff(t)))
     blocks = np.array_split(e**2, 10)
     total = float(np.sum(e**2)) or 1.0
-    out: dict[str, Any] = {**fit_metrics(y, yhat), "whiteness": whiteness(e), "peaks": spectrum_peaks(e, rate),
+    from nonlinear.calibration.covariance import mean_test
+
+    out: dict[str, Any] = {**fit_metrics(y, yhat), "whiteness": whiteness(e), "mean_test": mean_test(e),
+                           "peaks": spectrum_peaks(e, rate),
                            "energy_by_tenth": [float(b.sum() / total) for b in blocks]}
     xc = {}
     notes = []
