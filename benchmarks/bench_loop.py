@@ -43,6 +43,9 @@ def main() -> None:
         lo, hi = r["ci95"]
         print(f"accepted: {r['effect']} at {r['path']} = {r['value']:.5g} (95 % {lo:.4g} .. {hi:.4g})")
     print(f"rounds: {len(res.rounds)}; unexplained: {sorted(res.unexplained) if res.unexplained else 'none'}")
+    print(f"simulations: {res.simulations} ({(t2 - t1) / max(res.simulations, 1):.3f} s wall each on average)")
+    for w in res.warnings:
+        print(f"warning: {w}")
     print(f"loop wall time: {t2 - t1:.1f} s (target < 120 s)")
 
 

@@ -193,3 +193,34 @@ def test_api_refuses_to_overwrite_and_bad_formats(data: Path, tmp_path: Path) ->
     with pytest.raises(LabError, match="expected a FitResult"):
         build_calibration_report(lab, meas, {"params": {}}, None, tmp_path / "new", formats=("html",))  # type: ignore[arg-type]
     assert files["html"].stat().st_mtime_ns == stamp and not (tmp_path / "new").exists()
+
+
+def test_no_fit_on_data_in_bar_reports_in_bar_without_repeated_rows(data: Path, tmp_path: Path) -> None:
+    # the same recording with its pressures in bar; --no-fit: the lab file's model is the only
+    # starting model (no "fitted" row repeating it), each finding is in bar beside the lab's value,
+    # and the simulations counted are the loop's hundreds, not the fit's one
+    import csv
+
+    rows = list(csv.reader(line for line in data.read_text().splitlines() if not line.startswith("#")))
+    head = rows[0]
+    col = [i for i, h in enumerate(head) if h.endswith("[Pa]")]
+    bar = tmp_path / "bar.csv"
+    with bar.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([h.replace("[Pa]", "[bar]") for h in head])
+        for r in rows[1:]:
+            w.writerow([float(v) / 1e5 if i in col else v for i, v in enumerate(r)])
+    out = tmp_path / "out"
+    r = run("calibrate", "--lab", "seed_baseline", "--data", bar, "--no-fit", "--json", "--report", "html", "-o", out)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    assert rep["simulations"] > 50 and rep["evaluations"] == 1
+    (f,) = [f for f in rep["effects"]["findings"] if f["path"] == PATH]
+    assert f["unit"] == "bar" and f["lab_value"] == pytest.approx(1000 * 6894.757)
+    assert f["ratio"] == pytest.approx(f["value"] / f["lab_value"])
+    assert f["ratio_ci95"][0] < 1.4 < f["ratio_ci95"][1]           # the truth: 1400 psi of the lab's 1000
+    assert "has risen to about 96." in f["sentence"] and "bar" in f["sentence"]
+    html = (out / "calibration.html").read_text(encoding="utf-8")
+    assert f["sentence"].replace("'", "&#39;") in html
+    assert f"{rep['simulations']} simulations in all" in html
+    assert "<td>fitted</td>" not in html and "fit %: fitted" not in html

@@ -103,7 +103,7 @@ def long_run_covariance(g: np.ndarray, prewhiten: bool = True) -> tuple[np.ndarr
     Parameters
     ----------
     g : ndarray, shape (T,) or (T, k)
-        The series, its mean already removed (a fit's scores sum to zero at the optimum).
+        The series, of mean zero in expectation (a fit's scores; a residual less its mean).
     prewhiten : bool
         Fit a VAR(1) first and recolour (module docstring); ``False``: the plain Newey-West estimate.
 
@@ -174,7 +174,9 @@ def sandwich_covariance(J: np.ndarray, r: np.ndarray, groups: Sequence[Sequence[
         g = np.zeros((size, k))
         for start, _ in group:
             g += J[start:start + size] * r[start:start + size, None]
-        omega += long_run_covariance(g - g.mean(axis=0), prewhiten)[0]
+        # not demeaned: the scores' sum over all samples is zero at the optimum, but one time base's
+        # share of it is not, and that share is part of the variance
+        omega += long_run_covariance(g, prewhiten)[0]
     return bread @ omega @ bread * (m / max(m - n_params, 1))
 
 

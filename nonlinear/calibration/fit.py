@@ -11,7 +11,7 @@ measured time, at the highest sample rate of any signal (at most 4 kHz).
 95 % confidence intervals come from the Jacobian at the optimum and a HAC (Newey-West) sandwich
 ``(J^T J)^-1 Omega (J^T J)^-1`` whose ``Omega`` is the long-run covariance of the scores
 (:mod:`nonlinear.calibration.covariance`): they hold when the residual is coloured, as a model
-error the fit does not model always is (the i.i.d. form held the truth in 32-36 % of coloured
+error the fit does not model always is (the i.i.d. form held the truth in 34-36 % of coloured
 records where it claimed 95 %, ``tests/test_coverage.py``); a
 parameter whose interval spans more than a factor 10 (a signed one: more than pi), or a
 near-singular J^T J (condition > 1e10), is reported as not identifiable from these data.
