@@ -517,7 +517,7 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
                 m = u["mean"]
                 su, sc = signal_unit(n, meas)
                 bias = (f"; its mean is off by {fmt(m['mean'] / sc)} {su} (95 %: +-{fmt(1.96 * m['se'] / sc)}, "
-                        f"HAC): a bias no effect explains" if m["biased"] else "")
+                        f"HAC): a bias no accepted effect explains" if m["biased"] else "")
                 click.echo(f"  unexplained in {n}: residual {white}{bias}; peaks: {pk}")
         for p in written:
             click.echo(f"wrote {p}")

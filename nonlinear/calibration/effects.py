@@ -19,6 +19,7 @@ simulation.  The loop (:func:`trace`):
    warning (``TraceResult.warnings``);
 4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
    replaced by the runners-up of its own round (swap step: a close pair can be chosen wrongly);
+   an accepted effect's other readings are not sought again as effects of their own;
 5. refit the lab with them and repeat, until every residual is white *and* unbiased (its mean
    within a HAC t-test of zero, :func:`nonlinear.calibration.covariance.mean_test`: the whiteness
    test removes the mean, so a constant bias passed as white) or no candidate earns its place.
@@ -26,8 +27,9 @@ simulation.  The loop (:func:`trace`):
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
 closed form, so every offset that earns its place is taken before each round's ranking and once
 more at the end (each recorded as a round of its own), without using up the rounds the physical
-effects need.  An offset must also pass the mean's HAC t-test: on a coloured residual the BIC
-alone (which counts every sample as independent) would take a slow wander for a bias.  A bias
+effects need.  An offset earns its place on its own signal with the HAC variance of its mean
+(BIC change ``-t^2 + ln N``, ``t`` the mean's HAC t statistic): on a coloured residual a BIC that
+counts every sample as independent would take a slow wander for a bias.  A bias
 left where the library has no offset (or none earns its place) is named in ``unexplained``.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
@@ -325,10 +327,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
         # known in closed form (the signal's RSS falls by N_s mean^2), so every offset that earns
         # its place is taken at once, before the physical effects are ranked (and again each round).
-        # It is judged on its own signal's likelihood (that signal's variance: the BIC change
-        # N_s ln(1 - N_s mean^2 / RSS_s) + ln N): in the pooled RSS a 5 um offset of a position
-        # recorded to 2 um is lost beside the pressures' misfit, scaled alike by their spreads.
-        # And the mean's HAC t-test must call it a bias (a coloured misfit's slow wander is not).
+        # It is judged on its own signal, with the HAC variance of its mean: the likelihood-ratio
+        # statistic is t^2 = (mean / se_HAC)^2, so the BIC change is -t^2 + ln N.  The pooled RSS
+        # lost a 5 um offset of a position recorded to 2 um beside the pressures' misfit (all
+        # scaled by their spreads), and an i.i.d. variance took a 0.013 bar shift of a coloured
+        # ZeMA residual (t = 6.9 i.i.d., 3.6 HAC) for a sensor's offset.
         nonlocal current, model, e, bic_now
         while True:
             gains = []
@@ -337,14 +340,13 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                     continue
                 sig = offset_signal(c.path)
                 r = (meas.signals[sig] - model[sig]) / scales[sig]
-                rss = float(r @ r)
-                g = r.size * float(np.mean(r)) ** 2
-                own = r.size * math.log(max(1.0 - g / rss, 1e-300)) + math.log(n) if rss > 0 else 0.0
-                gains.append((own, g, c, sig))
+                test = mean_test(r)
+                gains.append((-float(test["t"]) ** 2 + math.log(n), r.size * float(np.mean(r)) ** 2, c, sig,
+                              bool(test["biased"])))
             if not gains:
                 return
-            own, gain, c, sig = min(gains, key=lambda g: g[0])
-            if own > -BIC_MARGIN or not mean_test(meas.signals[sig] - model[sig])["biased"]:
+            own, gain, c, sig, biased = min(gains, key=lambda g: g[0])
+            if own > -BIC_MARGIN or not biased:
                 return
             b = bic(float(e @ e) - gain, n, len(fitted) + 1)       # the pooled BIC the loop tracks
             shift, sd = offset_estimate(meas.signals[sig], model[sig])
@@ -366,7 +368,12 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 and not any(m["biased"] for m in _unbiased(meas, model, names).values())):
             break
         offset_step()
-        cands = [c for c in candidates(current, library, names) if c not in fitted and not c.effect.additive]
+        # an accepted effect's other readings are the same finding: not sought again as a second effect
+        # (on ZeMA cycle 1921 the exponent was taken, then the precharge beside it, the two trading
+        # against each other to 1.62 and 149 bar where either alone reads the cycle)
+        readings = {alt["path"] for p in fitted for alt in alternatives.get(p.path, [])}
+        cands = [c for c in candidates(current, library, names)
+                 if c not in fitted and not c.effect.additive and c.path not in readings]
         base_stack = _stack(meas, model, names, scales)
         # one signature per candidate; a periodic source's also a quarter period on (its phase +
         # pi/2), so that it ranks by the residual's projection on both whatever its true phase
@@ -420,7 +427,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             if c.companion_path:
                 tried[-1]["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
             if at:          # pinned at its plausible range's end: a warning, never the answer
-                if b2 < bic_now - BIC_MARGIN:
+                if b2 < bic_now - BIC_MARGIN and not any(w.startswith(f"{c.effect.name} at {c.path} fitted")
+                                                          for w in out.warnings):    # once per candidate
                     out.warnings.append(_at_bound_warning(c, res))
                 continue
             if best is None or b2 < best[0]:

@@ -364,7 +364,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     for i, p in enumerate(paths):
         sd = math.sqrt(cov[i, i]) if np.isfinite(cov[i, i]) and cov[i, i] >= 0 else math.inf
         xi = float(x_best[i])
-        lo95, hi95 = ((10 ** (xi - 1.96 * sd), 10 ** (xi + 1.96 * sd)) if logs[i]
+        # (the exponent held inside a float's range: an unidentifiable one's sd can be huge)
+        lo95, hi95 = ((10 ** max(xi - 1.96 * sd, -300.0), 10 ** min(xi + 1.96 * sd, 300.0)) if logs[i]
                       else (xi - 1.96 * sd, xi + 1.96 * sd))
         params[p] = {"value": float(from_x(x_best)[i]), "ci95": [float(lo95), float(hi95)],
                      "initial": float(get_param(lab, p)), "unit": param_decl(p).unit,
