@@ -385,9 +385,10 @@ def _findings_table(lab: Lab, meas: Measurements, fit_result: FitResult, trace_r
     return Table("What was found, in the data's units", ("finding", "lab file", "calibrated", "found",
                                                           "95 % interval", "found / calibrated (95 %)",
                                                           "as well explained by"), tuple(rows),
-                 note=f"Lab file: the value the lab declared before any calibration (a calibrated lab's recorded "
-                      f"seed). Calibrated: where the loop started (after the fit step; the lab file's value when "
-                      f"nothing was fitted). Intervals: HAC (Newey-West) sandwich, valid on a coloured residual. "
+                 note=f"The lab file's value is what the lab declared before any calibration (a calibrated lab's "
+                      f"recorded seed); the calibrated value is where the loop started (after the fit step; the lab "
+                      f"file's value when nothing was fitted). Intervals: HAC (Newey-West) sandwich, valid on a "
+                      f"coloured residual. "
                       f"As well explained: candidates within {BIC_ALIKE:g} BIC points -- one finding, several "
                       f"readings.")
 

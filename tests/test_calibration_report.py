@@ -71,13 +71,15 @@ def test_writes_the_report_beside_the_json_and_says_so(calibrated: dict[str, obj
 
 def test_the_loop_found_the_hidden_effect(calibrated: dict[str, object]) -> None:
     # the precharge, and beside it only the synthetic sensors' own offsets (0.1 bar on each
-    # pressure, 5 um on the position), each within its interval widened by 1 kPa / 1 um
+    # pressure, 5 um on the position), each within its interval widened by 1 kPa / 1 um, and the
+    # compensator gain the fit step fitted before the precharge was known, refitted once it is
     from nonlinear.calibration.synth import DEFAULT_SENSORS
 
     rep = calibrated["json"]
     assert isinstance(rep, dict)
     accepted = rep["effects"]["accepted"]
-    assert [a["path"] for a in accepted if not a["path"].endswith(".offset")] == [PATH]
+    physical = [a["path"] for a in accepted if not a["path"].endswith(".offset")]
+    assert physical[0] == PATH and set(physical) <= {PATH, FIT}
     for a in accepted:
         if a["path"].endswith(".offset"):
             qty = a["path"].split(".")[1].rpartition(":")[2]
@@ -115,8 +117,9 @@ def test_json_has_the_error_after_each_effect(calibrated: dict[str, object]) -> 
     assert isinstance(rep, dict)
     for sig in rep["signals"].values():
         steps = sig["after_each_effect"]
-        assert (steps[0]["effect"], steps[0]["path"]) == (EFFECT, PATH)
-        assert all(s["effect"] == "sensor offset" for s in steps[1:])
+        # the effects in the order the loop took them: the precharge first of the physical ones
+        physical = [(s["effect"], s["path"]) for s in steps if s["effect"] != "sensor offset"]
+        assert physical[0] == (EFFECT, PATH) and {p for _, p in physical} <= {PATH, FIT}
         assert steps[-1]["fit_percent"] == pytest.approx(sig["after_effects"]["fit_percent"])
 
 
@@ -223,4 +226,4 @@ def test_no_fit_on_data_in_bar_reports_in_bar_without_repeated_rows(data: Path, 
     html = (out / "calibration.html").read_text(encoding="utf-8")
     assert f["sentence"].replace("'", "&#39;") in html
     assert f"{rep['simulations']} simulations in all" in html
-    assert "<td>fitted</td>" not in html and "fit %: fitted" not in html
+    assert "fit %: fitted" not in html and "the lab with the fitted parameters" not in html
