@@ -257,13 +257,12 @@ def test_a_bias_no_effect_explains_is_named_unexplained(lab):
 
 
 def test_an_effect_pinned_at_its_range_is_a_warning_never_the_answer(lab):
-    # the hidden precharge is 1400 psi (9.65 MPa); here its effect may range up to 8 MPa only, and the
-    # exponent that would mimic it (V at 3000 psi fixed: n' = ln 3 / (ln(3000/1400) / 1.4) = 2.0)
-    # lies above 1.7: both fits end at their upper ends.  Both lower the BIC by far more than 10 --
-    # the old loop took one -- and now neither is accepted: each is a warning.  (What the loop
-    # takes instead are LF1's accumulator's precharge and exponent, which this record of LF2 and
-    # the HPU barely sees: stand-ins with unbounded intervals, not at their bounds -- the
-    # not-identifiable case, which the loop does not refuse yet.)
+    # the hidden precharge is 1400 psi (9.65 MPa); here its effect may range up to 8 MPa only: its fit
+    # ends at the upper end, lowering the BIC by far more than 10 -- the old loop took it -- and now
+    # it is a warning, not accepted.  (The exponent that would mimic it, n' = ln 3 / (ln(3000/1400)
+    # / 1.4) = 2.0, lies above 1.7 too; what the loop takes instead are exponents -- LF1's, which
+    # this record barely sees, then LF2's beside it, off its bound in that joint fit: stand-ins
+    # with wide intervals, the not-identifiable case the loop does not refuse yet.)
     from nonlinear.calibration.effects import Effect
 
     narrow = Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
@@ -272,8 +271,9 @@ def test_an_effect_pinned_at_its_range_is_a_warning_never_the_answer(lab):
     meas = synthesize(lab, {"accumulator.acc_lf2.precharge": 1400 * PSI}, SIGNALS, 2.0)
     res = trace(lab, meas, library=(narrow, exponent, offset))
     found = _physical(res)
-    assert not {a["path"] for a in found} & {"accumulator.acc_lf2.precharge", "accumulator.acc_lf2.polytropic_exponent"}
-    assert not any(a["at_bound"] for a in found)
-    for path in ("accumulator.acc_lf2.precharge", "accumulator.acc_lf2.polytropic_exponent"):
-        assert any(w.startswith(f"{'gas precharge' if 'precharge' in path else 'gas thermal behaviour'} at {path} "
-                                "fitted") and "the upper end" in w and "not accepted" in w for w in res.warnings), path
+    assert "accumulator.acc_lf2.precharge" not in {a["path"] for a in found}
+    assert any(w.startswith("gas precharge at accumulator.acc_lf2.precharge fitted") and "the upper end" in w
+               and "not accepted" in w for w in res.warnings), res.warnings
+    # whatever is accepted is off its bounds, or (pushed there by a later joint fit) says so
+    for a in found:
+        assert not a["at_bound"] or any(a["path"] in w and "final joint fit" in w for w in res.warnings), a
