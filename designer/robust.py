@@ -315,7 +315,10 @@ def robust_text(results: Sequence[RobustResult], target: Target, spreads: Sequen
     """The Monte Carlo table: each candidate's cost, probability and interval, worst draw."""
     from linhydro.units import dual
 
-    n = results[0].samples if results else 0
+    if not results:
+        return ("Robust check: no candidate meets the target on the nominal lab, so there is nothing to spread; "
+                "widen --methods or the catalogue, or --confirm more candidates.\n")
+    n = results[0].samples
     lines = [f"Robust check: {n} Latin-hypercube draws of "
              + ", ".join(f"{s.path} {s.range_text()}" for s in spreads)
              + f" (uniform), each in every scenario; required: P(meets '{target.text}') >= {required:.0%} "

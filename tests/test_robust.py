@@ -135,3 +135,11 @@ def test_a_spread_file_holds_uncertain_tables_only(tmp_path, text, words):
     f.write_text(text)
     with pytest.raises(LabError, match=re.escape(words)):
         robust.read_spread_file(f)
+
+
+def test_with_no_nominally_passing_candidate_the_spread_says_there_is_nothing_to_spread():
+    lab = load_lab("seed_baseline")
+    text = robust.robust_text([], parse_target("lf2 error < 1 %", lab), [robust.Spread("fluid.bulk_modulus", 1e9, 2e9)],
+                              0.9)
+    assert "nothing to spread" in text
+    assert robust.robust_best([], 0.9) is None
