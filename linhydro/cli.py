@@ -519,7 +519,8 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
         from nonlinear.calibration.effects import LIBRARY, SENSOR_EFFECTS, trace
         from reports.calibration import model_states
 
-        tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting)
+        tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting,
+                   progress=not as_json and sys.stderr.isatty())
         # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
         states = model_states(the_lab, meas, res, tr)
         from nonlinear.calibration.findings import findings

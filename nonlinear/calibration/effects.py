@@ -283,7 +283,7 @@ def _init_worker() -> None:
 
 
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 4,
-          max_rounds: int = 4, executor: Any = None, weighting: str = "spread") -> TraceResult:
+          max_rounds: int = 4, executor: Any = None, weighting: str = "spread", progress: bool = False) -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
@@ -291,7 +291,7 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     ``top`` candidates are fitted each round: the compliance effects (oil modulus, entrained air,
     each accumulator's precharge and exponent) have signatures within a few degrees of each other
     on steady data, so the right one can rank fourth; four fits take two waves on two cores, as
-    three do.
+    three do.  ``progress`` shows each round's signatures and fits as progress bars on stderr.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -299,14 +299,16 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_init_worker)
     try:
-        return _trace(lab, meas, library, top, max_rounds, ex, weighting)
+        return _trace(lab, meas, library, top, max_rounds, ex, weighting, progress)
     finally:
         if own:
             ex.shutdown(cancel_futures=True)
 
 
 def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, max_rounds: int,
-           ex: Any, weighting: str) -> TraceResult:
+           ex: Any, weighting: str, progress: bool = False) -> TraceResult:
+    from tqdm import tqdm
+
     names = [n for n in meas.signals if not n.endswith(".command")]
     scales = _scales(meas, weighting)
     out = TraceResult(lab=lab)
@@ -386,7 +388,9 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 jobs_sig.append((current, meas, {c.path: c.trial(current), c.companion_path: phase}, names, scales))
                 owner.append(i)
         sigs: list[list[np.ndarray | None]] = [[] for _ in cands]
-        for i, trial in zip(owner, ex.map(_signature_job, jobs_sig), strict=True):
+        for i, trial in zip(owner, tqdm(ex.map(_signature_job, jobs_sig), total=len(jobs_sig), unit="run",
+                                        desc=f"round {len(out.rounds) + 1}: signatures", disable=not progress,
+                                        leave=False), strict=True):
             sigs[i].append(trial)
         out.simulations += len(jobs_sig)
         scores = []
@@ -419,7 +423,9 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         jobs = [(lab, meas, [sp for p in fitted for sp in p.specs()] + c.specs(), names, n,
                  weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})})
                 for _, c in picks]
-        for (score, c), (res, b2) in zip(picks, ex.map(_fit_job, jobs), strict=True):
+        for (score, c), (res, b2) in zip(picks, tqdm(ex.map(_fit_job, jobs), total=len(jobs), unit="fit",
+                                                    desc=f"round {len(out.rounds) + 1}: fits",
+                                                    disable=not progress, leave=False), strict=True):
             out.simulations += res.evaluations
             at = res.params[c.path]["at_bound"]
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
