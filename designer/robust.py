@@ -269,7 +269,7 @@ def robust_check(candidates: Sequence[Evaluation], target: Target, spreads: Sequ
     seed : int
         Seed of the Latin hypercube.
     executor : Executor, optional
-        Where the runs go (default: here, one after another).
+        Where the runs go (default: a process pool over all local cores, as :func:`designer.search.search`).
     progress : bool
         A progress bar on stderr.
 
@@ -287,11 +287,20 @@ def robust_check(candidates: Sequence[Evaluation], target: Target, spreads: Sequ
             lab_k, vals = sample_lab(ev.lab, spreads, u[k])
             jobs.append((lab_k, target, base_ripple, list(scenarios)))
             values.append(vals)
-    if executor is None:
-        results = [_one(j) for j in tqdm(jobs, desc="spread", disable=not progress, unit="run")]
-    else:
+    own = executor is None
+    if own:
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+
+        from designer.search import _worker_init
+
+        executor = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
+    try:
         futs = [executor.submit(_one, j) for j in jobs]
         results = [f.result() for f in tqdm(futs, desc="spread", disable=not progress, unit="run")]
+    finally:
+        if own:
+            executor.shutdown(cancel_futures=True)
     from scipy.stats import binomtest
 
     out = []

@@ -342,20 +342,8 @@ def design(lab: str, target_text: str, methods: str, at_lfs: str | None, catalog
             # the nominally passing: the lab as it stands when it does, and every confirmed design that does
             cands = sorted((e for e in [res.base, *res.confirmed] if e.meets), key=lambda e: e.cost)
             ref = {n: x["ripple_amplitude"] for n, x in res.base.nonlinear["scenarios"].items()}
-            pool = None
-            if executor is None:
-                import os
-                from concurrent.futures import ProcessPoolExecutor
-
-                from designer.search import _worker_init
-
-                pool = ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_worker_init)
-            try:
-                robust = robust_check(cands, target, spreads, samples, scenarios, ref, seed, executor or pool,
-                                      progress=not as_json and sys.stderr.isatty())
-            finally:
-                if pool is not None:
-                    pool.shutdown(cancel_futures=True)
+            robust = robust_check(cands, target, spreads, samples, scenarios, ref, seed, executor,
+                                  progress=not as_json and sys.stderr.isatty())
             best = robust_best(robust, required)
             res.best = None if best is None or best.evaluation is res.base else best.evaluation
     finally:

@@ -79,7 +79,10 @@ def test_probability_counts_the_draws_that_meet_the_target(monkeypatch):
         return ev
 
     monkeypatch.setattr(robust, "confirm", fake_confirm)
-    (r,) = robust.robust_check([Evaluation(None, lab, 0.0, {})], target, [spread], 8)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as here:           # in this process, where the fake stands in
+        (r,) = robust.robust_check([Evaluation(None, lab, 0.0, {})], target, [spread], 8, executor=here)
     assert (r.passed, r.samples) == (4, 8)
     assert r.ci95[0] < 0.5 < r.ci95[1]
     assert r.ci95 == pytest.approx((0.2152, 0.7848), abs=1e-3)     # Wilson 95 % for 4 of 8
