@@ -68,9 +68,11 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
     "line.wall_bulk_modulus": ("assumed", "a rigid wall (a hardline); a hose needs its own"),
     "line.roughness": ("assumed", "drawn tubing, 0.0015 mm (the usual tables of absolute roughness for the "
                                   "Moody chart)"),
-    "line.unsteady_friction": ("off", "steady wall friction in the nonlinear model (the seed's Eq. 2.2.5); the "
-                                      "linear distributed line has its laminar frequency-dependent friction "
-                                      "regardless"),
+    "line.unsteady_friction": ("assumed", "1: laminar frequency-dependent wall friction (Zielke 1968; Trikha's "
+                                          "three-term form in the nonlinear and lumped models, the exact "
+                                          "Bessel line in the distributed one), so both models read one "
+                                          "friction; 0 is the seed's steady friction (Eq. 2.2.5), as "
+                                          "the seed's Simscape pipeline has"),
     "orifice.cd": ("assumed", "0.6, the sharp-edged orifice (seed Eq. 2.2.1; pi/(pi + 2) = 0.611 in theory)"),
     "orifice.re_critical": ("assumed", "12, the critical Reynolds number Simscape's hydraulic orifice blocks "
                                        "default to (the seed's tool)"),

@@ -703,7 +703,8 @@ def closed_end_response(y: ArrayLike) -> tuple[NDArray[np.complex128], NDArray[n
 
 
 def lumped_line_abcd(
-    s: ArrayLike, length: float, d: float, rho: float, nu: float, beta_e: float, n_segments: int
+    s: ArrayLike, length: float, d: float, rho: float, nu: float, beta_e: float, n_segments: int,
+    unsteady: float = 0.0,
 ) -> NDArray[np.complex128]:
     r"""Four-pole of :func:`lumped_line` as a cascade of n identical pi sections, ``(n_s, 2, 2)``.
 
@@ -726,6 +727,10 @@ def lumped_line_abcd(
         As in :func:`lumped_line`.
     n_segments : int
         Number of segments, >= 1.
+    unsteady : float
+        Weight of the unsteady friction, as in :func:`lumped_line`.  Its three states per segment
+        are linear, so in the Laplace domain they are the segment's series impedance
+        ``l Z(s)`` of :func:`series_impedance_unsteady`: the cascade stays exact with them.
     """
     n = int(n_segments)
     if n < 1 or n != n_segments:
@@ -734,7 +739,10 @@ def lumped_line_abcd(
         )
     s_arr = np.atleast_1d(_as_s(s)).ravel()
     seg = length / n
-    z = hagen_poiseuille_resistance(seg, d, rho * nu) + s_arr * inertance(seg, d, rho)
+    if unsteady:
+        z = seg * series_impedance_unsteady(s_arr, d, rho, nu, unsteady)
+    else:
+        z = hagen_poiseuille_resistance(seg, d, rho * nu) + s_arr * inertance(seg, d, rho)
     y = s_arr * line_capacitance(seg, d, beta_e) / 2.0
     t = np.empty((s_arr.size, 2, 2), dtype=complex)
     t[:, 0, 0] = t[:, 1, 1] = 1.0 + z * y

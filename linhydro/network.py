@@ -157,8 +157,7 @@ class Network:
         if isinstance(comp, Line):
             if self.model == "distributed":
                 return comp.distributed_response(s, self.ctx)
-            if comp.unsteady_friction == 0:     # the same lumped line as a cascade: no dense solve
-                return comp.lumped_response(s, self.ctx)
+            return comp.lumped_response(s, self.ctx)    # the same lumped line as a cascade: no dense solve
         return lp.response(s)
 
     def _assemble(self, s: np.ndarray) -> tuple[np.ndarray, ...]:

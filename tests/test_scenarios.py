@@ -230,7 +230,7 @@ def test_a_profile_frame_has_no_ripple_target():
 def test_design_on_two_sines_refuses_what_an_accumulator_at_the_judged_frame_cannot_do():
     """An accumulator at frameB with the 8 m line to frameA is a Helmholtz resonator,
     f_n = 1 / (2 pi sqrt(L C)) with L = rho l / A_line and C = V_gas / (n p): about 10 Hz, above
-    frameA's 4 Hz disturbance, which it amplifies rather than filters; so the target fails."""
+    frameA's 4 Hz disturbance, which it passes rather than filters; so the target fails."""
     r = run("design", str(TWO), "--target", "frameB error < 0.1 %", "--at", "frameB", "--methods",
             "close-coupled", "--confirm", "2", "--json")
     assert r.returncode == 1, r.stderr
@@ -247,7 +247,9 @@ def test_design_on_two_sines_refuses_what_an_accumulator_at_the_judged_frame_can
         c = v0 * (p0 / p) ** (1 / n) / (n * p)
         f_n = 1.0 / (2 * math.pi * math.sqrt(rho * l_line / (math.pi * d_line ** 2 / 4) * c))
         assert f_n > f_4                                          # the disturbance lies below the resonance
-        assert ev["nonlinear"]["max_abs_error_percent"] > base    # amplified, not filtered
+        # not filtered: below its resonance an L-C resonator passes the disturbance, |H| >= 1
+        # undamped; the lines' frequency-dependent friction damps it to about 1 (0.99 measured)
+        assert ev["nonlinear"]["max_abs_error_percent"] > 0.95 * base
 
 
 def test_design_on_two_sines_finds_an_rc_at_the_disturber_that_the_checker_confirms(tmp_path):

@@ -92,9 +92,43 @@ def test_unsteady_friction_damps_the_lines_resonance_as_the_exact_line_does():
 
 def test_unsteady_friction_is_declared_and_checked():
     doc = tomllib.loads(example_path("seed_baseline").read_text())
-    doc["line"][1]["unsteady_friction"] = 1.0
-    lab = lab_from_dict(doc, source="with unsteady friction")
-    assert lab.lines[1].unsteady_friction == 1.0 and lab.lines[0].unsteady_friction == 0.0
+    doc["line"][1]["unsteady_friction"] = 0.0
+    lab = lab_from_dict(doc, source="with steady friction in one line")
+    # the laminar theory (1) unless a line says otherwise, in both models (issue 14 item 3)
+    assert lab.lines[1].unsteady_friction == 0.0 and lab.lines[0].unsteady_friction == 1.0
     doc["line"][1]["unsteady_friction"] = -0.5
     with pytest.raises(LabError, match=r"line\..*unsteady_friction"):
         lab_from_dict(doc, source="negative")
+
+
+@pytest.mark.parametrize("w", [0.0, 0.5, 1.0])
+def test_the_distributed_line_reads_the_same_friction_weight_as_the_lumped_one(w):
+    # Many short lumped segments converge on the distributed line of the same series impedance:
+    # the lumped cascade carries w times Trikha's terms, the distributed line w times the exact
+    # laminar line's frequency-dependent rest.  Trikha's form follows the exact one within a few
+    # per cent, and 400 segments of a 5 m line resolve its first modes (c/(4L) ~ 60 Hz) to
+    # (f/f_seg)^2 ~ 1e-4.  At w = 0 no approximation is left: within 0.5 % at 5-150 Hz, resonances
+    # included.  With w > 0, Trikha's terms follow the exact line's magnitude within 2.5 % but its
+    # dissipation only within 30 % (test above), so off the resonances the two agree within 5 %
+    # (median 1.3 % at w = 0.5, 2.5 % at 1; over 5 % at 12 % and 23 % of the points, all about
+    # the peaks) and on the two resonance peaks, whose height goes as 1/damping, within 45 %.
+    from linhydro.components.base import LinearContext
+    from linhydro.components.line import Line
+    from linhydro.fluid import Fluid
+
+    fl = Fluid(density=RHO, bulk_modulus=1.5e9, kinematic_viscosity=NU)
+    ln = Line(name="l", ports=("a", "b"), kind="hardline", length=5.0, inner_diameter=D, roughness=1.5e-6,
+              wall_bulk_modulus=math.inf, unsteady_friction=w)
+    ctx = LinearContext(fluid=fl, pressure={}, flow={}, tank_pressure=0.0, line_segments={"l": 400})
+    s = 2j * np.pi * np.linspace(5.0, 150.0, 60)
+    lumped, dist = ln.lumped_response(s, ctx), ln.distributed_response(s, ctx)
+    rel = np.abs(lumped - dist) / np.abs(dist)          # entry by entry, frequency by frequency
+    if w == 0:
+        assert rel.max() < 0.005
+    else:
+        assert np.median(rel) < 0.03 and rel.max() < 0.45
+        assert np.mean(rel > 0.05) < 0.3        # the frequencies within several Hz of the two peaks
+    # and the weight matters: the steady and the laminar line differ by more than that
+    if w == 0.0:
+        full = Line(**{**ln.__dict__, "unsteady_friction": 1.0}).distributed_response(s, ctx)
+        assert np.max(np.abs(full - dist) / np.abs(dist)) > 0.1

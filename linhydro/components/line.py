@@ -8,9 +8,12 @@ Two linear forms of the same physics (:mod:`linhydro.lines` holds the equations)
   impedance) -- available as a frequency response only.
 
 Hose (or thin-wall) compliance enters through the effective bulk modulus
-``1/beta_e = 1/beta_oil + 1/beta_wall``.  ``unsteady_friction`` adds the frequency-dependent
-wall friction to the lumped model (:func:`linhydro.lines.unsteady_friction_drop`; the
-distributed model has it exactly, whatever the setting).
+``1/beta_e = 1/beta_oil + 1/beta_wall``.  ``unsteady_friction`` = w weighs the frequency-dependent
+wall friction in every form: the lumped and nonlinear models carry Trikha's three states per
+segment (:func:`linhydro.lines.unsteady_friction_drop`), the distributed one w times the exact
+laminar line's frequency-dependent impedance.  The default w = 1 is the laminar theory in both
+models (issue 14: with steady friction the nonlinear model gave 21-33 % more 20 Hz ripple than
+the linear one); 0 is the seed's steady friction (Eq. 2.2.5), as its Simscape pipeline has.
 """
 
 from __future__ import annotations
@@ -79,7 +82,7 @@ class Line:
     inner_diameter: float
     roughness: float
     wall_bulk_modulus: float  # math.inf for a rigid wall
-    unsteady_friction: float = 0.0
+    unsteady_friction: float = 1.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("length", "m", "length", "Line length"),
@@ -87,8 +90,9 @@ class Line:
         Param("roughness", "m", "length", "Absolute wall roughness (Haaland, seed Eq. 2.2.6)",
               default="0.0015 mm", inclusive=True),
         Param("unsteady_friction", "", "dimensionless", "Weight of the frequency-dependent (unsteady) wall "
-              "friction: Zielke's laminar weighting function in Trikha's form, 1 = the laminar theory, 0 = "
-              "steady friction only (the seed's Eq. 2.2.5)", default=0.0, inclusive=True, maximum=3.0),
+              "friction: Zielke's laminar weighting function in Trikha's form, 1 = the laminar theory "
+              "(default, in both models), 0 = steady friction only (the seed's Eq. 2.2.5 and its "
+              "Simscape pipeline)", default=1.0, inclusive=True, maximum=3.0),
     )
     WALL: ClassVar[Param] = Param("wall_bulk_modulus", "Pa", "pressure",
                                   "Effective bulk modulus of the wall (hose compliance)")
@@ -164,7 +168,16 @@ class Line:
         # a segment's flow (and friction states) read its two ends; its ends' pressures its flow alone
         blocks = tuple(((k, k + 1), (k, *((n + 3 * k, n + 3 * k + 1, n + 3 * k + 2) if uf else ())), (k,), False)
                        for k in range(n))
-        return NonlinearForm(chain, row, states, (ctx.flow_scale,) * len(states), (), interior,
+        scale = (ctx.flow_scale,) * n
+        if uf:
+            # a friction state y adds c_u*y to its segment's drop: its tolerance is the pressures'
+            # (an error that moves no pressure by more than theirs), not the flows'; on the seed's
+            # lines c_u*flow_scale is ~1e-4 of pressure_scale, so a flow's scale would resolve
+            # these states 10^4 times finer than any pressure, for nothing but steps
+            c_u = pipeline.unsteady_friction_drop(1.0, self.unsteady_friction, seg, self.inner_diameter,
+                                                  fl.density, fl.kinematic_viscosity)
+            scale += (ctx.pressure_scale / c_u,) * (3 * n)
+        return NonlinearForm(chain, row, states, scale, (), interior,
                              tuple((nd, v, v / be) for nd, v in vols.items()), blocks)
 
     def nonlinear_initial(self, form: NonlinearForm, pressure: Mapping[str, float], flow: float
@@ -186,20 +199,32 @@ class Line:
 
         The same segmented line as a cascade of pi sections (:func:`linhydro.lines.lumped_line_abcd`):
         O(log n) per frequency where :meth:`linear`'s state space costs a (2n-1)-state solve -- a 12 m
-        line at 200 Hz has 239 segments.  Steady friction only; with unsteady friction use :meth:`linear`.
+        line at 200 Hz has 239 segments.  The unsteady-friction states are in each segment's series
+        impedance (:func:`linhydro.lines.lumped_line_abcd`).
         """
-        if self.unsteady_friction > 0:
-            raise ValueError("lumped_response: the cascade has no unsteady-friction states; use linear()")
         f = ctx.fluid
         n = int(ctx.line_segments.get(self.name, 1))
         t = pipeline.lumped_line_abcd(s, self.length, self.inner_diameter, f.density, f.kinematic_viscosity,
-                                      self.beta_e(self.oil_modulus(ctx)), n)
+                                      self.beta_e(self.oil_modulus(ctx)), n, unsteady=self.unsteady_friction)
         return pipeline.abcd_to_admittance(t)
 
     def distributed_response(self, s: np.ndarray, ctx: LinearContext) -> np.ndarray:
-        """Exact 2x2 admittance of the dissipative distributed line at each s, shape (n, 2, 2)."""
+        """Exact 2x2 admittance of the distributed line at each s, shape (n, 2, 2).
+
+        Its series impedance per length is the steady one (Hagen-Poiseuille friction, plug-flow
+        inertance) plus ``unsteady_friction`` = w times the frequency-dependent rest of the exact
+        laminar line's (:func:`linhydro.lines.series_impedance_dissipative`, Bessel functions):
+        ``Z = Z_0 + w (Z_exact - Z_0)``.  w = 1, the default, is the exact dissipative line; w = 0
+        the line the nonlinear model integrates with steady friction, so both models read one
+        setting (the nonlinear model's Trikha terms are w times the same frequency-dependent rest,
+        within a few per cent: ``tests/test_unsteady_friction.py``).
+        """
         f = ctx.fluid
+        w = self.unsteady_friction
         z = pipeline.series_impedance_dissipative(s, self.inner_diameter, f.density,
                                                   f.kinematic_viscosity)
+        if w != 1.0:
+            z0 = pipeline.series_impedance_unsteady(s, self.inner_diameter, f.density, f.kinematic_viscosity, 0.0)
+            z = z0 + w * (z - z0)
         y = pipeline.shunt_admittance(s, self.inner_diameter, self.beta_e(self.oil_modulus(ctx)))
         return pipeline.abcd_to_admittance(pipeline.abcd(s, self.length, z, y))
