@@ -19,19 +19,41 @@ def test_examples_lists_every_seed_case():
 
 
 @pytest.fixture(scope="module")
-def rc_json():
-    r = run("analyze", "seed_rc_filter", "--json", "--seed-capacitance")
-    assert r.returncode == 0, r.stderr
-    return json.loads(r.stdout)
+def rc_json(tmp_path_factory):
+    # the seed's RC case as the seed computed it: LF2's orifice linearised at its 8 gpm (3.2.2);
+    # the example takes the 3.99 gpm LF2's tracked sine draws (its [[choice]] says why)
+    from linhydro.lab import example_path
+
+    text = example_path("seed_rc_filter").read_text()
+    text = text.replace('to = "lf2"\ndiameter = "4 mm"\ncd = 0.6\n', 'to = "lf2"\ndiameter = "4 mm"\ncd = 0.6\n'
+                        'operating_flow = "8 gpm"\n')
+    assert text.count('operating_flow = "8 gpm"') == 2
+    path = tmp_path_factory.mktemp("rc") / "seed_rc_8gpm.toml"
+    path.write_text(text)
+    out = {}
+    for key, lab in (("seed", str(path)), ("example", "seed_rc_filter")):
+        r = run("analyze", lab, "--json", "--seed-capacitance")
+        assert r.returncode == 0, r.stderr
+        out[key] = json.loads(r.stdout)
+    return out
 
 
 def test_analyze_json_reproduces_seed_rc_cutoff(rc_json):
-    lf2 = next(f for f in rc_json["filters"] if f["loadframe"] == "lf2")
+    seed, example = rc_json["seed"], rc_json["example"]
+    lf2 = next(f for f in seed["filters"] if f["loadframe"] == "lf2")
     assert lf2["isolated_seed"]["cutoff_3db_hz"] == pytest.approx(12.98, rel=0.01)   # Table 3.3
-    orifice = next(c for c in rc_json["components"] if c["name"] == "orifice_lf2")
+    orifice = next(c for c in seed["components"] if c["name"] == "orifice_lf2")
     assert orifice["resistance"] == pytest.approx(7.81e9, rel=0.01)
-    assert rc_json["choices"] and rc_json["margins"]
-    assert rc_json["crosstalk"]["frequency_hz"] == 20.0
+    assert seed["choices"] and seed["margins"]
+    assert seed["crosstalk"]["frequency_hz"] == 20.0
+    # at the flow LF2 draws the resistance 2 dp/Q = 2 Q/K^2 is Q/(8 gpm) of the seed's and the
+    # first-order cutoff 1/(2 pi R C) rises by the inverse ratio
+    own = next(c for c in example["components"] if c["name"] == "orifice_lf2")
+    ratio = own["operating_flow"] / (8 * 6.30902e-5)
+    assert 0.3 < ratio < 0.6
+    assert own["resistance"] == pytest.approx(7.81e9 * ratio, rel=0.01)
+    lf2_own = next(f for f in example["filters"] if f["loadframe"] == "lf2")
+    assert lf2_own["isolated_seed"]["cutoff_3db_hz"] == pytest.approx(12.98 / ratio, rel=0.01)
 
 
 def test_analyze_text_shows_both_unit_systems():

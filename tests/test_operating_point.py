@@ -34,7 +34,12 @@ def _c_gas(p, acc, beta):
 
 @pytest.fixture(scope="module")
 def rc():
+    # the seed's RC case as the seed states it: every orifice linearised at 8 gpm (3.2.2; the
+    # example leaves LF2's to the flow LF2 draws, its [[choice]] says why)
+    from dataclasses import replace
+
     lab = load_lab("seed_rc_filter")
+    lab = lab.replace(orifices=tuple(replace(o, operating_flow=8 * GPM) for o in lab.orifices))
     return lab, Network(lab)
 
 
