@@ -295,12 +295,15 @@ def _run_pre_step(lab: Lab, t_end: float | None, rtol: float, target_error: floa
                         "supply_excursion": {"node": lab.loadframe(name).ports[0],
                                              **mm["excursion"][name]} if name in mm["excursion"] else None,
                         "peak_flow": mm["peak_flow"].get(name)}
-    # pressure on the line side of each loadframe's filter (where the seed's P_LF sits)
+    # pressure on the line side of each loadframe's filter (where the seed's P_LF sits): its
+    # excursions after the step, and its ripple in the pre-step window by the same lock-in
     line_side = {}
+    r0, r1 = m["reference_window"]
     for flt in find_filters(lab):
         if flt.tap != lab.loadframe(flt.loadframe).ports[0]:
             line_side[flt.loadframe] = {"node": flt.tap, **excursion(
-                tr, f"{flt.tap}.pressure", t_step, t_end, p_set, PRESSURE_BAND * p_set, hold=1.0 / f_sine)}
+                tr, f"{flt.tap}.pressure", t_step, t_end, p_set, PRESSURE_BAND * p_set, hold=1.0 / f_sine),
+                "ripple_amplitude": ripple_amplitude(tr, f"{flt.tap}.pressure", r0, r1, m["ripple_frequency"])}
     m["line_side_excursion"] = line_side
     err = frames[sine_lf]["max_abs_error_percent"]
     report = {

@@ -3,9 +3,9 @@
 Tables 3.1-3.2 form: per case, the pressure ripple at the disturbed loadframe, the peak pressure
 at the disturber, the minimum pressure in the system, the disturbed loadframe's tracking error,
 the settling time, the peak pump flow and the cost.  The measures are read as
-:func:`nonlinear.compare.compare` reads them: behind a filter a loadframe's pressure extremes are
-taken on the filter's line side, where the seed's P_LF sits; the ripple at the disturbed
-loadframe's own node.
+:func:`nonlinear.compare.compare` reads them: behind a filter a loadframe's pressure extremes and
+the disturbed loadframe's ripple are taken on the filter's line side, where the seed's P_LF sits
+(one sensor for both, issue 14 item 5).
 
 Table 3.3 form: each filter's accumulator volume, orifice diameter, resistance R, capacitance C
 and cutoff, ours in both conventions -- the gas-charged accumulator's C = V_gas/(n P) and the
@@ -55,7 +55,9 @@ def our_measures(rep: dict[str, Any]) -> dict[str, float | None]:
     ex = dict(m["excursion"])
     for lf, side in m["line_side_excursion"].items():
         ex[lf] = side
-    return {"ripple_lf2": m["ripple_amplitude"], "peak_pressure": ex[rep["disturber"]]["max"],
+    side = m["line_side_excursion"].get(rep["disturbed"], {})
+    return {"ripple_lf2": side.get("ripple_amplitude", m["ripple_amplitude"]),
+            "peak_pressure": ex[rep["disturber"]]["max"],
             "min_pressure": min(e["min"] for e in ex.values()),
             "error_min": m["tracking_error_min_percent"], "error_max": m["tracking_error_max_percent"],
             "settling_time": m["settling_time"], "peak_pump_flow": m["peak_pump_flow"]}
