@@ -14,12 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from linhydro import lines as pipeline
 from linhydro import stability
 from linhydro.components import FixedPump
-from linhydro.components.accumulator import capacitance_seed
 from linhydro.components.loadframe import VALVE_P_CR, valve_jacobian
-from linhydro.components.registry import BRANCH_KINDS, kind_of
+from linhydro.components.registry import KINDS, components_of, derived_defaults, kind_named, kind_of, table_params
 from linhydro.filters import analyse_filter, find_filters
 from linhydro.lab import Lab
 from linhydro.network import Network
@@ -119,14 +117,10 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
 }
 
 
-#: the branch kinds whose tables and rows this module writes by hand (their extra keys); any other
-#: registered branch kind gets the generic row (:func:`_branch_row`)
-_OWN_TABLES = ("line", "orifice", "relief_valve")
-
-
 def _declared(lab: Lab) -> list[tuple[str, list[tuple[str, dict[str, Any]]], tuple[Any, ...]]]:
-    """(section, [(component name or "", its table)], declared params) for every table of the lab file."""
-    from linhydro.components import Accumulator, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
+    """(section, [(component name or "", its table)], declared params) for every table of the lab file:
+    the lab's own tables, then every registered kind's (its :func:`~linhydro.components.registry.table_params`)."""
+    from linhydro.components import Pump
     from linhydro.fluid import Fluid
     from linhydro.lab import Analysis
     from linhydro.params import Param
@@ -147,15 +141,8 @@ def _declared(lab: Lab) -> list[tuple[str, list[tuple[str, dict[str, Any]]], tup
         ("hpu", [("", raw.get("hpu", {}))], (*hpu.PARAMS, kind)),
         ("tank", [("", raw.get("tank", {}))], (Param("pressure", "Pa", "pressure", "", default="0 Pa",
                                                       inclusive=True),)),
-        ("line", many("line"), (*Line.PARAMS, Param("kind", "", "", "", default="hardline"))),
-        ("orifice", many("orifice"), Orifice.PARAMS),
-        ("relief_valve", many("relief_valve"), ReliefValve.PARAMS),
-        ("accumulator", many("accumulator"), (*Accumulator.PARAMS, Param("side", "", "", "", default="pressure"))),
-        ("loadframe", many("loadframe"), Loadframe.PARAMS),
-        ("node", many("node"), Volume.PARAMS),
+        *((k.section, many(k.section), table_params(k)) for k in KINDS if k.section != "hpu"),
         ("transducer", many("transducer"), Transducer.PARAMS),
-        # every other registered two-port kind: its own declaration
-        *((k.section, many(k.section), k.cls.PARAMS) for k in BRANCH_KINDS if k.section not in _OWN_TABLES),
     ]
 
 
@@ -203,14 +190,9 @@ def assumed_defaults(lab: Lab) -> list[dict[str, Any]]:
                 numeric = bool(prm.unit) or not isinstance(prm.default, str)     # not "compensated"
                 si = prm.parse(prm.default, section) if numeric else None
                 add(section, comp, prm.name, prm.default, si, prm.unit)
-            if section == "line" and "wall_bulk_modulus" not in table and table.get("kind", "hardline") == "hardline":
-                add(section, comp, "wall_bulk_modulus", "rigid", math.inf, "Pa")
-            if section == "orifice" and "operating_flow" not in table:
-                add(section, comp, "operating_flow", "mean flow at the operating point", None, "m^3/s")
-            if section == "relief_valve" and "transition" not in table:
-                add(section, comp, "transition", "override / 20", None, "Pa")
-            if section == "loadframe" and "operating_velocity" not in table:
-                add(section, comp, "operating_velocity", "tracked mean |v|", None, "m/s")
+            for k in (k for k in KINDS if k.section == section):
+                for name, value, si, unit in derived_defaults(k, table):
+                    add(section, comp, name, value, si, unit)
             if section == "analysis" and "ripple_frequency" not in table:
                 f_r = lab.ripple_frequency()
                 add(section, comp, "ripple_frequency", "2 x the highest sine frequency" if f_r else
@@ -251,54 +233,14 @@ def _branch_row(net: Network, b: Any) -> dict[str, Any]:
 
 
 def _components(net: Network) -> list[dict[str, Any]]:
-    ctx = net.ctx
-    f = net.lab.fluid
+    """Every component's row at the operating point: its kind's ``analysis_row``, else a branch's generic row."""
     out: list[dict[str, Any]] = []
-    for ln in net.lab.lines:
-        out.append({"name": ln.name, "type": "line", "kind": ln.kind, "ports": list(ln.ports),
-                    "resistance_laminar": pipeline.hagen_poiseuille_resistance(
-                        ln.length, ln.inner_diameter, f.dynamic_viscosity),
-                    "inertance": pipeline.inertance(ln.length, ln.inner_diameter, f.density),
-                    "capacitance": pipeline.line_capacitance(ln.length, ln.inner_diameter,
-                                                             ln.beta_e(ln.oil_modulus(ctx))),
-                    "mean_flow": ctx.flow.get(ln.name, 0.0),
-                    "segments": net.segments.get(ln.name),
-                    "segments_seed_rule": pipeline.segments_for_frequency(
-                        ln.length, ln.wave_speed(ln.oil_modulus(ctx), f.density),
-                        net.lab.analysis.max_frequency)})
-    for o in net.lab.orifices:
-        q0 = o.operating_flow if o.operating_flow is not None else ctx.flow.get(o.name, 0.0)
-        out.append({"name": o.name, "type": "orifice", "ports": list(o.ports),
-                    "diameter": o.diameter, "cd": o.cd, "operating_flow": q0,
-                    "operating_flow_stated": o.operating_flow is not None,
-                    "resistance": o.resistance(ctx),
-                    "pressure_drop": net.op.pressure_drop.get(o.name)})
-    for r in net.lab.reliefs:
-        dp = net.op.pressure_drop.get(r.name, 0.0)
-        out.append({"name": r.name, "type": "relief_valve", "ports": list(r.ports),
-                    "setting": r.setting_at(net.lab.analysis.time), "override": r.override,
-                    "rated_flow": r.rated_flow, "pressure_drop": dp, "flow": net.op.flow.get(r.name, 0.0),
-                    "conductance": r.linear(ctx).D[0, 0]})
-    for b in net.lab.two_ports:
-        if kind_of(b).section not in _OWN_TABLES:
-            out.append(_branch_row(net, b))
-    for a in net.lab.accumulators:
-        if a.side != "pressure":
-            continue
-        p = ctx.pressure[a.ports[0]]
-        out.append({"name": a.name, "type": "accumulator", "node": a.ports[0], "volume": a.volume,
-                    "precharge": a.precharge, "n": a.polytropic_exponent, "pressure": p,
-                    "capacitance": a.capacitance(ctx),
-                    "capacitance_seed": capacitance_seed(a.volume, f.bulk_modulus)})
-    for lf in net.lab.loadframes:
-        kq, kc, kps = lf.coefficients(ctx)
-        out.append({"name": lf.name, "type": "loadframe", "node": lf.ports[0],
-                    "operating_velocity": lf.ctx_v0(ctx), "command_velocity": lf.v0(),
-                    "mean_supply_flow": lf.mean_supply_flow(v0=lf.ctx_v0(ctx)),
-                    "kq": kq, "kc": kc, "kps": kps,
-                    # the chambers at rest sit near half the supply: the oil's modulus there
-                    "hydraulic_frequency_hz": lf.hydraulic_frequency(
-                        f.bulk_modulus_at(0.5 * (ctx.pressure[lf.ports[0]] + lf.return_pressure(ctx))))})
+    for k in KINDS:
+        for comp in components_of(net.lab, k):
+            row_of = getattr(comp, "analysis_row", None)
+            row = row_of(net) if row_of is not None else _branch_row(net, comp) if k.branch else None
+            if row is not None:
+                out.append(row)
     return out
 
 
@@ -429,35 +371,13 @@ def format_text(res: dict[str, Any]) -> str:
     L.append("")
     L.append("Components (linearised)")
     for c in res["components"]:
-        if c["type"] == "line":
-            L.append(f"  line {c['name']:<14} R_lam {dual(c['resistance_laminar'], 'resistance', 3)}  "
-                     f"L {c['inertance']:.3g} Pa s^2/m^3  C {dual(c['capacitance'], 'capacitance', 3)}  "
-                     f"segments {c['segments']} (seed rule at f_max: {c['segments_seed_rule']})")
-        elif c["type"] == "orifice":
-            L.append(f"  orifice {c['name']:<11} d {dual(c['diameter'], 'length', 4)}  Cd {c['cd']}  "
-                     f"at {dual(c['operating_flow'], 'flow', 3)}: R {dual(c['resistance'], 'resistance', 3)}")
-        elif c["type"] == "relief_valve":
-            L.append(f"  relief {c['name']:<12} set {dual(c['setting'], 'pressure', 4)} "
-                     f"at t = {res['settings']['time_s']:g} s, drop {dual(c['pressure_drop'], 'pressure', 4)}, "
-                     f"flow {dual(c['flow'], 'flow', 3)}: "
-                     f"G {c['conductance']:.3g} m^3/(s Pa)")
-        elif c.get("branch"):
+        line_of = getattr(kind_named(c["type"]).cls, "analysis_line", None)
+        if line_of is not None:
+            L.append(line_of(c))
+        else:       # a branch kind's generic row (:func:`_branch_row`)
             extra = f" ({c['summary']})" if c.get("summary") else ""
             L.append(f"  {c['label']} {c['name']}{extra}: drop {dual(c['pressure_drop'], 'pressure', 4)}, "
                      f"flow {dual(c['flow'], 'flow', 3)}: G {c['conductance']:.3g} m^3/(s Pa)")
-        elif c["type"] == "accumulator":
-            L.append(f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} "
-                     f"pre {dual(c['precharge'], 'pressure', 4)}"
-                     f" at {dual(c['pressure'], 'pressure', 4)}: C {c['capacitance']:.3g} m^3/Pa "
-                     f"(seed V/beta {c['capacitance_seed']:.3g})")
-        else:
-            tracked = (f" (it tracks {100 * c['operating_velocity'] / c['command_velocity']:.0f} % of its "
-                       f"command's {c['command_velocity']:.3g} m/s)"
-                       if c["command_velocity"] and c["operating_velocity"] != c["command_velocity"] else "")
-            L.append(f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s{tracked}, mean flow "
-                     f"{dual(c['mean_supply_flow'], 'flow', 3)}; Kq {c['kq']:.3g} m^3/s, "
-                     f"Kc {c['kc']:.3g}, Kps {c['kps']:.3g} m^3/(s Pa); hydraulic resonance "
-                     f"{c['hydraulic_frequency_hz']:.4g} Hz")
     if res["filters"]:
         L.append("")
         L.append("Filters")

@@ -20,7 +20,7 @@ from typing import Any
 
 from linhydro.components import Accumulator, FixedPump, Line, Loadframe, Orifice, Pump, ReliefValve, Volume
 from linhydro.components.base import TANK
-from linhydro.components.registry import BRANCH_KINDS, kind_of, kind_of_section
+from linhydro.components.registry import BRANCH_KINDS, KINDS, kind_of, kind_of_section
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.params import Param, check_keys, parse_params
@@ -29,9 +29,9 @@ from linhydro.transducer import Transducer
 __all__ = ["Lab", "Analysis", "Scenario", "parse_scenarios", "load_lab", "list_examples", "example_path",
            "read_tables_file"]
 
-#: the lab file's tables: its own, and every registered two-port kind's (the registry's BRANCH_KINDS)
-_SECTIONS = ("lab", "fluid", "hpu", "tank", "analysis", "node", *(k.section for k in BRANCH_KINDS),
-             "accumulator", "loadframe", "choice", "scenario", "uncertain", "seed", "transducer")
+#: the lab file's tables: its own, and every registered kind's (the registry's KINDS)
+_SECTIONS = ("lab", "fluid", "tank", "analysis", *dict.fromkeys(k.section for k in KINDS),
+             "choice", "scenario", "uncertain", "seed", "transducer")
 #: ``Lab.replace`` keywords that replace one branch kind's components (``orifices=...``)
 _BRANCH_FIELDS = {k.field: k for k in BRANCH_KINDS}
 

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from linhydro.commands import Hold, Profile, Ramp, Sine, Step
-from linhydro.components import Accumulator, Line, Loadframe, Orifice, Volume
-from linhydro.components.registry import kind_of
+from linhydro.components.registry import KINDS, components_of, report_label, report_params, report_texts
 from linhydro.fluid import Fluid
 from linhydro.lab import Analysis, Lab
 from linhydro.params import Param
@@ -109,34 +108,15 @@ def entries(lab: Lab) -> list[Entry]:
     out += _declared("analysis", lab.analysis, Analysis.PARAMS)
     if lab.analysis.ripple_frequency is not None:
         out += _declared("analysis", lab.analysis, (Analysis.RIPPLE,))
-    for ln in lab.lines:
-        label = f"line {ln.name}"
-        out.append(_text(label, "connects", "Nodes it joins, and its kind", f"{_joins(ln.ports)}, {ln.kind}"))
-        out += _declared(label, ln, Line.PARAMS)
-        if math.isfinite(ln.wall_bulk_modulus):
-            out += _declared(label, ln, (Line.WALL,))
-    for o in lab.orifices:
-        label = f"orifice {o.name}"
-        out.append(_text(label, "connects", "Nodes it joins", _joins(o.ports)))
-        out += _declared(label, o, Orifice.PARAMS + Orifice.OPTIONAL)
-    for b in lab.two_ports:      # every other registered two-port kind, from its own declaration
-        k = kind_of(b)
-        if k.section in ("line", "orifice"):
+    for k in KINDS:                 # every registered kind, from its own declarations
+        if k.section == "hpu":
             continue
-        label = f"{k.label} {b.name}"
-        out.append(_text(label, "connects", "Nodes it joins", _joins(b.ports)))
-        out += _declared(label, b, k.cls.PARAMS)
-    for a in lab.accumulators:
-        label = f"accumulator {a.name}"
-        out.append(_text(label, "node", "Node it sits on, and which side", f"{a.ports[0]}, {a.side} side"))
-        out += _declared(label, a, Accumulator.PARAMS)
-    for v in lab.volumes:
-        out += _declared(f"node {v.ports[0]}", v, Volume.PARAMS)
-    for lf in lab.loadframes:
-        label = f"loadframe {lf.name}"
-        out.append(_text(label, "node", "Supply node it draws from", lf.ports[0]))
-        out += _declared(label, lf, Loadframe.PARAMS + (Loadframe.OPV,))
-        out.append(_text(label, "command", "Position command", command_text(lf.command)))
+        for comp in components_of(lab, k):
+            label = report_label(comp)
+            out += [_text(label, name, desc, text) for name, desc, text in report_texts(comp)]
+            out += _declared(label, comp, report_params(comp))
+            if getattr(comp, "command", None) is not None:
+                out.append(_text(label, "command", "Position command", command_text(comp.command)))
     return out
 
 

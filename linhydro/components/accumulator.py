@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -29,6 +29,7 @@ from linhydro.errors import LabError
 from linhydro.fluid import entrained_air_excess
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
+from linhydro.units import dual
 
 __all__ = [
     "Accumulator",
@@ -157,6 +158,31 @@ class Accumulator:
         p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
         return capacitance_gas(p, self.volume, self.precharge, self.polytropic_exponent,
                                self.port_volume, ctx.fluid.bulk_modulus_at(p))
+
+    #: every key of its table with a declared default (what ``analyze`` lists when left out)
+    TABLE_PARAMS: ClassVar[tuple[Param, ...]] = (*PARAMS, Param("side", "", "", "", default="pressure"))
+
+    def report_texts(self) -> list[tuple[str, str, str]]:
+        """(parameter, description, text) rows of the report's table before its parameters."""
+        return [("node", "Node it sits on, and which side", f"{self.ports[0]}, {self.side} side")]
+
+    def analysis_row(self, net: Any) -> dict[str, Any] | None:
+        """Its row of ``analyze``'s components (a return-side accumulator has none): its pressure
+        and both capacitances, the gas law's and the seed's V/beta."""
+        if self.side != "pressure":
+            return None
+        ctx = net.ctx
+        return {"name": self.name, "type": "accumulator", "node": self.ports[0], "volume": self.volume,
+                "precharge": self.precharge, "n": self.polytropic_exponent, "pressure": ctx.pressure[self.ports[0]],
+                "capacitance": self.capacitance(ctx),
+                "capacitance_seed": capacitance_seed(self.volume, ctx.fluid.bulk_modulus)}
+
+    @staticmethod
+    def analysis_line(c: Mapping[str, Any]) -> str:
+        """Its :meth:`analysis_row` as a line of ``analyze``'s text."""
+        return (f"  accumulator {c['name']:<7} {dual(c['volume'], 'volume', 3)} "
+                f"pre {dual(c['precharge'], 'pressure', 4)} at {dual(c['pressure'], 'pressure', 4)}: "
+                f"C {c['capacitance']:.3g} m^3/Pa (seed V/beta {c['capacitance_seed']:.3g})")
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row for :func:`accumulator_rates`; its port's oil a volume at its node."""

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.lines import darcy_drop, unsteady_friction_drop, unsteady_friction_rates
 from linhydro.params import Param, parse_params
+from linhydro.units import dual
 
 __all__ = ["Line", "line_rates"]
 
@@ -96,6 +97,8 @@ class Line:
     )
     WALL: ClassVar[Param] = Param("wall_bulk_modulus", "Pa", "pressure",
                                   "Effective bulk modulus of the wall (hose compliance)")
+    #: every key of its table with a declared default (what ``analyze`` lists when left out)
+    TABLE_PARAMS: ClassVar[tuple[Param, ...]] = (*PARAMS, Param("kind", "", "", "", default="hardline"))
 
     @classmethod
     def from_table(cls, name: str, table: Mapping[str, object], path: str) -> Line:
@@ -144,6 +147,46 @@ class Line:
     def half_wave_frequency(self, beta_fluid: float, density: float) -> float:
         """First resonance of the line blocked (or open) at both ends, c/(2L) [Hz]."""
         return self.wave_speed(beta_fluid, density) / (2.0 * self.length)
+
+    @staticmethod
+    def derived_defaults(table: Mapping[str, object]) -> list[tuple[str, object, float | None, str]]:
+        """Values taken when its table leaves them out that no ``Param`` default gives:
+        (name, value as said, SI value or None, SI unit) -- a hardline's wall is rigid."""
+        if "wall_bulk_modulus" not in table and table.get("kind", "hardline") == "hardline":
+            return [("wall_bulk_modulus", "rigid", math.inf, "Pa")]
+        return []
+
+    def report_params(self) -> tuple[Param, ...]:
+        """The parameters the report's table lists for it (a rigid wall has no modulus to give)."""
+        return self.PARAMS + ((self.WALL,) if math.isfinite(self.wall_bulk_modulus) else ())
+
+    def report_texts(self) -> list[tuple[str, str, str]]:
+        """(parameter, description, text) rows of the report's table before its parameters."""
+        return [("connects", "Nodes it joins, and its kind", f"{' → '.join(self.ports)}, {self.kind}")]
+
+    def analysis_row(self, net: Any) -> dict[str, Any]:
+        """Its row of ``analyze``'s components: R, L, C of the whole line, its mean flow and segments.
+
+        ``net`` is the :class:`linhydro.network.Network` (its ``ctx``, ``segments``, ``lab``).
+        """
+        ctx, f = net.ctx, net.ctx.fluid
+        return {"name": self.name, "type": "line", "kind": self.kind, "ports": list(self.ports),
+                "resistance_laminar": pipeline.hagen_poiseuille_resistance(self.length, self.inner_diameter,
+                                                                           f.dynamic_viscosity),
+                "inertance": pipeline.inertance(self.length, self.inner_diameter, f.density),
+                "capacitance": pipeline.line_capacitance(self.length, self.inner_diameter,
+                                                         self.beta_e(self.oil_modulus(ctx))),
+                "mean_flow": ctx.flow.get(self.name, 0.0),
+                "segments": net.segments.get(self.name),
+                "segments_seed_rule": pipeline.segments_for_frequency(
+                    self.length, self.wave_speed(self.oil_modulus(ctx), f.density), net.lab.analysis.max_frequency)}
+
+    @staticmethod
+    def analysis_line(c: Mapping[str, Any]) -> str:
+        """Its :meth:`analysis_row` as a line of ``analyze``'s text."""
+        return (f"  line {c['name']:<14} R_lam {dual(c['resistance_laminar'], 'resistance', 3)}  "
+                f"L {c['inertance']:.3g} Pa s^2/m^3  C {dual(c['capacitance'], 'capacitance', 3)}  "
+                f"segments {c['segments']} (seed rule at f_max: {c['segments_seed_rule']})")
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its ``ctx.segments[name]`` segments for :func:`line_rates`: joints ``name#1 ..``, flows, volumes."""

@@ -94,7 +94,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -106,6 +106,7 @@ from linhydro.errors import LabError
 from linhydro.fluid import Fluid, entrained_air_excess
 from linhydro.linear import LinearPort, pid_state_space
 from linhydro.params import Param, parse_params
+from linhydro.units import dual
 
 __all__ = ["Loadframe", "compensation_gain", "friction_force", "friction_slope", "valve_max_area",
            "valve_coefficients", "valve_flows", "valve_jacobian", "valve_return_jacobian", "opening", "VALVE_P_CR",
@@ -759,6 +760,43 @@ class Loadframe:
         C = np.zeros((1, A.shape[0]))
         C[0, 0] = 1.0
         return A, bu[:, None], C, np.zeros((1, 1))
+
+    @staticmethod
+    def derived_defaults(table: Mapping[str, object]) -> list[tuple[str, object, float | None, str]]:
+        """Values taken when its table leaves them out that no ``Param`` default gives."""
+        return [] if "operating_velocity" in table else [("operating_velocity", "tracked mean |v|", None, "m/s")]
+
+    def report_params(self) -> tuple[Param, ...]:
+        """The parameters the report's table lists for it."""
+        return self.PARAMS + (self.OPV,)
+
+    def report_texts(self) -> list[tuple[str, str, str]]:
+        """(parameter, description, text) rows of the report's table before its parameters."""
+        return [("node", "Supply node it draws from", self.ports[0])]
+
+    def analysis_row(self, net: Any) -> dict[str, Any]:
+        """Its row of ``analyze``'s components: operating velocity, mean supply flow, valve
+        coefficients and the actuator's hydraulic frequency."""
+        ctx, f = net.ctx, net.ctx.fluid
+        kq, kc, kps = self.coefficients(ctx)
+        return {"name": self.name, "type": "loadframe", "node": self.ports[0],
+                "operating_velocity": self.ctx_v0(ctx), "command_velocity": self.v0(),
+                "mean_supply_flow": self.mean_supply_flow(v0=self.ctx_v0(ctx)),
+                "kq": kq, "kc": kc, "kps": kps,
+                # the chambers at rest sit near half the supply: the oil's modulus there
+                "hydraulic_frequency_hz": self.hydraulic_frequency(
+                    f.bulk_modulus_at(0.5 * (ctx.pressure[self.ports[0]] + self.return_pressure(ctx))))}
+
+    @staticmethod
+    def analysis_line(c: Mapping[str, Any]) -> str:
+        """Its :meth:`analysis_row` as a line of ``analyze``'s text."""
+        tracked = (f" (it tracks {100 * c['operating_velocity'] / c['command_velocity']:.0f} % of its "
+                   f"command's {c['command_velocity']:.3g} m/s)"
+                   if c["command_velocity"] and c["operating_velocity"] != c["command_velocity"] else "")
+        return (f"  loadframe {c['name']:<9} v0 {c['operating_velocity']:.3g} m/s{tracked}, mean flow "
+                f"{dual(c['mean_supply_flow'], 'flow', 3)}; Kq {c['kq']:.3g} m^3/s, "
+                f"Kc {c['kc']:.3g}, Kps {c['kps']:.3g} m^3/(s Pa); hydraulic resonance "
+                f"{c['hydraulic_frequency_hz']:.4g} Hz")
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row, states and outputs for :func:`loadframe_rates`; ports (supply, return node or "")."""

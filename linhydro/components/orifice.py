@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -30,6 +30,7 @@ from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
+from linhydro.units import dual
 
 __all__ = [
     "Orifice",
@@ -180,6 +181,33 @@ class Orifice:
         q = float(orifice_flow(p_from - p_to, self.opening_at(t) * self.k(fluid.density),
                                self.p_cr(fluid.density, fluid.kinematic_viscosity)))
         return q, q
+
+    @staticmethod
+    def derived_defaults(table: Mapping[str, object]) -> list[tuple[str, object, float | None, str]]:
+        """Values taken when its table leaves them out that no ``Param`` default gives."""
+        if "operating_flow" not in table:
+            return [("operating_flow", "mean flow at the operating point", None, "m^3/s")]
+        return []
+
+    def report_params(self) -> tuple[Param, ...]:
+        """The parameters the report's table lists for it (the stated ones of OPTIONAL too)."""
+        return self.PARAMS + self.OPTIONAL
+
+    def analysis_row(self, net: Any) -> dict[str, Any]:
+        """Its row of ``analyze``'s components: the flow it is linearised at and its resistance."""
+        ctx = net.ctx
+        q0 = self.operating_flow if self.operating_flow is not None else ctx.flow.get(self.name, 0.0)
+        return {"name": self.name, "type": "orifice", "ports": list(self.ports),
+                "diameter": self.diameter, "cd": self.cd, "operating_flow": q0,
+                "operating_flow_stated": self.operating_flow is not None,
+                "resistance": self.resistance(ctx),
+                "pressure_drop": net.op.pressure_drop.get(self.name)}
+
+    @staticmethod
+    def analysis_line(c: Mapping[str, Any]) -> str:
+        """Its :meth:`analysis_row` as a line of ``analyze``'s text."""
+        return (f"  orifice {c['name']:<11} d {dual(c['diameter'], 'length', 4)}  Cd {c['cd']}  "
+                f"at {dual(c['operating_flow'], 'flow', 3)}: R {dual(c['resistance'], 'resistance', 3)}")
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row (K, p_cr, opening schedule) and flow output for :func:`orifice_rates`."""

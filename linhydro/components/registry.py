@@ -20,8 +20,9 @@ recorded profiles).  It must compile with numba's nopython mode.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from linhydro.components import (
     accumulator,
@@ -36,7 +37,8 @@ from linhydro.components import (
     volume,
 )
 
-__all__ = ["BRANCH_KINDS", "Kind", "KINDS", "kind_of", "kind_of_section", "RATE_KINDS"]
+__all__ = ["BRANCH_KINDS", "Kind", "KINDS", "components_of", "derived_defaults", "kind_named", "kind_of",
+           "kind_of_section", "RATE_KINDS", "report_label", "report_params", "report_texts", "table_params"]
 
 
 @dataclass(frozen=True)
@@ -113,6 +115,14 @@ def kind_of(component: object) -> Kind:
                     "(linhydro.components.registry.KINDS)")
 
 
+def kind_named(section: str) -> Kind:
+    """The registered kind whose lab-file table is ``section`` (the first, for ``"hpu"``)."""
+    for k in KINDS:
+        if k.section == section:
+            return k
+    raise KeyError(f"no registered kind reads [[{section}]]; they are {', '.join(k.section for k in KINDS)}")
+
+
 def kind_of_section(section: str) -> Kind:
     """The registered branch kind read from the lab file's ``[[section]]`` tables."""
     for k in BRANCH_KINDS:
@@ -120,3 +130,53 @@ def kind_of_section(section: str) -> Kind:
             return k
     raise KeyError(f"no registered two-port kind reads [[{section}]]; they are "
                    f"{', '.join(k.section for k in BRANCH_KINDS)}")
+
+
+# ---- what the tables and reports read from each kind ---------------------------------------------
+# A kind's class may declare these; what it does not declare is taken generically here, so a new
+# kind appears in ``analyze``'s defaults and components and in the report's parameter table with
+# no other file changed.
+
+def components_of(lab: Any, kind: Kind) -> tuple[Any, ...]:
+    """The lab's components of ``kind``, in file order (the pump for its kind of pump, else none)."""
+    if kind.branch:
+        return tuple(b for b in lab.branches if type(b) is kind.cls)
+    if kind.field:
+        return tuple(getattr(lab, kind.field))
+    return (lab.pump,) if type(lab.pump) is kind.cls else ()
+
+
+def table_params(kind: Kind) -> tuple[Any, ...]:
+    """Every key of the kind's table with a declared default: its ``TABLE_PARAMS`` if it declares
+    keys beyond its ``PARAMS`` (a line's ``kind``), else its ``PARAMS``."""
+    return getattr(kind.cls, "TABLE_PARAMS", kind.cls.PARAMS)
+
+
+def derived_defaults(kind: Kind, table: Mapping[str, Any]) -> list[tuple[str, object, float | None, str]]:
+    """The values the kind takes when ``table`` leaves them out that no ``Param`` default gives
+    (computed from the lab): ``(name, value as said, SI value or None, SI unit)``."""
+    f = getattr(kind.cls, "derived_defaults", None)
+    return f(table) if f is not None else []
+
+
+def report_label(component: Any) -> str:
+    """What the report calls a component: its ``report_label()``, else its kind's label and name."""
+    f = getattr(component, "report_label", None)
+    return f() if f is not None else f"{kind_of(component).label} {component.name}"
+
+
+def report_params(component: Any) -> tuple[Any, ...]:
+    """The parameters the report lists for a component: its ``report_params()``, else ``PARAMS``."""
+    f = getattr(component, "report_params", None)
+    return f() if f is not None else type(component).PARAMS
+
+
+def report_texts(component: Any) -> list[tuple[str, str, str]]:
+    """(parameter, description, text) rows the report gives a component before its parameters:
+    its ``report_texts()``, else the nodes a branch joins or the node a one-port sits on."""
+    f = getattr(component, "report_texts", None)
+    if f is not None:
+        return f()
+    if kind_of(component).branch:
+        return [("connects", "Nodes it joins", " → ".join(component.ports))]
+    return [("node", "Node it sits on", component.ports[0])]

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from linhydro.fluid import Fluid
 from linhydro.linear import LinearPort
 from linhydro.params import Param, parse_params
 from linhydro.schedule import Schedule, parse_schedule
+from linhydro.units import dual
 
 __all__ = ["ReliefValve", "relief_flow", "relief_conductance", "relief_rates"]
 
@@ -132,6 +133,26 @@ class ReliefValve:
         """Flow [m^3/s] in at its first port and out at its second (equal) at time t's setting."""
         q = self.flow(p_from - p_to, t)
         return q, q
+
+    @staticmethod
+    def derived_defaults(table: Mapping[str, object]) -> list[tuple[str, object, float | None, str]]:
+        """Values taken when its table leaves them out that no ``Param`` default gives."""
+        return [] if "transition" in table else [("transition", "override / 20", None, "Pa")]
+
+    def analysis_row(self, net: Any) -> dict[str, Any]:
+        """Its row of ``analyze``'s components: setting, drop, flow and small-signal conductance."""
+        return {"name": self.name, "type": "relief_valve", "ports": list(self.ports),
+                "setting": self.setting_at(net.lab.analysis.time), "override": self.override,
+                "rated_flow": self.rated_flow, "pressure_drop": net.op.pressure_drop.get(self.name, 0.0),
+                "flow": net.op.flow.get(self.name, 0.0), "conductance": self.linear(net.ctx).D[0, 0],
+                "time_s": net.lab.analysis.time}
+
+    @staticmethod
+    def analysis_line(c: Mapping[str, Any]) -> str:
+        """Its :meth:`analysis_row` as a line of ``analyze``'s text."""
+        return (f"  relief {c['name']:<12} set {dual(c['setting'], 'pressure', 4)} "
+                f"at t = {c['time_s']:g} s, drop {dual(c['pressure_drop'], 'pressure', 4)}, "
+                f"flow {dual(c['flow'], 'flow', 3)}: G {c['conductance']:.3g} m^3/(s Pa)")
 
     def nonlinear(self, ctx: NonlinearContext) -> NonlinearForm:
         """Its row (gain, transition, setting or schedule) and flow output for :func:`relief_rates`."""

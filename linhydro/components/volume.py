@@ -36,6 +36,14 @@ class Volume:
             raise LabError(f"{path}.name", "a node needs a name.")
         return cls(name=f"{name}_volume", ports=(name,), **vals)
 
+    def report_label(self) -> str:
+        """What the report's table calls it: the node it is the fitting of."""
+        return f"node {self.ports[0]}"
+
+    def report_texts(self) -> list[tuple[str, str, str]]:
+        """No rows before its parameters: its label names its node."""
+        return []
+
     def capacitance(self, ctx: LinearContext) -> float:
         """V / beta [m^3/Pa], beta at the node's operating pressure (entrained air)."""
         p = ctx.pressure.get(self.ports[0], ctx.tank_pressure)
