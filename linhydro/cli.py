@@ -464,7 +464,13 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
     """Fit the lab to measured data, trace what the residual still carries to the effects the model
     lacks, and report the error before and after."""
     from nonlinear.calibration.data import read_measurements
-    from nonlinear.calibration.fit import fit, parse_fit_spec
+    from nonlinear.calibration.session import (
+        calibration_text,
+        fit_specs,
+        output_files,
+        run_calibration,
+        write_calibration,
+    )
 
     report_files: dict[str, Path] = {}
     if report_formats is not None:
@@ -478,124 +484,24 @@ def calibrate(lab: str, data: str, fits: tuple[str, ...], no_fit: bool, weightin
             check_available()
     the_lab = _lab(lab)
     meas = read_measurements(data, the_lab)
-    if no_fit and fits:
-        _fail("--no-fit and --fit contradict each other; give one.")
-    if not fits and not no_fit:
-        unc = the_lab.raw.get("uncertain", [])
-        fits = tuple(f"{u['parameter']}={u['range']}" if "range" in u else u["parameter"] for u in unc
-                     if isinstance(u, dict) and "parameter" in u)
-    if not fits and not no_fit:
-        _fail("name the parameters to fit with --fit, mark them [[uncertain]] in the lab file, or pass --no-fit.")
-    specs = [parse_fit_spec(f, the_lab) for f in fits]
+    specs = fit_specs(the_lab, fits, no_fit)
     if out_dir:
         d = Path(out_dir)
         if d.exists() and not d.is_dir():
             _fail(f"-o {out_dir!r} exists and is not a folder.")
-        targets = [d / "fitted_lab.toml", d / "calibration.json", *report_files.values()]
-        existing = [str(p) for p in targets if p.exists()]
+        existing = [str(p) for p in output_files(d, report_files) if p.exists()]
         if existing and not overwrite:
             _fail(f"{', '.join(existing)} exist{'s' if len(existing) == 1 else ''}; refusing to overwrite "
                   f"(pass --overwrite to replace {'it' if len(existing) == 1 else 'them'}).")
-    res = fit(the_lab, meas, specs, weighting=weighting)
-    rep = {"lab": the_lab.name, "data": data, "params": res.params, "evaluations": res.evaluations,
-           "simulations": res.evaluations, "warnings": res.warnings,
-           "signals": {n: {"before": res.before[n], "after": res.after[n]} for n in res.before}}
-    tr = None
-    states = None
-    final_lab = res.lab
-    if do_trace:
-        from nonlinear.calibration.effects import LIBRARY, SENSOR_EFFECTS, trace
-        from reports.calibration import model_states
-
-        tr = trace(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting,
-                   progress=not as_json and sys.stderr.isatty())
-        # the lab file's model, the fitted one, then each accepted effect added in turn (the last: tr.lab)
-        states = model_states(the_lab, meas, res, tr)
-        from nonlinear.calibration.findings import findings
-
-        found = findings(the_lab, res.lab, tr.accepted, meas)
-        rep["effects"] = {"accepted": tr.accepted, "findings": [f.as_dict() for f in found], "rounds": tr.rounds,
-                          "unexplained": tr.unexplained}
-        rep["simulations"] = res.evaluations + tr.simulations
-        rep["warnings"] += tr.warnings
-        for n in rep["signals"]:
-            rep["signals"][n]["after_effects"] = states[-1].reports[n]
-            rep["signals"][n]["after_each_effect"] = [
-                {"effect": s.effect["effect"], "path": s.effect["path"], **s.reports[n]}
-                for s in states if s.effect is not None]
-        final_lab = tr.lab
-    written: list[Path] = []
-    if out_dir:
-        import tomli_w
-
-        d.mkdir(parents=True, exist_ok=True)
-        doc = dict(final_lab.raw)
-        # what was fitted is no longer uncertain: it is recorded as a choice below
-        left = [u for u in doc.get("uncertain", []) if u.get("parameter") not in res.params]
-        doc.pop("uncertain", None)
-        if left:
-            doc["uncertain"] = left
-        doc.setdefault("choice", [])
-        for a in (rep.get("effects") or {}).get("accepted", []):
-            doc["choice"].append({"parameter": f"{a['path']} (effect found: {a['effect']})", "seed": "not declared",
-                                  "chosen": f"{a['value']:.6g}", "reason": f"traced from the residual of {data} "
-                                  f"(BIC {a['bic']:.1f}); 95 % interval {a['ci95'][0]:.4g} .. {a['ci95'][1]:.4g}"})
-        for p, v in res.params.items():
-            doc["choice"].append({"parameter": f"{p} (fitted)", "seed": f"{v['initial']:g} {v['unit']}",
-                                  "chosen": f"{v['value']:.6g} {v['unit']}",
-                                  "reason": f"fitted to {data}; 95 % interval "
-                                            f"{v['ci95'][0]:.4g} .. {v['ci95'][1]:.4g}"})
-        (d / "fitted_lab.toml").write_text("# Written by `linhydro calibrate`.\n" + tomli_w.dumps(doc))
-        (d / "calibration.json").write_text(json.dumps(rep, indent=2))
-        written += [d / "fitted_lab.toml", d / "calibration.json"]
-        if report_files:
-            from reports.calibration import build_calibration_report
-
-            files = build_calibration_report(the_lab, meas, res, tr, d, formats=tuple(report_files),
-                                             overwrite=overwrite, states=states)
-            written += list(files.values())
+    run = run_calibration(the_lab, meas, specs, data, weighting=weighting, sensors=sensors, trace=do_trace,
+                          progress=not as_json and sys.stderr.isatty())
+    written = write_calibration(run, meas, d, tuple(report_files), overwrite) if out_dir else []
     if as_json:
-        click.echo(json.dumps(rep, indent=2))
+        click.echo(json.dumps(run.report, indent=2))
         if written:
             click.echo(f"wrote {', '.join(str(p) for p in written)}", err=True)
     else:
-        click.echo(f"linhydro calibrate: {the_lab.name} against {data} ({rep['simulations']} simulations)")
-        for w in rep["warnings"]:
-            click.echo(f"  ! {w}")
-        for p, v in res.params.items():
-            click.echo(f"  {p}: {v['initial']:.4g} -> {v['value']:.4g} {v['unit']} "
-                       f"(95 % {v['ci95'][0]:.3g} .. {v['ci95'][1]:.3g})")
-        for n, r in rep["signals"].items():
-            b, a = r["before"], r["after"]
-            white = "white" if a["whiteness"]["white"] else "NOT white"
-            if res.params:
-                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % -> {a['fit_percent']:6.2f} %, NRMSE "
-                           f"{b['nrmse']:.4f} -> {a['nrmse']:.4f}, residual {white}")
-            else:       # nothing fitted: the lab file's model is the fitted one; said once
-                click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} %, NRMSE {b['nrmse']:.4f}, residual {white}")
-        eff = rep.get("effects")
-        if eff is not None:
-            from nonlinear.calibration.findings import fmt, signal_unit
-
-            if eff["accepted"]:
-                for a, f in zip(eff["accepted"], eff["findings"], strict=True):
-                    click.echo(f"  effect found: {a['effect']} at {a['path']}: {f['sentence']}")
-            else:
-                click.echo("  no effect from the library earns its place (BIC).")
-            if eff["accepted"]:
-                for n, r in rep["signals"].items():
-                    b, a = r["before"], r["after_effects"]
-                    click.echo(f"  {n:<16} fit {b['fit_percent']:6.2f} % before, "
-                               f"{a['fit_percent']:6.2f} % with the effects")
-            for n, u in (eff["unexplained"] or {}).items():
-                pk = ", ".join(f"{p['frequency_hz']:.3g} Hz" for p in u["peaks"]) or "no spectral peak"
-                p_lb = u["whiteness"]["ljung_box_p"]
-                white = "white" if u["whiteness"]["white"] else f"not white (Ljung-Box p = {p_lb:.2g})"
-                m = u["mean"]
-                su, sc = signal_unit(n, meas)
-                bias = (f"; its mean is off by {fmt(m['mean'] / sc)} {su} (95 %: +-{fmt(1.96 * m['se'] / sc)}, "
-                        f"HAC): a bias no accepted effect explains" if m["biased"] else "")
-                click.echo(f"  unexplained in {n}: residual {white}{bias}; peaks: {pk}")
+        click.echo(calibration_text(run, meas))
         for p in written:
             click.echo(f"wrote {p}")
 

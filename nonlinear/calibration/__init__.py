@@ -8,5 +8,7 @@
 * :mod:`nonlinear.calibration.residuals` -- what a residual says (fit %, whiteness, spectrum);
 * :mod:`nonlinear.calibration.effects` -- the library of physical effects and the loop that traces
   a residual to the ones the model lacks;
-* :mod:`nonlinear.calibration.synth` -- synthetic recordings with hidden effects, for testing it.
+* :mod:`nonlinear.calibration.synth` -- synthetic recordings with hidden effects, for testing it;
+* :mod:`nonlinear.calibration.session` -- one calibration as ``linhydro calibrate`` runs it (fit,
+  trace, findings, the fitted lab file), for a notebook as for the command line.
 """
