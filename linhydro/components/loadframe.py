@@ -620,7 +620,9 @@ class Loadframe:
         """Steady state at the operating velocity v0: spool u0, chamber pressures, valve derivatives.
 
         Solves ``q_a(u0, p_A) = A v0``, ``q_b(u0, p_B) = -A v0`` with ``p_A - p_B = b v0 / A``
-        (friction) on :func:`valve_flows`, at mid-stroke; ``v0`` defaults to :meth:`v0`.
+        (friction) on :func:`valve_flows`, at mid-stroke; ``v0`` defaults to :meth:`v0`.  Newton's
+        method from the ideal valve's state first (about 0.1 ms), the nested bracketing search where
+        it does not converge (about 1.5 ms; it also finds the infeasible states).
         """
         from scipy.optimize import brentq
 
@@ -648,29 +650,57 @@ class Loadframe:
                 return -q0
             return valve_flows(u, ps, pt, pa, pa - pl0, k, pcr, dl, lap)[0] - q0
 
-        if v0 == 0:
-            u0 = 0.0
-        elif resid(1.0) < 0:
-            raise LabError(f"loadframe.{self.name}.command", f"its operating velocity {v0:g} m/s needs more "
-                           "than full valve opening; the valve cannot follow it.")
+        def newton() -> tuple[float, float] | None:
+            # (u0, p_A) by Newton on (u, p_B) from the ideal valve's state (each open land drops half
+            # of ps - pt - pl0, the closed ones pass nothing); None unless it converges inside the
+            # brackets below -- the state is unique there (q_b falls in p_B, resid rises in u), so
+            # a converged root is theirs, at a fraction of the nested search's cost
+            g = q0 / (k * orifice_flow(0.5 * (ps - pt - pl0), 1.0, pcr))
+            u, pb = lap + (1.0 - lap) * (g - dl * dl / (4.0 * g)), 0.5 * (ps + pt - pl0)
+            for _ in range(40):
+                fa, fb, *_ = valve_flows(u, ps, pt, pb + pl0, pb, k, pcr, dl, lap)
+                j = valve_jacobian(u, ps, pt, pb + pl0, pb, k, pcr, dl, lap)
+                a11, a12, a21, a22 = j[0, 0], j[0, 2] + j[0, 3], j[1, 0], j[1, 2] + j[1, 3]
+                det = a11 * a22 - a12 * a21
+                if not det or not math.isfinite(det):
+                    return None
+                du = ((fa - q0) * a22 - a12 * (fb + q0)) / det
+                dp = (a11 * (fb + q0) - a21 * (fa - q0)) / det
+                u, pb = u - du, pb - dp
+                if not (0.0 <= u <= 1.0 and pt - span < pb < ps + span):
+                    return None
+                if abs(du) <= 1e-15 and abs(dp) <= 1e-13 * ps:
+                    return u, pb + pl0
+            return None
+
+        hit = newton() if v0 != 0 else None
+        if hit is not None:
+            u0, pa0 = hit
         else:
-            u0 = brentq(resid, 0.0, 1.0, xtol=1e-14)
-        pa0 = chamber_pa(u0)
+            if v0 == 0:
+                u0 = 0.0
+            elif resid(1.0) < 0:
+                raise LabError(f"loadframe.{self.name}.command", f"its operating velocity {v0:g} m/s needs more "
+                               "than full valve opening; the valve cannot follow it.")
+            else:
+                u0 = brentq(resid, 0.0, 1.0, xtol=1e-14)
+            pa0 = chamber_pa(u0)
         if pa0 is None:  # pragma: no cover - brentq converges inside the feasible range
             raise LabError(f"loadframe.{self.name}", "no steady valve state was found.")
         jac = valve_jacobian(u0, ps, pt, pa0, pa0 - pl0, k, pcr, dl, lap)
         return {"u": u0, "pa": pa0, "pb": pa0 - pl0, "jac": jac, "q0": a * v0}
 
-    def _plant(self, ctx: LinearContext) -> tuple[np.ndarray, ...]:
+    def _plant(self, ctx: LinearContext, op: dict[str, object] | None = None) -> tuple[np.ndarray, ...]:
         """Linearised valve + actuator, states [x, v, pA, pB(, spool)].
 
         Returns (A, B_u, B_ps, B_pt, B_m): the controller's output (times the compensation's
         ``g0``, module docstring), supply- and return-pressure input columns, and the measured
-        supply pressure's (the compensation's ``-u0/(2 dP_m0)``; zero without it).
+        supply pressure's (the compensation's ``-u0/(2 dP_m0)``; zero without it).  ``op`` is
+        :meth:`operating_state` at ``ctx`` if the caller has it already.
         """
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
         v0 = self.ctx_v0(ctx)
-        op = self.operating_state(ps, pt, v0)
+        op = self.operating_state(ps, pt, v0) if op is None else op
         j = op["jac"]              # rows q_a, q_b, q_s; columns u, ps, pa, pb
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening, self.valve_overlap)
@@ -809,9 +839,9 @@ class Loadframe:
         held).  Inputs [p_s(, p_r), command]; outputs: the flow into it at each port
         (``q_s``, and ``-q_r`` at the return), then ``flow``, ``position``, ``error``, ``spool``.
         """
-        Ap, bu, bps, bpt, bm = self._plant(ctx)
         ps, pt = ctx.pressure[self.ports[0]], self.return_pressure(ctx)
         op = self.operating_state(ps, pt, self.ctx_v0(ctx))
+        Ap, bu, bps, bpt, bm = self._plant(ctx, op)      # one operating state for both
         jac = op["jac"]
         jr = valve_return_jacobian(op["u"], ps, pt, op["pa"], op["pb"], self.k_land, VALVE_P_CR,
                                    self.valve_null_opening, self.valve_overlap)
