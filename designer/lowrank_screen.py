@@ -111,13 +111,15 @@ _CHUNK = 2048
 
 
 class DeferredEvaluation(Evaluation):
-    """An :class:`~designer.search.Evaluation` whose lab is built (:func:`designer.candidates.build`)
-    the first time it is read: screening needs only the figures, confirmation the lab."""
+    """An :class:`~designer.search.Evaluation` whose lab (:func:`designer.candidates.build`) and parts
+    breakdown are made the first time they are read: screening needs only the figures and the cost,
+    confirmation the lab, a report the parts."""
 
     def __init__(self, design: Design, base: Lab, cost: float, linear: dict[str, Any],
-                 parts: dict[str, Any]) -> None:
+                 parts: dict[str, Any] | None = None, pieces: tuple | None = None) -> None:
         self._base = base
         self._lab: Lab | None = None
+        self._pieces = pieces          # what :func:`_assemble_parts` makes the parts of, if not given
         super().__init__(design, None, cost, linear, parts=parts)     # type: ignore[arg-type]
 
     @property  # type: ignore[override]
@@ -131,30 +133,69 @@ class DeferredEvaluation(Evaluation):
     def lab(self, value: Lab | None) -> None:
         self._lab = value
 
+    @property  # type: ignore[override]
+    def parts(self) -> dict[str, Any]:
+        """:func:`designer.catalogue.design_cost`'s breakdown (made on first use)."""
+        if self._parts is None and self._pieces is not None:
+            self._parts, self._pieces = _assemble_parts(*self._pieces), None
+        return self._parts if self._parts is not None else {}
+
+    @parts.setter
+    def parts(self, value: dict[str, Any] | None) -> None:
+        self._parts = value
+
+
+def _assemble_parts(stage_parts: tuple, fixed: tuple[list, list], acc_order: dict[str, int],
+                    or_order: dict[str, int]) -> dict[str, Any]:
+    """design_cost's breakdown of a designed lab from its stages' entries (:meth:`LowRankScreen._stage_parts`):
+    the parts on the designed nodes can only match what the lab owns on those nodes (a part matches
+    by its node); ``fixed`` are the kept entries of everything else."""
+    bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
+    kept = fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1] + [x for pk in stage_parts for x in pk[3]]
+    removed = [x for pk in stage_parts for x in pk[4]]
+    if len(removed) > 1:
+        removed.sort(key=lambda x: acc_order[x["name"]])
+    removed_or = [x for pk in stage_parts for x in pk[5]]
+    if len(removed_or) > 1:
+        removed_or.sort(key=lambda x: or_order[x["name"]])
+    removed += removed_or
+    return {"total": _cost(stage_parts), "parts": [dict(x) for x in bought], "kept": [dict(x) for x in kept],
+            "removed": [dict(x) for x in removed]}
+
+
+def _cost(stage_parts: tuple) -> float:
+    """The price of what the stages buy, summed in design_cost's order (accumulators, then orifices)."""
+    return float(sum([x["cost"] for pk in stage_parts for x in pk[0]]
+                     + [x["cost"] for pk in stage_parts for x in pk[1]]))
+
 
 @dataclass
-class _Frame:
-    """One designed frame of one candidate: its local stamps (scalars and a port-model index)."""
+class _FrameBatch:
+    """One designed frame over a batch of candidates of one shape: its local stamps, arrays over candidates."""
 
     rc: bool
-    c_delta: float = 0.0          # close-coupled: added minus removed capacitance at N [m^3/Pa]
-    g: tuple[float, ...] = ()     # RC: orifice conductances, tap -> ... -> N [m^3/(s Pa)]
-    c: tuple[float, ...] = ()     # RC: capacitance at each new node (accumulator + oil) [m^3/Pa]
-    c_tap: float = 0.0            # RC: the tap's oil [m^3/Pa]
-    lf_key: float = 0.0           # RC: the loadframe's supply pressure (its port-model cache key)
-    inplace: bool = False         # RC: the filter takes the place of the lab's orifice in front of the frame
+    c_delta: np.ndarray | None = None   # close-coupled: added less removed capacitance at N, (nc,) [m^3/Pa]
+    g: np.ndarray | None = None         # RC: orifice conductances, tap -> ... -> N, (nc, m) [m^3/(s Pa)]
+    c: np.ndarray | None = None         # RC: capacitance at each new node (accumulator + oil), (nc, m) [m^3/Pa]
+    c_tap: float = 0.0                  # RC: the tap's oil [m^3/Pa] (none in place of the lab's orifice)
+    lf: np.ndarray | None = None        # RC: the loadframe's port model M(s) at each distinct supply pressure
+    lf_of: np.ndarray | None = None     # RC: which of those each candidate's is, (nc,)
+    _full: np.ndarray | None = None
 
+    def take(self, keep: np.ndarray) -> _FrameBatch:
+        """The candidates ``keep`` (a boolean mask) only."""
+        sub = (lambda x: None if x is None else x[keep])    # noqa: E731
+        return _FrameBatch(self.rc, sub(self.c_delta), sub(self.g), sub(self.c), self.c_tap, self.lf, sub(self.lf_of))
 
-class _Unrepresentable(Exception):
-    """The candidate needs the full solve."""
+    def models(self) -> np.ndarray:
+        """Each candidate's port model, (nc, nf, rows, cols)."""
+        if self._full is None:
+            self._full = self.lf[self.lf_of]
+        return self._full
 
-
-class _Starved(Exception):
-    """The loadframe has no linearisation at the pressure the filter leaves it (``error``)."""
-
-    def __init__(self, error: LabError) -> None:
-        super().__init__(str(error))
-        self.error = error
+    def entry(self, row: int, col: int) -> np.ndarray:
+        """One entry of each candidate's port model, (nc, nf)."""
+        return self.lf[:, :, row, col][self.lf_of]
 
 
 class LowRankScreen:
@@ -201,7 +242,6 @@ class LowRankScreen:
         self.acc_order = {a.name: i for i, a in enumerate(base.accumulators)}
         self.or_order = {o.name: i for i, o in enumerate(base.orifices)}
         self._cache: dict[Any, Any] = {}
-        self._gathered: tuple[Any, dict[int, np.ndarray]] = (None, {})
         self.ladder = True            # the elementwise ladder for frames without a return node
         # the figures: (name, input, output, frequencies [Hz])
         lf = self.frames[self.dstb]
@@ -236,26 +276,31 @@ class LowRankScreen:
     def _supported_lab(self) -> bool:
         return lowrank_supported(self.lab)
 
-    def _check_frame(self, name: str, stages: tuple) -> None:
-        """Raise :class:`_Unrepresentable` unless the fast path represents ``stages`` at ``name``."""
-        key = ("check", name, len(stages), stages[0].diameter is None)
-        hit = self._cache.get(key)
+    def _group_reason(self, key: tuple) -> str:
+        """Why the fast path cannot represent designs of ``key`` (:meth:`screen`), or ""."""
+        hit = self._cache.get(("check", key))
         if hit is None:
-            hit = self._frame_reason(name, stages)
-            self._cache[key] = hit
-        if hit:
-            raise _Unrepresentable(hit)
+            nodes = {self.frames[n].ports[0] if n in self.frames else n for n, _ in key}
+            hit = ("two designed frames on one node" if len(nodes) < len(key)
+                   else next((r for n, flags in key if (r := self._frame_reason(n, flags))), ""))
+            self._cache[("check", key)] = hit
+        return hit
 
-    def _frame_reason(self, name: str, stages: tuple) -> str:
+    def _frame_reason(self, name: str, no_orifice: tuple[bool, ...]) -> str:
+        """Why the fast path cannot represent a filter at ``name`` whose stages have orifices but
+        where ``no_orifice`` says, or ""."""
         lab = self.lab
+        if not no_orifice:
+            return "a frame without stages"
         if name not in self.frames:
             return "no such frame"
         lf = self.frames[name]
         node = lf.ports[0]
-        rc = any(st.diameter for st in stages)
+        stages = no_orifice
+        rc = not all(no_orifice)
         if rc and node == lab.pump.ports[0]:
             return "frame on the pump's node"
-        if rc and not all(st.diameter for st in stages):
+        if rc and any(no_orifice):
             return "a stage without an orifice in an RC filter"
         if not rc and len(stages) != 1:
             return "more than one close-coupled stage"
@@ -483,34 +528,79 @@ class LowRankScreen:
             self._cache[key] = dp
         return dp
 
-    def _frame_data(self, name: str, stages: tuple) -> tuple[_Frame, list[tuple], list[Orifice]]:
-        """The local stamps of ``stages`` at frame ``name``, its stages' part entries and its new orifices."""
+    def _frame_batch(self, name: str, cols: list[list[Any]], rc: bool, bad: np.ndarray,
+                     starved: list[LabError | None]) -> tuple[_FrameBatch, list[tuple[list, np.ndarray]]]:
+        """The local stamps of frame ``name`` for a batch of candidates, as arrays.
+
+        ``cols[k]`` holds each candidate's ``k``-th stage.  Each stage is worked out once per distinct
+        (pressure it starts from, stage) -- :meth:`_stage` -- and the loadframe's port model once per
+        distinct supply pressure left to it; the candidates take theirs by index.  Sets ``bad`` where
+        a stage cannot be read (the full solve reports it) and ``starved`` where the loadframe has
+        no operating state behind the filter.  Returns the batch and, per stage, the distinct
+        stages' part entries (and new orifices' drops) with each candidate's index into them.
+        """
         node, _pre, _n, _owned, p_n, _q, inplace, _start, p_start = self._frame_static(name)
-        m = len(stages)
-        rc = stages[0].diameter is not None
-        p_prev = p_start if rc else p_n
-        g, c, parts, ors, accs = [], [], [], [], []
-        for k, st in enumerate(stages):
-            o, p_prev, gk, acc, ck, pk = self._stage(name, k, m, p_prev, st)
-            g.append(gk)
-            c.append(ck)
-            parts.append(pk)
-            accs.append(acc)
-            if o is not None:
-                ors.append(o)
-        if rc and inplace is not None:
-            fr = _Frame(True, g=tuple(g), c=tuple(c), lf_key=p_prev, inplace=True)
-        if rc and inplace is None:
-            tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
-            fr = _Frame(True, g=tuple(g), c=tuple(c), c_tap=self._cap(tap, p_n), lf_key=p_prev)
-        if rc:
-            try:
-                self._lf_model(name, p_prev)
-            except LabError as exc:            # starved behind the filter: the full solve stops there too
-                raise _Starved(exc) from None
-        else:
-            fr = _Frame(False, c_delta=self._cap(accs[0], p_n) - self._removed_c(node, False))
-        return fr, parts, ors
+        m, nc = len(cols), len(cols[0])
+        state = np.zeros(nc, np.intp)                  # each candidate's place in the chain so far
+        p_states: list[float | None] = [p_start if rc else p_n]
+        g, c = np.zeros((nc, m)), np.zeros((nc, m))
+        recs: list[tuple[list, np.ndarray]] = []
+        hits: list[Any] = []
+        for k, col in enumerate(cols):
+            code: dict[int, int] = {}
+            idx = np.array([code.setdefault(id(st), len(code)) for st in col], np.intp)
+            objs = list({id(st): st for st in col}.values())
+            keys, inv = np.unique(state * len(objs) + idx, return_inverse=True)
+            hits = []
+            for kk in keys.tolist():
+                p_prev = p_states[kk // len(objs)]
+                try:
+                    hits.append(None if p_prev is None else self._stage(name, k, m, p_prev, objs[kk % len(objs)]))
+                except LabError:                   # e.g. a part the lab-file reader rejects: the full solve says so
+                    hits.append(None)
+            if any(h is None for h in hits):
+                bad |= np.isin(inv, [i for i, h in enumerate(hits) if h is None])
+            g[:, k] = np.array([np.nan if h is None else h[2] for h in hits])[inv]
+            c[:, k] = np.array([np.nan if h is None else h[4] for h in hits])[inv]
+            recs.append(([((), (), (), (), (), ()) if h is None else h[5] for h in hits],
+                         [self._drop_entry(h) for h in hits], inv))
+            p_states = [None if h is None else h[1] for h in hits]
+            state = inv
+        if not rc:
+            cd = np.array([np.nan if h is None else self._cap(h[3], p_n) for h in hits]) - self._removed_c(node, False)
+            return _FrameBatch(False, c_delta=cd[state]), recs
+        # the loadframe at the pressure each chain leaves it
+        models: list[np.ndarray] = []
+        where: dict[float, int] = {}
+        of = np.zeros(len(p_states), np.intp)
+        errs: dict[int, LabError] = {}
+        for i, p in enumerate(p_states):
+            if p is None:
+                continue
+            if p not in where:
+                try:
+                    models.append(self._lf_model(name, p)[0])
+                    where[p] = len(models) - 1
+                except LabError as exc:            # starved behind the filter: the full solve stops there too
+                    where[p] = -1
+                    errs[i] = exc
+            of[i] = where[p]
+            if of[i] < 0 and i not in errs:
+                errs[i] = self._cache[("lf", name, p)]
+        if errs:
+            for pos in np.flatnonzero(np.isin(state, list(errs))).tolist():
+                starved[pos] = starved[pos] or errs[int(state[pos])]
+        tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
+        c_tap = 0.0 if inplace is not None else self._cap(tap, p_n)
+        lf = np.stack(models) if models else np.zeros((0, self.s.size, 1, 1), complex)
+        return _FrameBatch(True, g=g, c=c, c_tap=c_tap, lf=lf, lf_of=np.maximum(of[state], 0)), recs
+
+    def _drop_entry(self, hit: tuple | None) -> tuple[str, dict[str, float]] | None:
+        """(name, drops) of the stage's orifice if the design buys it (an orifice_drops entry), else None."""
+        o = None if hit is None else hit[0]
+        if o is None or o.name in self.base_or_names:
+            return None
+        return o.name, self._drops(o)
 
     def _volume(self, node: str, v: float) -> Volume:
         key = ("vol", node, v)
@@ -554,47 +644,65 @@ class LowRankScreen:
         out: list[Evaluation | LabError | None] = [None] * len(designs)
         if not self.supported:
             return out
-        groups: dict[tuple, list[tuple[int, list[_Frame], list, list]]] = {}
+        # candidates of one shape (frames, stages, which stages have orifices) are solved together
+        groups: dict[tuple, list[int]] = {}
         for i, d in enumerate(designs):
-            starved: LabError | None = None
-            try:
-                frames, parts, ors = [], [], []
-                if getattr(d, "compensation", None):
-                    # a controller change moves the frame's own linear port: the full solve's
-                    raise _Unrepresentable("a compensating controller")
-                if len({self.frames[n].ports[0] if n in self.frames else n for n in d.stages}) < len(d.stages):
-                    raise _Unrepresentable("two designed frames on one node")
-                for name, stages in d.stages.items():
-                    if not stages:
-                        raise _Unrepresentable("a frame without stages")
-                    self._check_frame(name, stages)
-                    try:
-                        fr, pk, o = self._frame_data(name, stages)
-                    except _Starved as exc:
-                        starved = starved or exc.error
-                        continue
-                    frames.append(fr)
-                    parts += pk
-                    ors += o
-            except (_Unrepresentable, LabError):
-                continue
-            if starved is not None:
-                out[i] = starved
-                continue
-            shape = tuple((name, len(st) if fr.rc else 0) for (name, st), fr in zip(d.stages.items(), frames,
-                                                                                    strict=True))
-            groups.setdefault(shape, []).append((i, frames, parts, ors))
-        chunks = [(shape, members[i:i + _CHUNK]) for shape, members in groups.items()
-                  for i in range(0, len(members), _CHUNK)]
-        for shape, members in chunks:
-            mm = [m[1] for m in members]
+            if getattr(d, "compensation", None):
+                continue       # a controller change moves the frame's own linear port: the full solve's
+            key = tuple((name, tuple(st.diameter is None for st in stages)) for name, stages in d.stages.items())
+            groups.setdefault(key, []).append(i)
+        for key, idx in groups.items():
+            if not self._group_reason(key):
+                for lo in range(0, len(idx), _CHUNK):
+                    self._screen_batch(designs, key, idx[lo:lo + _CHUNK], out)
+        return out
+
+    def _screen_batch(self, designs: Sequence[Design], key: tuple, idx: list[int],
+                      out: list[Evaluation | LabError | None]) -> None:
+        """Screen ``designs[idx]``, all of one shape ``key``, into ``out``."""
+        nc = len(idx)
+        bad = np.zeros(nc, bool)
+        starved: list[LabError | None] = [None] * nc
+        batches, recs = [], []
+        for name, flags in key:
+            st = [designs[i].stages[name] for i in idx]
+            fb, rr = self._frame_batch(name, [[x[k] for x in st] for k in range(len(flags))], not flags[0], bad,
+                                       starved)
+            batches.append(fb)
+            recs += rr
+        shape = tuple((name, len(flags) if not flags[0] else 0) for name, flags in key)
+        keep = ~bad & np.array([e is None for e in starved])
+        n_ok = int(keep.sum())
+        figs: dict[str, np.ndarray] = {}
+        if n_ok:
+            if n_ok < nc:
+                batches = [fb.take(keep) for fb in batches]
             ladder = self.ladder and all(self._one_port(nm) and not (m and self._frame_static(nm)[6] is not None)
                                          for nm, m in shape)
-            figs = self._solve_ladder(shape, mm) if ladder else self._solve_group(shape, mm)
-            fixed = self._untouched_parts(shape)
-            for (i, _fr, parts, ors), fig in zip(members, figs, strict=True):
-                out[i] = self._evaluation(designs[i], fig, parts, ors, fixed)
-        return out
+            figs = (self._solve_ladder if ladder else self._solve_group)(shape, batches, n_ok)
+        zeros = np.zeros(n_ok)
+        track, rip, prox = figs.get("track", zeros), figs.get("ripple", zeros), figs.get("proxy", zeros)
+        # the harmonic of the tracked sine: linear in the tracked amplitude
+        ripple = (rip * (self.q_harmonic * track) if self.sine else zeros).tolist()
+        proxy = prox.tolist()
+        fixed = self._untouched_parts(shape)
+        rows = list(zip(*[[(parts[j], drops[j]) for j in inv.tolist()] for parts, drops, inv in recs], strict=True))
+        orders = self.acc_order, self.or_order
+        q = 0
+        for pos, i in enumerate(idx):
+            if bad[pos]:
+                continue
+            if starved[pos] is not None:
+                out[i] = starved[pos]
+                continue
+            sp = tuple(r[0] for r in rows[pos])
+            r = ripple[q]
+            lin: dict[str, Any] = {"ripple_amplitude": r, "crosstalk_proxy": proxy[q]}
+            if self.base_ripple:
+                lin["attenuation_db"] = -20 * math.log10(r / self.base_ripple) if r > 0 else math.inf
+            lin["orifice_drops"] = {e[1][0]: dict(e[1][1]) for e in rows[pos] if e[1] is not None}
+            out[i] = DeferredEvaluation(designs[i], self.base, _cost(sp), lin, pieces=(sp, fixed, *orders))
+            q += 1
 
     def _untouched_parts(self, shape: tuple) -> tuple[list, list]:
         """design_cost's kept entries of the parts no designed frame touches: (accumulators, orifices)."""
@@ -611,37 +719,12 @@ class LowRankScreen:
             self._cache[key] = hit
         return hit
 
-    def _evaluation(self, design: Design, fig: dict[str, float], stage_parts: list, ors: list,
-                    fixed: tuple[list, list]) -> Evaluation:
-        ripple = 0.0
-        if self.sine:      # the harmonic of the tracked sine: linear in the tracked amplitude
-            ripple = float(fig["ripple"] * (self.q_harmonic * fig["track"]))
-        lin: dict[str, Any] = {"ripple_amplitude": ripple, "crosstalk_proxy": fig.get("proxy", 0.0)}
-        if self.base_ripple:
-            lin["attenuation_db"] = -20 * math.log10(ripple / self.base_ripple) if ripple > 0 else math.inf
-        lin["orifice_drops"] = {o.name: dict(self._drops(o)) for o in ors if o.name not in self.base_or_names}
-        # design_cost of the designed lab, from its stages' entries: the parts on the designed nodes can
-        # only match what the lab owns on those nodes (a part matches by its node), the rest is kept
-        bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
-        kept = (fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1]
-                + [x for pk in stage_parts for x in pk[3]])
-        removed = [x for pk in stage_parts for x in pk[4]]
-        if len(removed) > 1:
-            removed.sort(key=lambda x: self.acc_order[x["name"]])
-        removed_or = [x for pk in stage_parts for x in pk[5]]
-        if len(removed_or) > 1:
-            removed_or.sort(key=lambda x: self.or_order[x["name"]])
-        removed += removed_or
-        parts = {"total": float(sum(i["cost"] for i in bought)), "parts": [dict(x) for x in bought],
-                 "kept": [dict(x) for x in kept], "removed": [dict(x) for x in removed]}
-        return DeferredEvaluation(design, self.base, parts["total"], lin, parts)
-
-    def _solve_group(self, shape: tuple, members: list[list[_Frame]]) -> list[dict[str, float]]:
-        """The figures of candidates of one shape: the bordered system of the module docstring."""
+    def _solve_group(self, shape: tuple, batches: list[_FrameBatch], nc: int) -> dict[str, np.ndarray]:
+        """The figures of ``nc`` candidates of one shape: the bordered system of the module docstring."""
         net = self.net
-        nc, nf = len(members), self.s.size
+        nf = self.s.size
         if not nf:
-            return [{} for _ in range(nc)]
+            return {}
         # unknowns: T (base nodes touched), then each RC frame's new nodes (N_f1 .. N)
         T: list[int] = []
         F: dict[str, list[int]] = {}
@@ -677,7 +760,7 @@ class LowRankScreen:
             lf = self.frames[name]
             iN = tpos[lf.ports[0]]
             if not m:
-                cd = np.array([mm[j].c_delta for mm in members])
+                cd = batches[j].c_delta
                 Lam[:, :, iN, iN] += cd[:, None] * s[None, :]
                 continue
             # base components off the node: the loadframe, the accumulators, the oil; the tap's oil on
@@ -686,10 +769,9 @@ class LowRankScreen:
             bi = [tpos[p] for p in keep]
             ib = np.ix_(bi, bi)
             Lam[:, :, ib[0], ib[1]] -= Mb[None, :, :k, :k]
-            c_tap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(lf.ports[0], True)
-            Lam[:, :, iN, iN] += c_tap[:, None] * s[None, :]
-            g = np.array([mm[j].g for mm in members])         # (nc, m)
-            c = np.array([mm[j].c for mm in members])         # (nc, m)
+            c_tap = batches[j].c_tap - self._removed_c(lf.ports[0], True)
+            Lam[:, :, iN, iN] += c_tap * s[None, :]
+            g, c = batches[j].g, batches[j].c                 # (nc, m)
             chain = [iN] + F[name]
             own = inplace[name]
             if own is not None:          # the lab's orifice comes out; the chain runs from its upstream node
@@ -709,7 +791,7 @@ class LowRankScreen:
                 Lam[:, :, b, a] -= gk
                 Lam[:, :, b, b] += c[:, kk][:, None] * s[None, :]
             # the loadframe at its new supply pressure, on the last new node (and its return node)
-            Mc = self._gather(name, members, j)               # (nc, nf, rows, cols)
+            Mc = batches[j].models()                          # (nc, nf, rows, cols)
             ci = [fnode[name]] + [tpos[p] for p in keep[1:]]
             ic = np.ix_(ci, ci)
             Lam[:, :, ic[0], ic[1]] += Mc[:, :, :k, :k]
@@ -718,21 +800,20 @@ class LowRankScreen:
         Mtx[:, :, :t, :] = G_TT[None] @ Lam[:, :, :t, :]
         Mtx[:, :, t:, :] = Lam[:, :, t:, :]
         Mtx[:, :, np.arange(t), np.arange(t)] += 1.0
-        figs: list[dict[str, float]] = [{} for _ in range(nc)]
+        figs: dict[str, np.ndarray] = {}
         for pname, inp, outp, _fr in self.problems:
             sl = self.slices[pname]
-            val = self._problem(shape, members, fnode, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname,
+            val = self._problem(shape, batches, fnode, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname,
                                 inp, outp, sl)
             res = np.abs(val)
-            for ci_, row in enumerate(res):
-                figs[ci_][pname] = float(row.max()) if pname == "proxy" else float(row[0])
+            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
         return figs
 
     def _one_port(self, name: str) -> bool:
         """Whether the frame's port model has one hydraulic port (no return node)."""
         return sum(p != TANK for p in self.frames[name].ports) == 1
 
-    def _solve_ladder(self, shape: tuple, members: list[list[_Frame]]) -> list[dict[str, float]]:
+    def _solve_ladder(self, shape: tuple, batches: list[_FrameBatch], nc: int) -> dict[str, np.ndarray]:
         """:meth:`_solve_group` for frames without a return node, elementwise over candidates x frequencies.
 
         Each RC filter is a ladder (series ``g_k``, shunt ``s c_k``, the loadframe's port admittance
@@ -744,9 +825,9 @@ class LowRankScreen:
         solved in closed form for one or two touched nodes.  The ladder's node pressures follow back
         from the tap's: ``p_k = J_k / (g_k + Y_k) + rho_k p_(k-1)``.
         """
-        nc, nf = len(members), self.s.size
+        nf = self.s.size
         if not nf:
-            return [{} for _ in range(nc)]
+            return {}
         net = self.net
         names = [nm for nm, _ in shape]
         T = [net._index[self.frames[nm].ports[0]] for nm in names]
@@ -759,26 +840,25 @@ class LowRankScreen:
         ladders: dict[str, tuple] = {}
         for j, (nm, m) in enumerate(shape):
             if not m:
-                d[j] = np.array([mm[j].c_delta for mm in members])[:, None] * s
+                d[j] = batches[j].c_delta[:, None] * s
                 continue
-            Mc = self._gather(nm, members, j)            # (nc, nf, rows, cols)
+            fb = batches[j]
             Mb, _k = self._base_lf_model(nm)
-            g = np.array([mm[j].g for mm in members])        # (nc, m)
-            c = np.array([mm[j].c for mm in members])
-            y = Mc[:, :, 0, 0]
+            g, c = fb.g, fb.c                                # (nc, m)
+            y = fb.entry(0, 0)                               # the loadframe's port admittance (nc, nf)
             rho, den = [None] * m, [None] * m
             for k in range(m - 1, -1, -1):
                 y_in = c[:, k][:, None] * s + y
                 den[k] = g[:, k][:, None] + y_in
                 rho[k] = g[:, k][:, None] / den[k]
                 y = rho[k] * y_in
-            ctap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(self.frames[nm].ports[0], True)
-            d[j] = y + ctap[:, None] * s - Mb[None, :, 0, 0]
-            ladders[nm] = (rho, den, Mc)
+            ctap = fb.c_tap - self._removed_c(self.frames[nm].ports[0], True)
+            d[j] = y + ctap * s - Mb[None, :, 0, 0]
+            ladders[nm] = (rho, den, fb)
         # I + G_TT D, for every candidate and frequency
         A = [[(1.0 if a == b else 0.0) + G_TT[None, :, a, b] * d[b] for b in range(t)] for a in range(t)]
         rc = set(ladders)
-        figs: list[dict[str, float]] = [{} for _ in range(nc)]
+        figs: dict[str, np.ndarray] = {}
         for pname, inp, outp, _fr in self.problems:
             sl = self.slices[pname]
             obj, _, qty = inp.rpartition(".")
@@ -789,8 +869,8 @@ class LowRankScreen:
             src = None
             J_eq: list[Any] = [None] * t
             if moved:
-                rho, den, Mc = ladders[obj]
-                src = -Mc[:, sl, 0, 1] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
+                rho, den, fb = ladders[obj]
+                src = -fb.entry(0, 1)[:, sl] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
                 tau = src
                 for r_ in rho:
                     tau = tau * r_[:, sl]
@@ -829,11 +909,11 @@ class LowRankScreen:
                     val = x_full[None, :, rr] + sum(G_T[None, sl, rr, a] * u[a] for a in range(t))
             elif oobj in rc:
                 _, lp = self.parts[oobj]
-                Mc = ladders[oobj][2]
+                fb = ladders[oobj][2]
                 row = 1 + list(lp.outputs).index(oqty)
-                val = Mc[:, sl, row, 0] * node_p(oobj)
+                val = fb.entry(row, 0)[:, sl] * node_p(oobj)
                 if moved and obj == oobj and qty == "command":
-                    val = val + Mc[:, sl, row, 1]
+                    val = val + fb.entry(row, 1)[:, sl]
             else:
                 iz = net.ext_outputs.index(outp)
                 Cz, Dz = self.Cz[sl, iz, :], self.Dz[sl, iz, :]
@@ -842,27 +922,12 @@ class LowRankScreen:
                 if not moved:
                     val = val + (Dz @ self.x_ref[pname]["w"])[None]
             res = np.abs(val)
-            best = res.max(axis=1) if pname == "proxy" else res[:, 0]
-            for ci_, v in enumerate(best.tolist()):
-                figs[ci_][pname] = v
+            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
         return figs
 
-    def _gather(self, name: str, members: list[list[_Frame]], j: int) -> np.ndarray:
-        """The port models of frame ``name`` (``j``-th of the shape) of every member, (nc, nf, rows, cols)."""
-        if self._gathered[0] is members and j in self._gathered[1]:
-            return self._gathered[1][j]
-        if self._gathered[0] is not members:
-            self._gathered = (members, {})
-        keys = [mm[j].lf_key for mm in members]
-        uniq = {kk: i for i, kk in enumerate(dict.fromkeys(keys))}
-        stack = np.stack([self._lf_model(name, kk)[0] for kk in uniq])
-        out = stack[[uniq[kk] for kk in keys]]
-        self._gathered[1][j] = out
-        return out
-
-    def _problem(self, shape: tuple, members: list, fnode: dict[str, int], tpos: dict[str, int], T: list[int],
-                 G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str, inp: str,
-                 outp: str, sl: slice) -> np.ndarray:
+    def _problem(self, shape: tuple, batches: list[_FrameBatch], fnode: dict[str, int], tpos: dict[str, int],
+                 T: list[int], G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str,
+                 inp: str, outp: str, sl: slice) -> np.ndarray:
         """One transfer (input -> output) of every candidate at the problem's frequencies."""
         net = self.net
         nc, nf, n = Lam.shape[0], Lam.shape[1], Lam.shape[2]
@@ -881,7 +946,7 @@ class LowRankScreen:
                 beta[:, :, fnode[obj]] = -1.0
             else:
                 j = [nm for nm, _ in shape].index(obj)
-                Mc = self._gather(obj, members, j)[:, sl]
+                Mc = batches[j].models()[:, sl]
                 keep = [p for p in lf.ports if p != TANK]
                 ci = [fnode[obj]] + [tpos[p] for p in keep[1:]]
                 k = len(keep)
@@ -906,7 +971,7 @@ class LowRankScreen:
         if oobj in rc:
             lf = self.frames[oobj]
             j = [nm for nm, _ in shape].index(oobj)
-            Mc = self._gather(oobj, members, j)[:, sl]
+            Mc = batches[j].models()[:, sl]
             _, lp = self.parts[oobj]
             keep = [pp for pp in lf.ports if pp != TANK]
             k = len(keep)
