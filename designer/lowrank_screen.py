@@ -106,8 +106,11 @@ from linhydro.network import Network
 __all__ = ["DeferredEvaluation", "LowRankScreen", "lowrank_supported", "port_response", "screen_designs"]
 
 
-#: candidates solved together (memory: a few arrays of candidates x frequencies x the small system)
+#: candidates worked out together (memory: arrays of candidates x stages, their part entries)
 _CHUNK = 2048
+#: candidates solved together: their arrays of candidates x frequencies (about 40 kB each) stay in the
+#: CPU's cache; 1225 at once made the solve twice as slow per candidate on the 2-core CI machine
+_SOLVE_CHUNK = 64
 
 
 class DeferredEvaluation(Evaluation):
@@ -182,8 +185,8 @@ class _FrameBatch:
     lf_of: np.ndarray | None = None     # RC: which of those each candidate's is, (nc,)
     _full: np.ndarray | None = None
 
-    def take(self, keep: np.ndarray) -> _FrameBatch:
-        """The candidates ``keep`` (a boolean mask) only."""
+    def take(self, keep: np.ndarray | slice) -> _FrameBatch:
+        """The candidates ``keep`` (a boolean mask or a slice) only."""
         sub = (lambda x: None if x is None else x[keep])    # noqa: E731
         return _FrameBatch(self.rc, sub(self.c_delta), sub(self.g), sub(self.c), self.c_tap, self.lf, sub(self.lf_of))
 
@@ -546,6 +549,7 @@ class LowRankScreen:
         g, c = np.zeros((nc, m)), np.zeros((nc, m))
         recs: list[tuple[list, np.ndarray]] = []
         hits: list[Any] = []
+        inv = state
         for k, col in enumerate(cols):
             code: dict[int, int] = {}
             idx = np.array([code.setdefault(id(st), len(code)) for st in col], np.intp)
@@ -564,29 +568,26 @@ class LowRankScreen:
             c[:, k] = np.array([np.nan if h is None else h[4] for h in hits])[inv]
             recs.append(([((), (), (), (), (), ()) if h is None else h[5] for h in hits],
                          [self._drop_entry(h) for h in hits], inv))
-            p_states = [None if h is None else h[1] for h in hits]
-            state = inv
+            # the chain goes on from each distinct pressure (a stage's result depends on no more)
+            at: dict[float | None, int] = {}
+            hit_state = np.array([at.setdefault(None if h is None else h[1], len(at)) for h in hits], np.intp)
+            p_states = list(at)
+            state = hit_state[inv]
         if not rc:
             cd = np.array([np.nan if h is None else self._cap(h[3], p_n) for h in hits]) - self._removed_c(node, False)
-            return _FrameBatch(False, c_delta=cd[state]), recs
-        # the loadframe at the pressure each chain leaves it
+            return _FrameBatch(False, c_delta=cd[inv]), recs
+        # the loadframe at each distinct pressure the chains leave it
         models: list[np.ndarray] = []
-        where: dict[float, int] = {}
         of = np.zeros(len(p_states), np.intp)
         errs: dict[int, LabError] = {}
         for i, p in enumerate(p_states):
             if p is None:
                 continue
-            if p not in where:
-                try:
-                    models.append(self._lf_model(name, p)[0])
-                    where[p] = len(models) - 1
-                except LabError as exc:            # starved behind the filter: the full solve stops there too
-                    where[p] = -1
-                    errs[i] = exc
-            of[i] = where[p]
-            if of[i] < 0 and i not in errs:
-                errs[i] = self._cache[("lf", name, p)]
+            try:
+                models.append(self._lf_model(name, p)[0])
+                of[i] = len(models) - 1
+            except LabError as exc:                # starved behind the filter: the full solve stops there too
+                errs[i] = exc
         if errs:
             for pos in np.flatnonzero(np.isin(state, list(errs))).tolist():
                 starved[pos] = starved[pos] or errs[int(state[pos])]
@@ -679,7 +680,11 @@ class LowRankScreen:
                 batches = [fb.take(keep) for fb in batches]
             ladder = self.ladder and all(self._one_port(nm) and not (m and self._frame_static(nm)[6] is not None)
                                          for nm, m in shape)
-            figs = (self._solve_ladder if ladder else self._solve_group)(shape, batches, n_ok)
+            solve = self._solve_ladder if ladder else self._solve_group
+            n = _SOLVE_CHUNK
+            parts = [solve(shape, [fb.take(slice(lo, lo + n)) for fb in batches], min(n, n_ok - lo))
+                     for lo in range(0, n_ok, n)]
+            figs = {k: np.concatenate([f[k] for f in parts]) for k in parts[0]}
         zeros = np.zeros(n_ok)
         track, rip, prox = figs.get("track", zeros), figs.get("ripple", zeros), figs.get("proxy", zeros)
         # the harmonic of the tracked sine: linear in the tracked amplitude
