@@ -263,16 +263,9 @@ def valve_return_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, 
     circuit).  The last row is the B->T land alone: the return flow of a valve moving in u > 0
     (the return side's counterpart of :func:`valve_jacobian`'s P->A row).
     """
-    gp, gm = opening(u, delta, lap), opening(-u, delta, lap)
-    sp, sm = opening_slope(u, delta, lap), -opening_slope(-u, delta, lap)
-    f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
-    g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
-    k = k_land
-    d_pa = np.array([k * sp * f(ps - pa), k * gp * g(ps - pa), -k * gp * g(ps - pa), 0.0, 0.0])
-    d_at = np.array([k * sm * f(pa - pt), 0.0, k * gm * g(pa - pt), 0.0, -k * gm * g(pa - pt)])
-    d_pb = np.array([k * sm * f(ps - pb), k * gm * g(ps - pb), 0.0, -k * gm * g(ps - pb), 0.0])
-    d_bt = np.array([k * sp * f(pb - pt), 0.0, 0.0, k * gp * g(pb - pt), -k * gp * g(pb - pt)])
-    return np.array([d_pa - d_at, d_pb - d_bt, d_at + d_bt, d_bt])
+    d_pa, d_at, d_pb, d_bt = _land_derivatives(u, ps, pt, pa, pb, k_land, p_cr, delta, lap)
+    return np.array([[x - y for x, y in zip(d_pa, d_at, strict=True)], [x - y for x, y in zip(d_pb, d_bt, strict=True)],
+                     [x + y for x, y in zip(d_at, d_bt, strict=True)], d_bt])
 
 
 def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land: float, p_cr: float,
@@ -281,19 +274,23 @@ def valve_jacobian(u: float, ps: float, pt: float, pa: float, pb: float, k_land:
 
     The last row is the P->A land alone: the supply flow of a valve moving in the u > 0 direction.
     """
+    d_pa, d_at, d_pb, d_bt = (d[:4] for d in _land_derivatives(u, ps, pt, pa, pb, k_land, p_cr, delta, lap))
+    return np.array([[x - y for x, y in zip(d_pa, d_at, strict=True)], [x - y for x, y in zip(d_pb, d_bt, strict=True)],
+                     [x + y for x, y in zip(d_pa, d_pb, strict=True)], d_pa])
+
+
+def _land_derivatives(u: float, ps: float, pt: float, pa: float, pb: float, k: float, p_cr: float, delta: float,
+                      lap: float) -> tuple[tuple[float, ...], ...]:
+    """Derivatives of the lands' flows P->A, A->T, P->B, B->T of :func:`valve_flows` w.r.t. (u, ps, pa, pb, pt),
+    in floats (the Jacobians above are sums of them; a small array per land cost 10x more)."""
     gp, gm = opening(u, delta, lap), opening(-u, delta, lap)
     sp, sm = opening_slope(u, delta, lap), -opening_slope(-u, delta, lap)
-    f = lambda dp: orifice_flow(dp, 1.0, p_cr)  # noqa: E731
-    g = lambda dp: orifice_conductance(dp, 1.0, p_cr)  # noqa: E731
-    k = k_land
-    d_pa = [k * sp * f(ps - pa), k * gp * g(ps - pa), -k * gp * g(ps - pa), 0.0]
-    d_at = [k * sm * f(pa - pt), 0.0, k * gm * g(pa - pt), 0.0]
-    d_pb = [k * sm * f(ps - pb), k * gm * g(ps - pb), 0.0, -k * gm * g(ps - pb)]
-    d_bt = [k * sp * f(pb - pt), 0.0, 0.0, k * gp * g(pb - pt)]
-    qa = np.subtract(d_pa, d_at)
-    qb = np.subtract(d_pb, d_bt)
-    qs = np.add(d_pa, d_pb)
-    return np.array([qa, qb, qs, np.asarray(d_pa, dtype=float)])
+    g_pa, g_at = orifice_conductance(ps - pa, 1.0, p_cr), orifice_conductance(pa - pt, 1.0, p_cr)
+    g_pb, g_bt = orifice_conductance(ps - pb, 1.0, p_cr), orifice_conductance(pb - pt, 1.0, p_cr)
+    return ((k * sp * orifice_flow(ps - pa, 1.0, p_cr), k * gp * g_pa, -k * gp * g_pa, 0.0, 0.0),
+            (k * sm * orifice_flow(pa - pt, 1.0, p_cr), 0.0, k * gm * g_at, 0.0, -k * gm * g_at),
+            (k * sm * orifice_flow(ps - pb, 1.0, p_cr), k * gm * g_pb, 0.0, -k * gm * g_pb, 0.0),
+            (k * sp * orifice_flow(pb - pt, 1.0, p_cr), 0.0, 0.0, k * gp * g_bt, -k * gp * g_bt))
 
 
 def loadframe_rates(t, p, nodes, y, s, dy, qin, cap, aux, a, fluid, tab_t, tab_v):
