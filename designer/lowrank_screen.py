@@ -416,24 +416,25 @@ class LowRankScreen:
             self._cache[key] = g
         return g
 
-    def _lf_model(self, name: str, ps: float) -> np.ndarray:
-        """The loadframe's port model M(s) at supply pressure ``ps``, at every frequency."""
-        key = ("lf", name, ps)
-        m = self._cache.get(key)
-        if m is None:
-            lf = self.frames[name]
+    def _lf_models(self, name: str, ps: list[float]) -> list[np.ndarray | LabError]:
+        """The loadframe's port model M(s) at each supply pressure of ``ps``, at every frequency, or the
+        LabError its linearisation raises there (no operating state: starved).  Each pressure is
+        linearised once (:meth:`Loadframe.linear`); the new ones' responses in one batched solve."""
+        lf = self.frames[name]
+        lps = []
+        for p in dict.fromkeys(ps):
+            if ("lf", name, p) in self._cache:
+                continue
             pressure = dict(self.op.pressure)
-            pressure[lf.ports[0]] = ps
+            pressure[lf.ports[0]] = p
             try:
-                lp = lf.linear(self._ctx(pressure, dict(self.op.flow)))
+                lps.append((p, lf.linear(self._ctx(pressure, dict(self.op.flow)))))
             except LabError as exc:
-                self._cache[key] = exc
-                raise
-            m = (port_response(lp, self.s), lp.nports)
-            self._cache[key] = m
-        if isinstance(m, LabError):
-            raise m
-        return m
+                self._cache[("lf", name, p)] = exc
+        if lps:
+            for (p, _), m in zip(lps, port_responses([lp for _, lp in lps], self.s), strict=True):
+                self._cache[("lf", name, p)] = m
+        return [self._cache[("lf", name, p)] for p in ps]
 
     def _base_lf_model(self, name: str) -> tuple[np.ndarray, int]:
         key = ("lfb", name)
@@ -580,14 +581,13 @@ class LowRankScreen:
         models: list[np.ndarray] = []
         of = np.zeros(len(p_states), np.intp)
         errs: dict[int, LabError] = {}
-        for i, p in enumerate(p_states):
-            if p is None:
-                continue
-            try:
-                models.append(self._lf_model(name, p)[0])
+        feasible = [i for i, p in enumerate(p_states) if p is not None]
+        for i, m in zip(feasible, self._lf_models(name, [p_states[i] for i in feasible]), strict=True):
+            if isinstance(m, LabError):            # starved behind the filter: the full solve stops there too
+                errs[i] = m
+            else:
+                models.append(m)
                 of[i] = len(models) - 1
-            except LabError as exc:                # starved behind the filter: the full solve stops there too
-                errs[i] = exc
         if errs:
             for pos in np.flatnonzero(np.isin(state, list(errs))).tolist():
                 starved[pos] = starved[pos] or errs[int(state[pos])]
@@ -1030,6 +1030,23 @@ def port_response(lp: LinearPort, s: np.ndarray) -> np.ndarray:
     idx = np.arange(lp.nports)
     out[:, idx, idx] += s[:, None] * lp.port_capacitance[None, :]
     return out
+
+
+def port_responses(lps: Sequence[LinearPort], s: np.ndarray) -> list[np.ndarray]:
+    """:func:`port_response` of several port models at once: one batched solve where they have the
+    same shapes (a loadframe's at several supply pressures), else one by one."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    shapes = {(lp.A.shape, lp.B.shape, lp.C.shape, lp.nports) for lp in lps}
+    if len(shapes) != 1 or not lps[0].A.shape[0]:
+        return [port_response(lp, s) for lp in lps]
+    A, B, C, D = (np.stack([getattr(lp, x) for lp in lps]) for x in "ABCD")
+    n = A.shape[1]
+    rhs = np.broadcast_to(B[:, None], (len(lps), s.size, *B.shape[1:]))
+    X = np.linalg.solve(s[None, :, None, None] * np.eye(n) - A[:, None], rhs)
+    out = C[:, None] @ X + D[:, None]
+    idx = np.arange(lps[0].nports)
+    out[:, :, idx, idx] += s[None, :, None] * np.stack([lp.port_capacitance for lp in lps])[:, None, :]
+    return list(out)
 
 
 def screen_designs(base: Lab, designs: Sequence[Design], target: Target, catalogue: Catalogue,
