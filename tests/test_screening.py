@@ -16,7 +16,14 @@ import pytest
 
 from designer.candidates import Design, Stage, build, enumerate_designs, owned_volumes
 from designer.catalogue import load_catalogue
-from designer.lowrank_screen import DeferredEvaluation, LowRankScreen, lowrank_supported, port_response, screen_designs
+from designer.lowrank_screen import (
+    DeferredEvaluation,
+    LowRankScreen,
+    lowrank_supported,
+    port_response,
+    port_responses,
+    screen_designs,
+)
 from designer.search import PROXY_FREQS, _screen_chunk, pareto, screen
 from designer.targets import parse_target
 from linhydro.lab import load_lab
@@ -72,6 +79,82 @@ def test_port_response_is_the_loadframes_own_frequency_response(seed):
     for comp, lp in net.parts:
         ref = lp.response(s)
         assert np.allclose(port_response(lp, s), ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max()), comp.name
+
+
+def test_port_responses_of_a_loadframe_at_several_pressures_are_each_ones(seed):
+    """The batched solve of :func:`port_responses` is :func:`port_response` of each model."""
+    from dataclasses import replace
+
+    base, *_ = seed
+    net = Network(base)
+    lf = base.loadframe("lf2")
+    s = 2j * np.pi * np.array([0.3, 10.0, 95.0])
+    lps = []
+    for dp in (0.0, 2e5, 3e6):
+        pressure = {**net.op.pressure, lf.ports[0]: net.op.pressure[lf.ports[0]] - dp}
+        lps.append(lf.linear(replace(net.ctx, pressure=pressure)))
+    for one, lp in zip(port_responses(lps, s), lps, strict=True):
+        ref = port_response(lp, s)
+        assert np.allclose(one, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
+
+
+def _frames_states():
+    """Loadframes of two labs at supplies from near starving to 30 % above theirs, and velocities 0.01-3x."""
+    for name in ("seed_baseline", Path(__file__).parents[1] / "benchmarks" / "labs" / "datasheet_two_frames.toml"):
+        lab = load_lab(name)
+        net = Network(lab)
+        for lf in lab.loadframes:
+            pt, v0 = lf.return_pressure(net.ctx), lf.ctx_v0(net.ctx) or 0.01
+            for f in (0.3, 0.7, 1.0, 1.3):
+                for v in (0.01 * v0, v0, 3 * v0):
+                    yield lf, pt + f * (net.op.pressure[lf.ports[0]] - pt), pt, v
+
+
+def test_the_operating_state_solves_the_valves_flow_equations():
+    """q_a(u0, p_A) = A v0 and q_b(u0, p_B) = -A v0 with p_A - p_B = b v0 / A (the friction's
+    load), whichever way :meth:`Loadframe.operating_state` found it; to 1e-9 of the flow (the
+    searches stop at 1e-12 of the supply pressure and 1e-14 in u)."""
+    from linhydro.components.loadframe import VALVE_P_CR, valve_flows
+    from linhydro.errors import LabError
+
+    n = 0
+    for lf, ps, pt, v in _frames_states():
+        try:
+            op = lf.operating_state(ps, pt, v)
+        except LabError:
+            continue
+        n += 1
+        q0 = lf.piston_area * v
+        qa, qb, *_ = valve_flows(op["u"], ps, pt, op["pa"], op["pb"], lf.k_land, VALVE_P_CR, lf.valve_null_opening,
+                                 lf.valve_overlap)
+        assert qa == pytest.approx(q0, rel=1e-9) and qb == pytest.approx(-q0, rel=1e-9)
+        assert op["pa"] - op["pb"] == pytest.approx(lf.friction(v) / lf.piston_area, rel=1e-9, abs=1e-6)
+    assert n >= 30
+
+
+def test_newtons_operating_state_is_the_bracketing_searchs(monkeypatch):
+    """Newton's method from the ideal valve's state gives the nested brentq search's state (which
+    it falls back to when its Jacobian is singular, forced here); the state is unique in the brackets."""
+    import linhydro.components.loadframe as lfm
+    from linhydro.errors import LabError
+
+    states = list(_frames_states())
+    newton = []
+    for lf, ps, pt, v in states:
+        try:
+            newton.append(lf.operating_state(ps, pt, v))
+        except LabError as exc:
+            newton.append(exc)
+    real = lfm.valve_jacobian
+    monkeypatch.setattr(lfm, "valve_jacobian", lambda *a: real(*a) * 0.0)      # Newton's det is 0: it gives up
+    for (lf, ps, pt, v), a in zip(states, newton, strict=True):
+        try:
+            b = lf.operating_state(ps, pt, v)
+        except LabError as exc:
+            assert isinstance(a, LabError) and str(a) == str(exc)
+            continue
+        # the search stops within 1e-12 ps of p_B (p_A about half of ps: 2e-12 of it) and 1e-14 in u
+        assert a["pa"] == pytest.approx(b["pa"], rel=1e-11) and a["u"] == pytest.approx(b["u"], rel=1e-10, abs=1e-13)
 
 
 def test_same_figures_and_ranking_as_the_full_solve_on_the_seed_catalogue(seed):
@@ -232,3 +315,26 @@ def test_a_compensating_controller_goes_to_the_full_solve(seed):
     evs, bad = _screen_chunk((base, [d], target, cat, seg, ref, [None]))
     assert bad == 0 and [e.design for e in evs] == [d]
     assert evs[0].parts["parts"] and any(p["kind"] == "pressure_transducer" for p in evs[0].parts["parts"])
+
+
+@pytest.mark.parametrize("lab, frame", [("benchmarks/labs/datasheet_two_frames.toml", "frameB"),
+                                        ("tests/labs/three_frames.toml", "frameC")])
+def test_same_figures_and_ranking_on_labs_that_are_not_the_seeds(seed, lab, frame):
+    """Labs written from datasheets (no orifice in front of the frames, one a step, the others sines;
+    three frames on one pump): a spread of the catalogue's candidates of each method."""
+    _, cat, _, _, _ = seed
+    base = load_lab(Path(__file__).parents[1] / lab)
+    target = parse_target(f"{frame} error < 1 %", base)
+    seg = choose_segments(base)
+    ref = screen(base, None, target, cat, base, seg).linear["ripple_amplitude"]
+    designs = _designs(base, cat, ("close-coupled", "rc"))[::6] + _designs(base, cat, ("rc2",))[::200]
+    fast = screen_designs(base, designs, target, cat, seg, ref)
+    assert all(isinstance(ev, DeferredEvaluation) for ev in fast)
+    full = [_full(base, d, target, cat, seg, ref) for d in designs]
+    for a, b in zip(full, fast, strict=True):
+        _same_figures(a, b)
+    for key in ("ripple_amplitude", "crosstalk_proxy"):
+        order = sorted(range(len(designs)), key=lambda i: (full[i].linear[key], full[i].cost))
+        assert order == sorted(range(len(designs)), key=lambda i: (fast[i].linear[key], fast[i].cost)), key
+    rip = [e.linear["ripple_amplitude"] for e in full]
+    assert max(rip) / min(rip) > 3
