@@ -21,6 +21,7 @@ beside the first.  One BLAS thread, as the search's workers.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from threadpoolctl import threadpool_limits
@@ -78,6 +79,7 @@ def main() -> None:
         t_full, c_full = time.perf_counter() - t0, time.process_time() - c0
     print(f"lab {a.lab}, methods {a.methods}, built-in catalogue: {len(designs)} candidates "
           f"({n_fast} by low-rank updates, {len(designs) - n_fast} left to the full solve)")
+    print(f"machine:      {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"full solve:   {len(idx)} candidates in {t_full:.1f} s wall = {len(idx) / t_full:.1f} candidates/s "
           f"({len(idx) / c_full:.1f} per CPU second)")
     b = min(range(len(times)), key=times.__getitem__)

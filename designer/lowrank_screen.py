@@ -172,6 +172,18 @@ def _cost(stage_parts: tuple) -> float:
                      + [x["cost"] for pk in stage_parts for x in pk[1]]))
 
 
+def _costs(recs: list[tuple[list, list, np.ndarray]], nc: int) -> np.ndarray:
+    """:func:`_cost` of ``nc`` candidates at once from each stage's distinct part entries and the
+    candidates' indices into them (:meth:`LowRankScreen._frame_batch`): the same sums in the same
+    order (a part not bought adds 0.0, which changes no sum)."""
+    total = np.zeros(nc)
+    for part in (0, 1):
+        for parts, _, inv in recs:
+            for e in range(max((len(pk[part]) for pk in parts), default=0)):
+                total += np.array([pk[part][e]["cost"] if len(pk[part]) > e else 0.0 for pk in parts])[inv]
+    return total
+
+
 @dataclass
 class _FrameBatch:
     """One designed frame over a batch of candidates of one shape: its local stamps, arrays over candidates."""
@@ -691,7 +703,9 @@ class LowRankScreen:
         ripple = (rip * (self.q_harmonic * track) if self.sine else zeros).tolist()
         proxy = prox.tolist()
         fixed = self._untouched_parts(shape)
-        rows = list(zip(*[[(parts[j], drops[j]) for j in inv.tolist()] for parts, drops, inv in recs], strict=True))
+        sps = list(zip(*[[parts[j] for j in inv.tolist()] for parts, _, inv in recs], strict=True))
+        drs = list(zip(*[[drops[j] for j in inv.tolist()] for _, drops, inv in recs], strict=True))
+        costs = _costs(recs, nc).tolist()
         orders = self.acc_order, self.or_order
         q = 0
         for pos, i in enumerate(idx):
@@ -700,13 +714,12 @@ class LowRankScreen:
             if starved[pos] is not None:
                 out[i] = starved[pos]
                 continue
-            sp = tuple(r[0] for r in rows[pos])
             r = ripple[q]
             lin: dict[str, Any] = {"ripple_amplitude": r, "crosstalk_proxy": proxy[q]}
             if self.base_ripple:
                 lin["attenuation_db"] = -20 * math.log10(r / self.base_ripple) if r > 0 else math.inf
-            lin["orifice_drops"] = {e[1][0]: dict(e[1][1]) for e in rows[pos] if e[1] is not None}
-            out[i] = DeferredEvaluation(designs[i], self.base, _cost(sp), lin, pieces=(sp, fixed, *orders))
+            lin["orifice_drops"] = {e[0]: dict(e[1]) for e in drs[pos] if e is not None}
+            out[i] = DeferredEvaluation(designs[i], self.base, costs[pos], lin, pieces=(sps[pos], fixed, *orders))
             q += 1
 
     def _untouched_parts(self, shape: tuple) -> tuple[list, list]:
