@@ -416,7 +416,11 @@ class LowRankScreen:
         key = ("cap", id(comp), p)
         c = self._cache.get(key)
         if c is None:
-            c = comp.capacitance(self._ctx({comp.ports[0]: p}))
+            node = comp.ports[0]
+            ctx = self._cache.get(("ctx", node, p))          # one per node and pressure (the stage's
+            if ctx is None:                                  # accumulators and its oil share it)
+                ctx = self._cache[("ctx", node, p)] = self._ctx({node: p})
+            c = comp.capacitance(ctx)
             self._cache[key] = c
         return c
 
