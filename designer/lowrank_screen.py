@@ -847,25 +847,18 @@ class LowRankScreen:
         solved in closed form for one or two touched nodes.  The ladder's node pressures follow back
         from the tap's: ``p_k = J_k / (g_k + Y_k) + rho_k p_(k-1)``.
         """
-        nf = self.s.size
-        if not nf:
+        if not self.s.size:
             return {}
-        net = self.net
-        names = [nm for nm, _ in shape]
-        T = [net._index[self.frames[nm].ports[0]] for nm in names]
+        names, T, G_TT, base, probs = self._ladder_setup(shape)
         t = len(T)
-        cols = [self.T_all.index(i) for i in T]
-        G_T = self.G_T[:, :, cols]                         # (nf, nn, t)
-        G_TT = G_T[:, T, :]                                # (nf, t, t)
         s = self.s[None, :]
-        d = np.zeros((t, nc, nf), complex)
+        d: list[Any] = [None] * t
         ladders: dict[str, tuple] = {}
         for j, (nm, m) in enumerate(shape):
-            if not m:
-                d[j] = batches[j].c_delta[:, None] * s
-                continue
             fb = batches[j]
-            Mb, _k = self._base_lf_model(nm)
+            if not m:
+                d[j] = fb.c_delta[:, None] * s
+                continue
             g, c = fb.g, fb.c                                # (nc, m)
             y = fb.entry(0, 0)                               # the loadframe's port admittance (nc, nf)
             rho, den = [None] * m, [None] * m
@@ -874,36 +867,27 @@ class LowRankScreen:
                 den[k] = g[:, k][:, None] + y_in
                 rho[k] = g[:, k][:, None] / den[k]
                 y = rho[k] * y_in
-            ctap = fb.c_tap - self._removed_c(self.frames[nm].ports[0], True)
-            d[j] = y + ctap * s - Mb[None, :, 0, 0]
+            Mb, c_removed = base[j]
+            d[j] = y + (fb.c_tap - c_removed) * s - Mb[None, :]
             ladders[nm] = (rho, den, fb)
         # I + G_TT D, for every candidate and frequency
         A = [[(1.0 if a == b else 0.0) + G_TT[None, :, a, b] * d[b] for b in range(t)] for a in range(t)]
-        rc = set(ladders)
         figs: dict[str, np.ndarray] = {}
-        for pname, inp, outp, _fr in self.problems:
-            sl = self.slices[pname]
-            obj, _, qty = inp.rpartition(".")
-            moved = obj in rc and qty in ("command", "demand")
-            x_full = self.x_ref[pname]["full"]              # (nf_p, nn)
-            if moved:
-                x_full = np.zeros_like(x_full)
+        for pname, sl, obj, qty, x_T, Gs, out in probs:
             src = None
             J_eq: list[Any] = [None] * t
-            if moved:
+            if x_T is None:                                  # the input is a designed frame's own
+                x_T = np.zeros((sl.stop - sl.start, t))
                 rho, den, fb = ladders[obj]
                 src = -fb.entry(0, 1)[:, sl] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
                 tau = src
                 for r_ in rho:
                     tau = tau * r_[:, sl]
                 J_eq[names.index(obj)] = tau
-            Gs = G_TT[sl]
-            x_T = x_full[:, T]                              # (nf_p, t)
             As = [[x[:, sl] if isinstance(x, np.ndarray) else x for x in row] for row in A]
             r = [x_T[None, :, a] + sum(Gs[None, :, a, b] * J_eq[b] for b in range(t) if J_eq[b] is not None)
                  for a in range(t)]
             p_T = _small_solve(As, r)
-            u = [(0.0 if J_eq[a] is None else J_eq[a]) - d[a][:, sl] * p_T[a] for a in range(t)]
 
             def node_p(nm: str, _p_T: list = p_T, _sl: slice = sl, _src: Any = src, _obj: str = obj) -> np.ndarray:
                 rho, den, _ = ladders[nm]
@@ -918,34 +902,72 @@ class LowRankScreen:
                         p = p + Jk / den[k][:, _sl]
                 return p
 
+            kind = out[0]
+            if kind == "ladder":                             # a pressure in a designed frame's filter
+                val = node_p(out[1])
+            elif kind == "tap":                              # a touched base node's pressure
+                val = p_T[out[1]]
+            elif kind == "frame":                            # an output of a designed frame's loadframe
+                fb = ladders[out[1]][2]
+                val = fb.entry(out[2], 0)[:, sl] * node_p(out[1])
+                if out[3]:
+                    val = val + fb.entry(out[2], 1)[:, sl]
+            else:                                            # any other: the base's, corrected by u
+                u = [(0.0 if J_eq[a] is None else J_eq[a]) - d[a][:, sl] * p_T[a] for a in range(t)]
+                val = out[1] + sum(out[2][None, :, a] * u[a] for a in range(t))
+            res = np.abs(val)
+            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
+        return figs
+
+    def _ladder_setup(self, shape: tuple) -> tuple:
+        """What :meth:`_solve_ladder` takes of the base for candidates of ``shape`` (once per shape):
+        the designed frames, their nodes ``T``, ``G_TT``, the base loadframes' admittances and the
+        capacitance the designs take off the nodes, and per figure its base solution at ``T`` (None
+        where the input is a designed frame's, which moves with it) and where its output is read."""
+        key = ("ladder", shape)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        net = self.net
+        names = [nm for nm, _ in shape]
+        T = [net._index[self.frames[nm].ports[0]] for nm in names]
+        G_T = self.G_T[:, :, [self.T_all.index(i) for i in T]]     # (nf, nn, t)
+        G_TT = G_T[:, T, :]                                          # (nf, t, t)
+        base = [(self._base_lf_model(nm)[0][:, 0, 0], self._removed_c(self.frames[nm].ports[0], True)) if m
+                else None for nm, m in shape]
+        rc = {nm for nm, m in shape if m}
+        probs = []
+        for pname, inp, outp, _fr in self.problems:
+            sl = self.slices[pname]
+            obj, _, qty = inp.rpartition(".")
+            moved = obj in rc and qty in ("command", "demand")
+            x_full = self.x_ref[pname]["full"]                       # (nf_p, nn)
+            if moved:
+                x_full = np.zeros_like(x_full)
             oobj, _, oqty = outp.rpartition(".")
+            out: tuple
             if oqty == "pressure":
                 node = net.node_of(oobj)
                 here = next((nm for nm in rc if self.frames[nm].ports[0] == node), None)
                 if here is not None:
-                    val = node_p(here)
+                    out = ("ladder", here)
                 elif net._index[node] in T:
-                    val = p_T[T.index(net._index[node])]
+                    out = ("tap", T.index(net._index[node]))
                 else:
                     rr = net._index[node]
-                    val = x_full[None, :, rr] + sum(G_T[None, sl, rr, a] * u[a] for a in range(t))
+                    out = ("base", x_full[None, :, rr], G_T[sl, rr, :])
             elif oobj in rc:
-                _, lp = self.parts[oobj]
-                fb = ladders[oobj][2]
-                row = 1 + list(lp.outputs).index(oqty)
-                val = fb.entry(row, 0)[:, sl] * node_p(oobj)
-                if moved and obj == oobj and qty == "command":
-                    val = val + fb.entry(row, 1)[:, sl]
+                row = 1 + list(self.parts[oobj][1].outputs).index(oqty)
+                out = ("frame", oobj, row, moved and obj == oobj and qty == "command")
             else:
                 iz = net.ext_outputs.index(outp)
                 Cz, Dz = self.Cz[sl, iz, :], self.Dz[sl, iz, :]
-                CG = np.einsum("fa,fab->fb", Cz, G_T[sl])          # (nf, t)
-                val = np.einsum("fa,fa->f", Cz, x_full)[None] + sum(CG[None, :, a] * u[a] for a in range(t))
-                if not moved:
-                    val = val + (Dz @ self.x_ref[pname]["w"])[None]
-            res = np.abs(val)
-            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
-        return figs
+                z = np.einsum("fa,fa->f", Cz, x_full) + (0.0 if moved else Dz @ self.x_ref[pname]["w"])
+                out = ("base", z[None], np.einsum("fa,fab->fb", Cz, G_T[sl]))
+            probs.append((pname, sl, obj, qty, None if moved else x_full[:, T], G_TT[sl], out))
+        hit = (names, T, G_TT, base, probs)
+        self._cache[key] = hit
+        return hit
 
     def _problem(self, shape: tuple, batches: list[_FrameBatch], fnode: dict[str, int], tpos: dict[str, int],
                  T: list[int], G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str,
