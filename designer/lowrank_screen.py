@@ -456,8 +456,8 @@ class LowRankScreen:
         key = ("lfb", name)
         m = self._cache.get(key)
         if m is None:
-            lf, lp = self.parts[name]
-            m = (self.net._port_response(lf, lp, self.s), lp.nports)
+            lp = self.parts[name][1]
+            m = (port_response(lp, self.s), lp.nports)     # the network's own (LinearPort.response), batched
             self._cache[key] = m
         return m
 
@@ -568,9 +568,10 @@ class LowRankScreen:
         hits: list[Any] = []
         inv = state
         for k, col in enumerate(cols):
-            code: dict[int, int] = {}
-            idx = np.array([code.setdefault(id(st), len(code)) for st in col], np.intp)
-            objs = list({id(st): st for st in col}.values())
+            uniq = {id(st): st for st in col}
+            pos = {key: i for i, key in enumerate(uniq)}
+            idx = np.fromiter(map(pos.__getitem__, map(id, col)), np.intp, nc)
+            objs = list(uniq.values())
             keys, inv = np.unique(state * len(objs) + idx, return_inverse=True)
             hits = []
             for kk in keys.tolist():
@@ -666,7 +667,7 @@ class LowRankScreen:
         for i, d in enumerate(designs):
             if getattr(d, "compensation", None):
                 continue       # a controller change moves the frame's own linear port: the full solve's
-            key = tuple((name, tuple(st.diameter is None for st in stages)) for name, stages in d.stages.items())
+            key = tuple([(name, tuple([st.diameter is None for st in stages])) for name, stages in d.stages.items()])
             groups.setdefault(key, []).append(i)
         for key, idx in groups.items():
             if not self._group_reason(key):
