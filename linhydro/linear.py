@@ -65,18 +65,16 @@ class LinearPort:
             raise ValueError("port_capacitance must have one entry per port")
 
     def response(self, s: np.ndarray) -> np.ndarray:
-        """Frequency response M(s), shape ``(len(s), nports+nout, nports+nin)``."""
+        """Frequency response M(s), shape ``(len(s), nports+nout, nports+nin)``, every s in one batched solve."""
         s = np.atleast_1d(np.asarray(s, dtype=complex))
         n = self.A.shape[0]
-        out = np.empty((s.size,) + self.D.shape, dtype=complex)
-        eye = np.eye(n)
-        for k, sk in enumerate(s):
-            if n:
-                out[k] = self.C @ np.linalg.solve(sk * eye - self.A, self.B) + self.D
-            else:
-                out[k] = self.D
-            idx = np.arange(self.nports)
-            out[k, idx, idx] += sk * self.port_capacitance
+        if n and s.size:
+            X = np.linalg.solve(s[:, None, None] * np.eye(n) - self.A, np.broadcast_to(self.B, (s.size, *self.B.shape)))
+            out = self.C @ X + self.D
+        else:
+            out = np.repeat(self.D[None].astype(complex), s.size, axis=0)
+        idx = np.arange(self.nports)
+        out[:, idx, idx] += s[:, None] * self.port_capacitance
         return out
 
 
