@@ -72,6 +72,15 @@ RC filter, names the filter would take already taken -- is returned as ``None`` 
 screen with the full solve.  A frame starved behind its filter (its loadframe has no operating
 state at the pressure left to it) is returned as the LabError the full screen stops at.
 
+Speed: the candidates of one shape (frames, stages, which stages have orifices) are one batch
+(:meth:`LowRankScreen._screen_batch`).  Each stage is worked out once per distinct (pressure it starts
+from, stage) and the loadframe's port model once per distinct supply pressure left to it (37 per
+frame for the seed's 1265 candidates; :meth:`Loadframe.linear` about 0.2 ms each, the responses in
+one batched solve); the candidates take theirs by index into arrays of conductances, capacitances
+and port models, and are solved in chunks of :data:`_SOLVE_CHUNK` whose arrays stay in the CPU's
+cache.  What is left per candidate is its Evaluation (the parts breakdown is made when read).
+``python benchmarks/bench_screen.py`` prints the rate beside the full solve's.
+
 The figures are those of :func:`designer.search.screen` -- the tracked sine's first supply-flow
 harmonic at the frame's node (:func:`linhydro.ripple_prediction.ripple_prediction`), the
 crosstalk proxy over :data:`designer.search.PROXY_FREQS`, the attenuation, each new orifice's
