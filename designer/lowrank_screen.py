@@ -407,9 +407,14 @@ class LowRankScreen:
         a = self._cache.get(key)
         if a is None:
             name = f"acc_{lf_name}_{k + 1}"
-            a = replace(self._parsed("acc", _fmt(v, "m^3"), (str(pre), str(n)), lambda: Accumulator.from_table(
-                name, {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre,
-                       "polytropic_exponent": n}, f"accumulator.{name}")), name=name, ports=(here,))
+            table = {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre, "polytropic_exponent": n}
+            path = f"accumulator.{name}"
+            # the table read once per precharge and exponent; for another volume only that field is
+            # read again (the same Param; nothing else in the table depends on it)
+            proto = self._parsed("acc", "", (str(pre), str(n)), lambda: Accumulator.from_table(name, table, path))
+            vol = self._parsed("acc-volume", table["volume"], None, lambda: next(
+                p for p in Accumulator.PARAMS if p.name == "volume").parse(table["volume"], path))
+            a = replace(proto, name=name, ports=(here,), volume=vol)
             self._cache[key] = a
         return a
 
