@@ -534,7 +534,8 @@ class Loadframe:
 
     def ctx_v0(self, ctx: LinearContext) -> float:
         """The operating velocity the linear model is taken at [m/s] (``ctx.velocity``, else :meth:`v0`)."""
-        return ctx.velocity.get(self.name, self.v0())
+        v = ctx.velocity.get(self.name)
+        return self.v0() if v is None else v          # v0 only when needed (a command's mean |v| costs)
 
     def tracked_velocity(self, fluid: Fluid, ps: float, pt: float) -> float:
         """Mean |v| [m/s] of the motion the frame makes of its command: the operating velocity.
