@@ -15,7 +15,10 @@ Pareto front the search confirms).
 rankings are then compared on those); by default it runs all (about 2 minutes for the 1265
 candidates of close-coupled, rc and rc2 on the seed catalogue).  Each low-rank run starts from
 nothing (a new factorisation, new loadframe linearisations); the best of ``--repeat`` is printed
-beside the first.  One BLAS thread, as the search's workers.
+beside the first, with the CPU time's rate (the wall clock's depends on what else the machine
+runs: the load average is printed).  One BLAS thread, as the search's workers.
+
+    python benchmarks/bench_screen.py --lab benchmarks/labs/datasheet_two_frames.toml --target "frameB error < 1 %"
 """
 
 from __future__ import annotations
