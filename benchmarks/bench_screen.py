@@ -15,12 +15,16 @@ Pareto front the search confirms).
 rankings are then compared on those); by default it runs all (about 2 minutes for the 1265
 candidates of close-coupled, rc and rc2 on the seed catalogue).  Each low-rank run starts from
 nothing (a new factorisation, new loadframe linearisations); the best of ``--repeat`` is printed
-beside the first.  One BLAS thread, as the search's workers.
+beside the first, with the CPU time's rate (the wall clock's depends on what else the machine
+runs: the load average is printed).  One BLAS thread, as the search's workers.
+
+    python benchmarks/bench_screen.py --lab benchmarks/labs/datasheet_two_frames.toml --target "frameB error < 1 %"
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 from threadpoolctl import threadpool_limits
@@ -78,6 +82,7 @@ def main() -> None:
         t_full, c_full = time.perf_counter() - t0, time.process_time() - c0
     print(f"lab {a.lab}, methods {a.methods}, built-in catalogue: {len(designs)} candidates "
           f"({n_fast} by low-rank updates, {len(designs) - n_fast} left to the full solve)")
+    print(f"machine:      {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"full solve:   {len(idx)} candidates in {t_full:.1f} s wall = {len(idx) / t_full:.1f} candidates/s "
           f"({len(idx) / c_full:.1f} per CPU second)")
     b = min(range(len(times)), key=times.__getitem__)

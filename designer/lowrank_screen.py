@@ -72,6 +72,15 @@ RC filter, names the filter would take already taken -- is returned as ``None`` 
 screen with the full solve.  A frame starved behind its filter (its loadframe has no operating
 state at the pressure left to it) is returned as the LabError the full screen stops at.
 
+Speed: the candidates of one shape (frames, stages, which stages have orifices) are one batch
+(:meth:`LowRankScreen._screen_batch`).  Each stage is worked out once per distinct (pressure it starts
+from, stage) and the loadframe's port model once per distinct supply pressure left to it (37 per
+frame for the seed's 1265 candidates; :meth:`Loadframe.linear` about 0.2 ms each, the responses in
+one batched solve); the candidates take theirs by index into arrays of conductances, capacitances
+and port models, and are solved in chunks of :data:`_SOLVE_CHUNK` whose arrays stay in the CPU's
+cache.  What is left per candidate is its Evaluation (the parts breakdown is made when read).
+``python benchmarks/bench_screen.py`` prints the rate beside the full solve's.
+
 The figures are those of :func:`designer.search.screen` -- the tracked sine's first supply-flow
 harmonic at the frame's node (:func:`linhydro.ripple_prediction.ripple_prediction`), the
 crosstalk proxy over :data:`designer.search.PROXY_FREQS`, the attenuation, each new orifice's
@@ -106,18 +115,23 @@ from linhydro.network import Network
 __all__ = ["DeferredEvaluation", "LowRankScreen", "lowrank_supported", "port_response", "screen_designs"]
 
 
-#: candidates solved together (memory: a few arrays of candidates x frequencies x the small system)
+#: candidates worked out together (memory: arrays of candidates x stages, their part entries)
 _CHUNK = 2048
+#: candidates solved together: their arrays of candidates x frequencies (about 40 kB each) stay in the
+#: CPU's cache; 1225 at once made the solve twice as slow per candidate on the 2-core CI machine
+_SOLVE_CHUNK = 64
 
 
 class DeferredEvaluation(Evaluation):
-    """An :class:`~designer.search.Evaluation` whose lab is built (:func:`designer.candidates.build`)
-    the first time it is read: screening needs only the figures, confirmation the lab."""
+    """An :class:`~designer.search.Evaluation` whose lab (:func:`designer.candidates.build`) and parts
+    breakdown are made the first time they are read: screening needs only the figures and the cost,
+    confirmation the lab, a report the parts."""
 
     def __init__(self, design: Design, base: Lab, cost: float, linear: dict[str, Any],
-                 parts: dict[str, Any]) -> None:
+                 parts: dict[str, Any] | None = None, pieces: tuple | None = None) -> None:
         self._base = base
         self._lab: Lab | None = None
+        self._pieces = pieces          # what :func:`_assemble_parts` makes the parts of, if not given
         super().__init__(design, None, cost, linear, parts=parts)     # type: ignore[arg-type]
 
     @property  # type: ignore[override]
@@ -131,30 +145,81 @@ class DeferredEvaluation(Evaluation):
     def lab(self, value: Lab | None) -> None:
         self._lab = value
 
+    @property  # type: ignore[override]
+    def parts(self) -> dict[str, Any]:
+        """:func:`designer.catalogue.design_cost`'s breakdown (made on first use)."""
+        if self._parts is None and self._pieces is not None:
+            self._parts, self._pieces = _assemble_parts(*self._pieces), None
+        return self._parts if self._parts is not None else {}
+
+    @parts.setter
+    def parts(self, value: dict[str, Any] | None) -> None:
+        self._parts = value
+
+
+def _assemble_parts(stage_parts: tuple, fixed: tuple[list, list], acc_order: dict[str, int],
+                    or_order: dict[str, int]) -> dict[str, Any]:
+    """design_cost's breakdown of a designed lab from its stages' entries (:meth:`LowRankScreen._stage_parts`):
+    the parts on the designed nodes can only match what the lab owns on those nodes (a part matches
+    by its node); ``fixed`` are the kept entries of everything else."""
+    bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
+    kept = fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1] + [x for pk in stage_parts for x in pk[3]]
+    removed = [x for pk in stage_parts for x in pk[4]]
+    if len(removed) > 1:
+        removed.sort(key=lambda x: acc_order[x["name"]])
+    removed_or = [x for pk in stage_parts for x in pk[5]]
+    if len(removed_or) > 1:
+        removed_or.sort(key=lambda x: or_order[x["name"]])
+    removed += removed_or
+    return {"total": _cost(stage_parts), "parts": [dict(x) for x in bought], "kept": [dict(x) for x in kept],
+            "removed": [dict(x) for x in removed]}
+
+
+def _cost(stage_parts: tuple) -> float:
+    """The price of what the stages buy, summed in design_cost's order (accumulators, then orifices)."""
+    return float(sum([x["cost"] for pk in stage_parts for x in pk[0]]
+                     + [x["cost"] for pk in stage_parts for x in pk[1]]))
+
+
+def _costs(recs: list[tuple[list, list, np.ndarray]], nc: int) -> np.ndarray:
+    """:func:`_cost` of ``nc`` candidates at once from each stage's distinct part entries and the
+    candidates' indices into them (:meth:`LowRankScreen._frame_batch`): the same sums in the same
+    order (a part not bought adds 0.0, which changes no sum)."""
+    total = np.zeros(nc)
+    for part in (0, 1):
+        for parts, _, inv in recs:
+            for e in range(max((len(pk[part]) for pk in parts), default=0)):
+                total += np.array([pk[part][e]["cost"] if len(pk[part]) > e else 0.0 for pk in parts])[inv]
+    return total
+
 
 @dataclass
-class _Frame:
-    """One designed frame of one candidate: its local stamps (scalars and a port-model index)."""
+class _FrameBatch:
+    """One designed frame over a batch of candidates of one shape: its local stamps, arrays over candidates."""
 
     rc: bool
-    c_delta: float = 0.0          # close-coupled: added minus removed capacitance at N [m^3/Pa]
-    g: tuple[float, ...] = ()     # RC: orifice conductances, tap -> ... -> N [m^3/(s Pa)]
-    c: tuple[float, ...] = ()     # RC: capacitance at each new node (accumulator + oil) [m^3/Pa]
-    c_tap: float = 0.0            # RC: the tap's oil [m^3/Pa]
-    lf_key: float = 0.0           # RC: the loadframe's supply pressure (its port-model cache key)
-    inplace: bool = False         # RC: the filter takes the place of the lab's orifice in front of the frame
+    c_delta: np.ndarray | None = None   # close-coupled: added less removed capacitance at N, (nc,) [m^3/Pa]
+    g: np.ndarray | None = None         # RC: orifice conductances, tap -> ... -> N, (nc, m) [m^3/(s Pa)]
+    c: np.ndarray | None = None         # RC: capacitance at each new node (accumulator + oil), (nc, m) [m^3/Pa]
+    c_tap: float = 0.0                  # RC: the tap's oil [m^3/Pa] (none in place of the lab's orifice)
+    lf: np.ndarray | None = None        # RC: the loadframe's port model M(s) at each distinct supply pressure
+    lf_of: np.ndarray | None = None     # RC: which of those each candidate's is, (nc,)
+    _full: np.ndarray | None = None
 
+    def take(self, keep: np.ndarray | slice) -> _FrameBatch:
+        """The candidates ``keep`` (a boolean mask or a slice) only."""
+        sub = (lambda x: None if x is None else x[keep])    # noqa: E731
+        return _FrameBatch(self.rc, sub(self.c_delta), sub(self.g), sub(self.c), self.c_tap, self.lf, sub(self.lf_of))
 
-class _Unrepresentable(Exception):
-    """The candidate needs the full solve."""
+    def models(self) -> np.ndarray:
+        """Each candidate's port model, (nc, nf, rows, cols)."""
+        if self._full is None:
+            self._full = self.lf[self.lf_of]
+        return self._full
 
-
-class _Starved(Exception):
-    """The loadframe has no linearisation at the pressure the filter leaves it (``error``)."""
-
-    def __init__(self, error: LabError) -> None:
-        super().__init__(str(error))
-        self.error = error
+    def entry(self, row: int, col: int) -> np.ndarray:
+        """One entry of each candidate's port model, (nc, nf)."""
+        return self.lf[:, :, row, col][self.lf_of]
 
 
 class LowRankScreen:
@@ -201,7 +266,6 @@ class LowRankScreen:
         self.acc_order = {a.name: i for i, a in enumerate(base.accumulators)}
         self.or_order = {o.name: i for i, o in enumerate(base.orifices)}
         self._cache: dict[Any, Any] = {}
-        self._gathered: tuple[Any, dict[int, np.ndarray]] = (None, {})
         self.ladder = True            # the elementwise ladder for frames without a return node
         # the figures: (name, input, output, frequencies [Hz])
         lf = self.frames[self.dstb]
@@ -236,26 +300,31 @@ class LowRankScreen:
     def _supported_lab(self) -> bool:
         return lowrank_supported(self.lab)
 
-    def _check_frame(self, name: str, stages: tuple) -> None:
-        """Raise :class:`_Unrepresentable` unless the fast path represents ``stages`` at ``name``."""
-        key = ("check", name, len(stages), stages[0].diameter is None)
-        hit = self._cache.get(key)
+    def _group_reason(self, key: tuple) -> str:
+        """Why the fast path cannot represent designs of ``key`` (:meth:`screen`), or ""."""
+        hit = self._cache.get(("check", key))
         if hit is None:
-            hit = self._frame_reason(name, stages)
-            self._cache[key] = hit
-        if hit:
-            raise _Unrepresentable(hit)
+            nodes = {self.frames[n].ports[0] if n in self.frames else n for n, _ in key}
+            hit = ("two designed frames on one node" if len(nodes) < len(key)
+                   else next((r for n, flags in key if (r := self._frame_reason(n, flags))), ""))
+            self._cache[("check", key)] = hit
+        return hit
 
-    def _frame_reason(self, name: str, stages: tuple) -> str:
+    def _frame_reason(self, name: str, no_orifice: tuple[bool, ...]) -> str:
+        """Why the fast path cannot represent a filter at ``name`` whose stages have orifices but
+        where ``no_orifice`` says, or ""."""
         lab = self.lab
+        if not no_orifice:
+            return "a frame without stages"
         if name not in self.frames:
             return "no such frame"
         lf = self.frames[name]
         node = lf.ports[0]
-        rc = any(st.diameter for st in stages)
+        stages = no_orifice
+        rc = not all(no_orifice)
         if rc and node == lab.pump.ports[0]:
             return "frame on the pump's node"
-        if rc and not all(st.diameter for st in stages):
+        if rc and any(no_orifice):
             return "a stage without an orifice in an RC filter"
         if not rc and len(stages) != 1:
             return "more than one close-coupled stage"
@@ -338,9 +407,14 @@ class LowRankScreen:
         a = self._cache.get(key)
         if a is None:
             name = f"acc_{lf_name}_{k + 1}"
-            a = replace(self._parsed("acc", _fmt(v, "m^3"), (str(pre), str(n)), lambda: Accumulator.from_table(
-                name, {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre,
-                       "polytropic_exponent": n}, f"accumulator.{name}")), name=name, ports=(here,))
+            table = {"name": name, "node": here, "volume": _fmt(v, "m^3"), "precharge": pre, "polytropic_exponent": n}
+            path = f"accumulator.{name}"
+            # the table read once per precharge and exponent; for another volume only that field is
+            # read again (the same Param; nothing else in the table depends on it)
+            proto = self._parsed("acc", "", (str(pre), str(n)), lambda: Accumulator.from_table(name, table, path))
+            vol = self._parsed("acc-volume", table["volume"], None, lambda: next(
+                p for p in Accumulator.PARAMS if p.name == "volume").parse(table["volume"], path))
+            a = replace(proto, name=name, ports=(here,), volume=vol)
             self._cache[key] = a
         return a
 
@@ -356,7 +430,11 @@ class LowRankScreen:
         key = ("cap", id(comp), p)
         c = self._cache.get(key)
         if c is None:
-            c = comp.capacitance(self._ctx({comp.ports[0]: p}))
+            node = comp.ports[0]
+            ctx = self._cache.get(("ctx", node, p))          # one per node and pressure (the stage's
+            if ctx is None:                                  # accumulators and its oil share it)
+                ctx = self._cache[("ctx", node, p)] = self._ctx({node: p})
+            c = comp.capacitance(ctx)
             self._cache[key] = c
         return c
 
@@ -368,31 +446,32 @@ class LowRankScreen:
             self._cache[key] = g
         return g
 
-    def _lf_model(self, name: str, ps: float) -> np.ndarray:
-        """The loadframe's port model M(s) at supply pressure ``ps``, at every frequency."""
-        key = ("lf", name, ps)
-        m = self._cache.get(key)
-        if m is None:
-            lf = self.frames[name]
+    def _lf_models(self, name: str, ps: list[float]) -> list[np.ndarray | LabError]:
+        """The loadframe's port model M(s) at each supply pressure of ``ps``, at every frequency, or the
+        LabError its linearisation raises there (no operating state: starved).  Each pressure is
+        linearised once (:meth:`Loadframe.linear`); the new ones' responses in one batched solve."""
+        lf = self.frames[name]
+        lps = []
+        for p in dict.fromkeys(ps):
+            if ("lf", name, p) in self._cache:
+                continue
             pressure = dict(self.op.pressure)
-            pressure[lf.ports[0]] = ps
+            pressure[lf.ports[0]] = p
             try:
-                lp = lf.linear(self._ctx(pressure, dict(self.op.flow)))
+                lps.append((p, lf.linear(self._ctx(pressure, dict(self.op.flow)))))
             except LabError as exc:
-                self._cache[key] = exc
-                raise
-            m = (port_response(lp, self.s), lp.nports)
-            self._cache[key] = m
-        if isinstance(m, LabError):
-            raise m
-        return m
+                self._cache[("lf", name, p)] = exc
+        if lps:
+            for (p, _), m in zip(lps, port_responses([lp for _, lp in lps], self.s), strict=True):
+                self._cache[("lf", name, p)] = m
+        return [self._cache[("lf", name, p)] for p in ps]
 
     def _base_lf_model(self, name: str) -> tuple[np.ndarray, int]:
         key = ("lfb", name)
         m = self._cache.get(key)
         if m is None:
-            lf, lp = self.parts[name]
-            m = (self.net._port_response(lf, lp, self.s), lp.nports)
+            lp = self.parts[name][1]
+            m = (port_response(lp, self.s), lp.nports)     # the network's own (LinearPort.response), batched
             self._cache[key] = m
         return m
 
@@ -483,34 +562,77 @@ class LowRankScreen:
             self._cache[key] = dp
         return dp
 
-    def _frame_data(self, name: str, stages: tuple) -> tuple[_Frame, list[tuple], list[Orifice]]:
-        """The local stamps of ``stages`` at frame ``name``, its stages' part entries and its new orifices."""
+    def _frame_batch(self, name: str, cols: list[list[Any]], rc: bool, bad: np.ndarray,
+                     starved: list[LabError | None]) -> tuple[_FrameBatch, list[tuple[list, np.ndarray]]]:
+        """The local stamps of frame ``name`` for a batch of candidates, as arrays.
+
+        ``cols[k]`` holds each candidate's ``k``-th stage.  Each stage is worked out once per distinct
+        (pressure it starts from, stage) -- :meth:`_stage` -- and the loadframe's port model once per
+        distinct supply pressure left to it; the candidates take theirs by index.  Sets ``bad`` where
+        a stage cannot be read (the full solve reports it) and ``starved`` where the loadframe has
+        no operating state behind the filter.  Returns the batch and, per stage, the distinct
+        stages' part entries (and new orifices' drops) with each candidate's index into them.
+        """
         node, _pre, _n, _owned, p_n, _q, inplace, _start, p_start = self._frame_static(name)
-        m = len(stages)
-        rc = stages[0].diameter is not None
-        p_prev = p_start if rc else p_n
-        g, c, parts, ors, accs = [], [], [], [], []
-        for k, st in enumerate(stages):
-            o, p_prev, gk, acc, ck, pk = self._stage(name, k, m, p_prev, st)
-            g.append(gk)
-            c.append(ck)
-            parts.append(pk)
-            accs.append(acc)
-            if o is not None:
-                ors.append(o)
-        if rc and inplace is not None:
-            fr = _Frame(True, g=tuple(g), c=tuple(c), lf_key=p_prev, inplace=True)
-        if rc and inplace is None:
-            tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
-            fr = _Frame(True, g=tuple(g), c=tuple(c), c_tap=self._cap(tap, p_n), lf_key=p_prev)
-        if rc:
-            try:
-                self._lf_model(name, p_prev)
-            except LabError as exc:            # starved behind the filter: the full solve stops there too
-                raise _Starved(exc) from None
-        else:
-            fr = _Frame(False, c_delta=self._cap(accs[0], p_n) - self._removed_c(node, False))
-        return fr, parts, ors
+        m, nc = len(cols), len(cols[0])
+        state = np.zeros(nc, np.intp)                  # each candidate's place in the chain so far
+        p_states: list[float | None] = [p_start if rc else p_n]
+        g, c = np.zeros((nc, m)), np.zeros((nc, m))
+        recs: list[tuple[list, np.ndarray]] = []
+        hits: list[Any] = []
+        inv = state
+        for k, col in enumerate(cols):
+            uniq = {id(st): st for st in col}
+            pos = {key: i for i, key in enumerate(uniq)}
+            idx = np.fromiter(map(pos.__getitem__, map(id, col)), np.intp, nc)
+            objs = list(uniq.values())
+            keys, inv = np.unique(state * len(objs) + idx, return_inverse=True)
+            hits = []
+            for kk in keys.tolist():
+                p_prev = p_states[kk // len(objs)]
+                try:
+                    hits.append(None if p_prev is None else self._stage(name, k, m, p_prev, objs[kk % len(objs)]))
+                except LabError:                   # e.g. a part the lab-file reader rejects: the full solve says so
+                    hits.append(None)
+            if any(h is None for h in hits):
+                bad |= np.isin(inv, [i for i, h in enumerate(hits) if h is None])
+            g[:, k] = np.array([np.nan if h is None else h[2] for h in hits])[inv]
+            c[:, k] = np.array([np.nan if h is None else h[4] for h in hits])[inv]
+            recs.append(([((), (), (), (), (), ()) if h is None else h[5] for h in hits],
+                         [self._drop_entry(h) for h in hits], inv))
+            # the chain goes on from each distinct pressure (a stage's result depends on no more)
+            at: dict[float | None, int] = {}
+            hit_state = np.array([at.setdefault(None if h is None else h[1], len(at)) for h in hits], np.intp)
+            p_states = list(at)
+            state = hit_state[inv]
+        if not rc:
+            cd = np.array([np.nan if h is None else self._cap(h[3], p_n) for h in hits]) - self._removed_c(node, False)
+            return _FrameBatch(False, c_delta=cd[inv]), recs
+        # the loadframe at each distinct pressure the chains leave it
+        models: list[np.ndarray] = []
+        of = np.zeros(len(p_states), np.intp)
+        errs: dict[int, LabError] = {}
+        feasible = [i for i, p in enumerate(p_states) if p is not None]
+        for i, m in zip(feasible, self._lf_models(name, [p_states[i] for i in feasible]), strict=True):
+            if isinstance(m, LabError):            # starved behind the filter: the full solve stops there too
+                errs[i] = m
+            else:
+                models.append(m)
+                of[i] = len(models) - 1
+        if errs:
+            for pos in np.flatnonzero(np.isin(state, list(errs))).tolist():
+                starved[pos] = starved[pos] or errs[int(state[pos])]
+        tap = self._volume(f"{node}_tap", self.lab.analysis.node_volume)
+        c_tap = 0.0 if inplace is not None else self._cap(tap, p_n)
+        lf = np.stack(models) if models else np.zeros((0, self.s.size, 1, 1), complex)
+        return _FrameBatch(True, g=g, c=c, c_tap=c_tap, lf=lf, lf_of=np.maximum(of[state], 0)), recs
+
+    def _drop_entry(self, hit: tuple | None) -> tuple[str, dict[str, float]] | None:
+        """(name, drops) of the stage's orifice if the design buys it (an orifice_drops entry), else None."""
+        o = None if hit is None else hit[0]
+        if o is None or o.name in self.base_or_names:
+            return None
+        return o.name, self._drops(o)
 
     def _volume(self, node: str, v: float) -> Volume:
         key = ("vol", node, v)
@@ -554,47 +676,70 @@ class LowRankScreen:
         out: list[Evaluation | LabError | None] = [None] * len(designs)
         if not self.supported:
             return out
-        groups: dict[tuple, list[tuple[int, list[_Frame], list, list]]] = {}
+        # candidates of one shape (frames, stages, which stages have orifices) are solved together
+        groups: dict[tuple, list[int]] = {}
         for i, d in enumerate(designs):
-            starved: LabError | None = None
-            try:
-                frames, parts, ors = [], [], []
-                if getattr(d, "compensation", None):
-                    # a controller change moves the frame's own linear port: the full solve's
-                    raise _Unrepresentable("a compensating controller")
-                if len({self.frames[n].ports[0] if n in self.frames else n for n in d.stages}) < len(d.stages):
-                    raise _Unrepresentable("two designed frames on one node")
-                for name, stages in d.stages.items():
-                    if not stages:
-                        raise _Unrepresentable("a frame without stages")
-                    self._check_frame(name, stages)
-                    try:
-                        fr, pk, o = self._frame_data(name, stages)
-                    except _Starved as exc:
-                        starved = starved or exc.error
-                        continue
-                    frames.append(fr)
-                    parts += pk
-                    ors += o
-            except (_Unrepresentable, LabError):
-                continue
-            if starved is not None:
-                out[i] = starved
-                continue
-            shape = tuple((name, len(st) if fr.rc else 0) for (name, st), fr in zip(d.stages.items(), frames,
-                                                                                    strict=True))
-            groups.setdefault(shape, []).append((i, frames, parts, ors))
-        chunks = [(shape, members[i:i + _CHUNK]) for shape, members in groups.items()
-                  for i in range(0, len(members), _CHUNK)]
-        for shape, members in chunks:
-            mm = [m[1] for m in members]
+            if getattr(d, "compensation", None):
+                continue       # a controller change moves the frame's own linear port: the full solve's
+            key = tuple([(name, tuple([st.diameter is None for st in stages])) for name, stages in d.stages.items()])
+            groups.setdefault(key, []).append(i)
+        for key, idx in groups.items():
+            if not self._group_reason(key):
+                for lo in range(0, len(idx), _CHUNK):
+                    self._screen_batch(designs, key, idx[lo:lo + _CHUNK], out)
+        return out
+
+    def _screen_batch(self, designs: Sequence[Design], key: tuple, idx: list[int],
+                      out: list[Evaluation | LabError | None]) -> None:
+        """Screen ``designs[idx]``, all of one shape ``key``, into ``out``."""
+        nc = len(idx)
+        bad = np.zeros(nc, bool)
+        starved: list[LabError | None] = [None] * nc
+        batches, recs = [], []
+        for name, flags in key:
+            st = [designs[i].stages[name] for i in idx]
+            fb, rr = self._frame_batch(name, [[x[k] for x in st] for k in range(len(flags))], not flags[0], bad,
+                                       starved)
+            batches.append(fb)
+            recs += rr
+        shape = tuple((name, len(flags) if not flags[0] else 0) for name, flags in key)
+        keep = ~bad & np.array([e is None for e in starved])
+        n_ok = int(keep.sum())
+        figs: dict[str, np.ndarray] = {}
+        if n_ok:
+            if n_ok < nc:
+                batches = [fb.take(keep) for fb in batches]
             ladder = self.ladder and all(self._one_port(nm) and not (m and self._frame_static(nm)[6] is not None)
                                          for nm, m in shape)
-            figs = self._solve_ladder(shape, mm) if ladder else self._solve_group(shape, mm)
-            fixed = self._untouched_parts(shape)
-            for (i, _fr, parts, ors), fig in zip(members, figs, strict=True):
-                out[i] = self._evaluation(designs[i], fig, parts, ors, fixed)
-        return out
+            solve = self._solve_ladder if ladder else self._solve_group
+            n = _SOLVE_CHUNK
+            parts = [solve(shape, [fb.take(slice(lo, lo + n)) for fb in batches], min(n, n_ok - lo))
+                     for lo in range(0, n_ok, n)]
+            figs = {k: np.concatenate([f[k] for f in parts]) for k in parts[0]}
+        zeros = np.zeros(n_ok)
+        track, rip, prox = figs.get("track", zeros), figs.get("ripple", zeros), figs.get("proxy", zeros)
+        # the harmonic of the tracked sine: linear in the tracked amplitude
+        ripple = (rip * (self.q_harmonic * track) if self.sine else zeros).tolist()
+        proxy = prox.tolist()
+        fixed = self._untouched_parts(shape)
+        sps = list(zip(*[[parts[j] for j in inv.tolist()] for parts, _, inv in recs], strict=True))
+        drs = list(zip(*[[drops[j] for j in inv.tolist()] for _, drops, inv in recs], strict=True))
+        costs = _costs(recs, nc).tolist()
+        orders = self.acc_order, self.or_order
+        q = 0
+        for pos, i in enumerate(idx):
+            if bad[pos]:
+                continue
+            if starved[pos] is not None:
+                out[i] = starved[pos]
+                continue
+            r = ripple[q]
+            lin: dict[str, Any] = {"ripple_amplitude": r, "crosstalk_proxy": proxy[q]}
+            if self.base_ripple:
+                lin["attenuation_db"] = -20 * math.log10(r / self.base_ripple) if r > 0 else math.inf
+            lin["orifice_drops"] = {e[0]: dict(e[1]) for e in drs[pos] if e is not None}
+            out[i] = DeferredEvaluation(designs[i], self.base, costs[pos], lin, pieces=(sps[pos], fixed, *orders))
+            q += 1
 
     def _untouched_parts(self, shape: tuple) -> tuple[list, list]:
         """design_cost's kept entries of the parts no designed frame touches: (accumulators, orifices)."""
@@ -611,37 +756,12 @@ class LowRankScreen:
             self._cache[key] = hit
         return hit
 
-    def _evaluation(self, design: Design, fig: dict[str, float], stage_parts: list, ors: list,
-                    fixed: tuple[list, list]) -> Evaluation:
-        ripple = 0.0
-        if self.sine:      # the harmonic of the tracked sine: linear in the tracked amplitude
-            ripple = float(fig["ripple"] * (self.q_harmonic * fig["track"]))
-        lin: dict[str, Any] = {"ripple_amplitude": ripple, "crosstalk_proxy": fig.get("proxy", 0.0)}
-        if self.base_ripple:
-            lin["attenuation_db"] = -20 * math.log10(ripple / self.base_ripple) if ripple > 0 else math.inf
-        lin["orifice_drops"] = {o.name: dict(self._drops(o)) for o in ors if o.name not in self.base_or_names}
-        # design_cost of the designed lab, from its stages' entries: the parts on the designed nodes can
-        # only match what the lab owns on those nodes (a part matches by its node), the rest is kept
-        bought = [x for pk in stage_parts for x in pk[0]] + [x for pk in stage_parts for x in pk[1]]
-        kept = (fixed[0] + [x for pk in stage_parts for x in pk[2]] + fixed[1]
-                + [x for pk in stage_parts for x in pk[3]])
-        removed = [x for pk in stage_parts for x in pk[4]]
-        if len(removed) > 1:
-            removed.sort(key=lambda x: self.acc_order[x["name"]])
-        removed_or = [x for pk in stage_parts for x in pk[5]]
-        if len(removed_or) > 1:
-            removed_or.sort(key=lambda x: self.or_order[x["name"]])
-        removed += removed_or
-        parts = {"total": float(sum(i["cost"] for i in bought)), "parts": [dict(x) for x in bought],
-                 "kept": [dict(x) for x in kept], "removed": [dict(x) for x in removed]}
-        return DeferredEvaluation(design, self.base, parts["total"], lin, parts)
-
-    def _solve_group(self, shape: tuple, members: list[list[_Frame]]) -> list[dict[str, float]]:
-        """The figures of candidates of one shape: the bordered system of the module docstring."""
+    def _solve_group(self, shape: tuple, batches: list[_FrameBatch], nc: int) -> dict[str, np.ndarray]:
+        """The figures of ``nc`` candidates of one shape: the bordered system of the module docstring."""
         net = self.net
-        nc, nf = len(members), self.s.size
+        nf = self.s.size
         if not nf:
-            return [{} for _ in range(nc)]
+            return {}
         # unknowns: T (base nodes touched), then each RC frame's new nodes (N_f1 .. N)
         T: list[int] = []
         F: dict[str, list[int]] = {}
@@ -677,7 +797,7 @@ class LowRankScreen:
             lf = self.frames[name]
             iN = tpos[lf.ports[0]]
             if not m:
-                cd = np.array([mm[j].c_delta for mm in members])
+                cd = batches[j].c_delta
                 Lam[:, :, iN, iN] += cd[:, None] * s[None, :]
                 continue
             # base components off the node: the loadframe, the accumulators, the oil; the tap's oil on
@@ -686,10 +806,9 @@ class LowRankScreen:
             bi = [tpos[p] for p in keep]
             ib = np.ix_(bi, bi)
             Lam[:, :, ib[0], ib[1]] -= Mb[None, :, :k, :k]
-            c_tap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(lf.ports[0], True)
-            Lam[:, :, iN, iN] += c_tap[:, None] * s[None, :]
-            g = np.array([mm[j].g for mm in members])         # (nc, m)
-            c = np.array([mm[j].c for mm in members])         # (nc, m)
+            c_tap = batches[j].c_tap - self._removed_c(lf.ports[0], True)
+            Lam[:, :, iN, iN] += c_tap * s[None, :]
+            g, c = batches[j].g, batches[j].c                 # (nc, m)
             chain = [iN] + F[name]
             own = inplace[name]
             if own is not None:          # the lab's orifice comes out; the chain runs from its upstream node
@@ -709,7 +828,7 @@ class LowRankScreen:
                 Lam[:, :, b, a] -= gk
                 Lam[:, :, b, b] += c[:, kk][:, None] * s[None, :]
             # the loadframe at its new supply pressure, on the last new node (and its return node)
-            Mc = self._gather(name, members, j)               # (nc, nf, rows, cols)
+            Mc = batches[j].models()                          # (nc, nf, rows, cols)
             ci = [fnode[name]] + [tpos[p] for p in keep[1:]]
             ic = np.ix_(ci, ci)
             Lam[:, :, ic[0], ic[1]] += Mc[:, :, :k, :k]
@@ -718,21 +837,20 @@ class LowRankScreen:
         Mtx[:, :, :t, :] = G_TT[None] @ Lam[:, :, :t, :]
         Mtx[:, :, t:, :] = Lam[:, :, t:, :]
         Mtx[:, :, np.arange(t), np.arange(t)] += 1.0
-        figs: list[dict[str, float]] = [{} for _ in range(nc)]
+        figs: dict[str, np.ndarray] = {}
         for pname, inp, outp, _fr in self.problems:
             sl = self.slices[pname]
-            val = self._problem(shape, members, fnode, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname,
+            val = self._problem(shape, batches, fnode, tpos, T, G_T[sl], G_TT[sl], Lam[:, sl], Mtx[:, sl], pname,
                                 inp, outp, sl)
             res = np.abs(val)
-            for ci_, row in enumerate(res):
-                figs[ci_][pname] = float(row.max()) if pname == "proxy" else float(row[0])
+            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
         return figs
 
     def _one_port(self, name: str) -> bool:
         """Whether the frame's port model has one hydraulic port (no return node)."""
         return sum(p != TANK for p in self.frames[name].ports) == 1
 
-    def _solve_ladder(self, shape: tuple, members: list[list[_Frame]]) -> list[dict[str, float]]:
+    def _solve_ladder(self, shape: tuple, batches: list[_FrameBatch], nc: int) -> dict[str, np.ndarray]:
         """:meth:`_solve_group` for frames without a return node, elementwise over candidates x frequencies.
 
         Each RC filter is a ladder (series ``g_k``, shunt ``s c_k``, the loadframe's port admittance
@@ -744,64 +862,47 @@ class LowRankScreen:
         solved in closed form for one or two touched nodes.  The ladder's node pressures follow back
         from the tap's: ``p_k = J_k / (g_k + Y_k) + rho_k p_(k-1)``.
         """
-        nc, nf = len(members), self.s.size
-        if not nf:
-            return [{} for _ in range(nc)]
-        net = self.net
-        names = [nm for nm, _ in shape]
-        T = [net._index[self.frames[nm].ports[0]] for nm in names]
+        if not self.s.size:
+            return {}
+        names, T, G_TT, base, probs = self._ladder_setup(shape)
         t = len(T)
-        cols = [self.T_all.index(i) for i in T]
-        G_T = self.G_T[:, :, cols]                         # (nf, nn, t)
-        G_TT = G_T[:, T, :]                                # (nf, t, t)
         s = self.s[None, :]
-        d = np.zeros((t, nc, nf), complex)
+        d: list[Any] = [None] * t
         ladders: dict[str, tuple] = {}
         for j, (nm, m) in enumerate(shape):
+            fb = batches[j]
             if not m:
-                d[j] = np.array([mm[j].c_delta for mm in members])[:, None] * s
+                d[j] = fb.c_delta[:, None] * s
                 continue
-            Mc = self._gather(nm, members, j)            # (nc, nf, rows, cols)
-            Mb, _k = self._base_lf_model(nm)
-            g = np.array([mm[j].g for mm in members])        # (nc, m)
-            c = np.array([mm[j].c for mm in members])
-            y = Mc[:, :, 0, 0]
+            g, c = fb.g, fb.c                                # (nc, m)
+            y = fb.entry(0, 0)                               # the loadframe's port admittance (nc, nf)
             rho, den = [None] * m, [None] * m
             for k in range(m - 1, -1, -1):
                 y_in = c[:, k][:, None] * s + y
                 den[k] = g[:, k][:, None] + y_in
                 rho[k] = g[:, k][:, None] / den[k]
                 y = rho[k] * y_in
-            ctap = np.array([mm[j].c_tap for mm in members]) - self._removed_c(self.frames[nm].ports[0], True)
-            d[j] = y + ctap[:, None] * s - Mb[None, :, 0, 0]
-            ladders[nm] = (rho, den, Mc)
+            Mb, c_removed = base[j]
+            d[j] = y + (fb.c_tap - c_removed) * s - Mb[None, :]
+            ladders[nm] = (rho, den, fb)
         # I + G_TT D, for every candidate and frequency
         A = [[(1.0 if a == b else 0.0) + G_TT[None, :, a, b] * d[b] for b in range(t)] for a in range(t)]
-        rc = set(ladders)
-        figs: list[dict[str, float]] = [{} for _ in range(nc)]
-        for pname, inp, outp, _fr in self.problems:
-            sl = self.slices[pname]
-            obj, _, qty = inp.rpartition(".")
-            moved = obj in rc and qty in ("command", "demand")
-            x_full = self.x_ref[pname]["full"]              # (nf_p, nn)
-            if moved:
-                x_full = np.zeros_like(x_full)
+        figs: dict[str, np.ndarray] = {}
+        for pname, sl, obj, qty, x_T, Gs, out in probs:
             src = None
             J_eq: list[Any] = [None] * t
-            if moved:
-                rho, den, Mc = ladders[obj]
-                src = -Mc[:, sl, 0, 1] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
+            if x_T is None:                                  # the input is a designed frame's own
+                x_T = np.zeros((sl.stop - sl.start, t))
+                rho, den, fb = ladders[obj]
+                src = -fb.entry(0, 1)[:, sl] if qty == "command" else -np.ones((nc, sl.stop - sl.start))
                 tau = src
                 for r_ in rho:
                     tau = tau * r_[:, sl]
                 J_eq[names.index(obj)] = tau
-            Gs = G_TT[sl]
-            x_T = x_full[:, T]                              # (nf_p, t)
             As = [[x[:, sl] if isinstance(x, np.ndarray) else x for x in row] for row in A]
             r = [x_T[None, :, a] + sum(Gs[None, :, a, b] * J_eq[b] for b in range(t) if J_eq[b] is not None)
                  for a in range(t)]
             p_T = _small_solve(As, r)
-            u = [(0.0 if J_eq[a] is None else J_eq[a]) - d[a][:, sl] * p_T[a] for a in range(t)]
 
             def node_p(nm: str, _p_T: list = p_T, _sl: slice = sl, _src: Any = src, _obj: str = obj) -> np.ndarray:
                 rho, den, _ = ladders[nm]
@@ -816,53 +917,76 @@ class LowRankScreen:
                         p = p + Jk / den[k][:, _sl]
                 return p
 
+            kind = out[0]
+            if kind == "ladder":                             # a pressure in a designed frame's filter
+                val = node_p(out[1])
+            elif kind == "tap":                              # a touched base node's pressure
+                val = p_T[out[1]]
+            elif kind == "frame":                            # an output of a designed frame's loadframe
+                fb = ladders[out[1]][2]
+                val = fb.entry(out[2], 0)[:, sl] * node_p(out[1])
+                if out[3]:
+                    val = val + fb.entry(out[2], 1)[:, sl]
+            else:                                            # any other: the base's, corrected by u
+                u = [(0.0 if J_eq[a] is None else J_eq[a]) - d[a][:, sl] * p_T[a] for a in range(t)]
+                val = out[1] + sum(out[2][None, :, a] * u[a] for a in range(t))
+            res = np.abs(val)
+            figs[pname] = res.max(axis=1) if pname == "proxy" else res[:, 0]
+        return figs
+
+    def _ladder_setup(self, shape: tuple) -> tuple:
+        """What :meth:`_solve_ladder` takes of the base for candidates of ``shape`` (once per shape):
+        the designed frames, their nodes ``T``, ``G_TT``, the base loadframes' admittances and the
+        capacitance the designs take off the nodes, and per figure its base solution at ``T`` (None
+        where the input is a designed frame's, which moves with it) and where its output is read."""
+        key = ("ladder", shape)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        net = self.net
+        names = [nm for nm, _ in shape]
+        T = [net._index[self.frames[nm].ports[0]] for nm in names]
+        G_T = self.G_T[:, :, [self.T_all.index(i) for i in T]]     # (nf, nn, t)
+        G_TT = G_T[:, T, :]                                          # (nf, t, t)
+        base = [(self._base_lf_model(nm)[0][:, 0, 0], self._removed_c(self.frames[nm].ports[0], True)) if m
+                else None for nm, m in shape]
+        rc = {nm for nm, m in shape if m}
+        probs = []
+        for pname, inp, outp, _fr in self.problems:
+            sl = self.slices[pname]
+            obj, _, qty = inp.rpartition(".")
+            moved = obj in rc and qty in ("command", "demand")
+            x_full = self.x_ref[pname]["full"]                       # (nf_p, nn)
+            if moved:
+                x_full = np.zeros_like(x_full)
             oobj, _, oqty = outp.rpartition(".")
+            out: tuple
             if oqty == "pressure":
                 node = net.node_of(oobj)
                 here = next((nm for nm in rc if self.frames[nm].ports[0] == node), None)
                 if here is not None:
-                    val = node_p(here)
+                    out = ("ladder", here)
                 elif net._index[node] in T:
-                    val = p_T[T.index(net._index[node])]
+                    out = ("tap", T.index(net._index[node]))
                 else:
                     rr = net._index[node]
-                    val = x_full[None, :, rr] + sum(G_T[None, sl, rr, a] * u[a] for a in range(t))
+                    out = ("base", x_full[None, :, rr], G_T[sl, rr, :])
             elif oobj in rc:
-                _, lp = self.parts[oobj]
-                Mc = ladders[oobj][2]
-                row = 1 + list(lp.outputs).index(oqty)
-                val = Mc[:, sl, row, 0] * node_p(oobj)
-                if moved and obj == oobj and qty == "command":
-                    val = val + Mc[:, sl, row, 1]
+                row = 1 + list(self.parts[oobj][1].outputs).index(oqty)
+                out = ("frame", oobj, row, moved and obj == oobj and qty == "command")
             else:
                 iz = net.ext_outputs.index(outp)
                 Cz, Dz = self.Cz[sl, iz, :], self.Dz[sl, iz, :]
-                CG = np.einsum("fa,fab->fb", Cz, G_T[sl])          # (nf, t)
-                val = np.einsum("fa,fa->f", Cz, x_full)[None] + sum(CG[None, :, a] * u[a] for a in range(t))
-                if not moved:
-                    val = val + (Dz @ self.x_ref[pname]["w"])[None]
-            res = np.abs(val)
-            best = res.max(axis=1) if pname == "proxy" else res[:, 0]
-            for ci_, v in enumerate(best.tolist()):
-                figs[ci_][pname] = v
-        return figs
+                z = np.einsum("fa,fa->f", Cz, x_full) + (0.0 if moved else Dz @ self.x_ref[pname]["w"])
+                out = ("base", z[None], np.einsum("fa,fab->fb", Cz, G_T[sl]))
+            probs.append((pname, sl, obj, qty, None if moved else x_full[:, T], G_TT[sl], out))
+        hit = (names, T, G_TT, base, probs)
+        self._cache[key] = hit
+        return hit
 
-    def _gather(self, name: str, members: list[list[_Frame]], j: int) -> np.ndarray:
-        """The port models of frame ``name`` (``j``-th of the shape) of every member, (nc, nf, rows, cols)."""
-        if self._gathered[0] is members and j in self._gathered[1]:
-            return self._gathered[1][j]
-        if self._gathered[0] is not members:
-            self._gathered = (members, {})
-        keys = [mm[j].lf_key for mm in members]
-        uniq = {kk: i for i, kk in enumerate(dict.fromkeys(keys))}
-        stack = np.stack([self._lf_model(name, kk)[0] for kk in uniq])
-        out = stack[[uniq[kk] for kk in keys]]
-        self._gathered[1][j] = out
-        return out
-
-    def _problem(self, shape: tuple, members: list, fnode: dict[str, int], tpos: dict[str, int], T: list[int],
-                 G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str, inp: str,
-                 outp: str, sl: slice) -> np.ndarray:
+    def _problem(self, shape: tuple, batches: list[_FrameBatch], fnode: dict[str, int], tpos: dict[str, int],
+                 T: list[int], G_T: np.ndarray, G_TT: np.ndarray, Lam: np.ndarray, Mtx: np.ndarray, pname: str,
+                 inp: str, outp: str, sl: slice) -> np.ndarray:
         """One transfer (input -> output) of every candidate at the problem's frequencies."""
         net = self.net
         nc, nf, n = Lam.shape[0], Lam.shape[1], Lam.shape[2]
@@ -881,7 +1005,7 @@ class LowRankScreen:
                 beta[:, :, fnode[obj]] = -1.0
             else:
                 j = [nm for nm, _ in shape].index(obj)
-                Mc = self._gather(obj, members, j)[:, sl]
+                Mc = batches[j].models()[:, sl]
                 keep = [p for p in lf.ports if p != TANK]
                 ci = [fnode[obj]] + [tpos[p] for p in keep[1:]]
                 k = len(keep)
@@ -906,7 +1030,7 @@ class LowRankScreen:
         if oobj in rc:
             lf = self.frames[oobj]
             j = [nm for nm, _ in shape].index(oobj)
-            Mc = self._gather(oobj, members, j)[:, sl]
+            Mc = batches[j].models()[:, sl]
             _, lp = self.parts[oobj]
             keep = [pp for pp in lf.ports if pp != TANK]
             k = len(keep)
@@ -960,6 +1084,23 @@ def port_response(lp: LinearPort, s: np.ndarray) -> np.ndarray:
     idx = np.arange(lp.nports)
     out[:, idx, idx] += s[:, None] * lp.port_capacitance[None, :]
     return out
+
+
+def port_responses(lps: Sequence[LinearPort], s: np.ndarray) -> list[np.ndarray]:
+    """:func:`port_response` of several port models at once: one batched solve where they have the
+    same shapes (a loadframe's at several supply pressures), else one by one."""
+    s = np.atleast_1d(np.asarray(s, dtype=complex))
+    shapes = {(lp.A.shape, lp.B.shape, lp.C.shape, lp.nports) for lp in lps}
+    if len(shapes) != 1 or not lps[0].A.shape[0]:
+        return [port_response(lp, s) for lp in lps]
+    A, B, C, D = (np.stack([getattr(lp, x) for lp in lps]) for x in "ABCD")
+    n = A.shape[1]
+    rhs = np.broadcast_to(B[:, None], (len(lps), s.size, *B.shape[1:]))
+    X = np.linalg.solve(s[None, :, None, None] * np.eye(n) - A[:, None], rhs)
+    out = C[:, None] @ X + D[:, None]
+    idx = np.arange(lps[0].nports)
+    out[:, :, idx, idx] += s[None, :, None] * np.stack([lp.port_capacitance for lp in lps])[:, None, :]
+    return list(out)
 
 
 def screen_designs(base: Lab, designs: Sequence[Design], target: Target, catalogue: Catalogue,
