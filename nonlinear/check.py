@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from linhydro.commands import Hold, Profile, Ramp, Sine, Step
+from linhydro.commands import Hold, Profile, Ramp, Sine, Step, Sweep
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
 from linhydro.lab import Lab, Scenario, parse_scenarios, read_tables_file
@@ -365,6 +365,8 @@ def _frame_measures(lab: Lab, name: str, tr: Traces, ref: Traces, disturbers: tu
     win = tr.t >= t0 - 1e-12
     out: dict[str, Any] = {"kind": "sine" if isinstance(cmd, Sine) else "profile", "disturbers": list(disturbers),
                            "reference": f"run with {', '.join(disturbers)} held still", "measured_from": t0}
+    if isinstance(cmd, Sweep):                     # measured as a profile (it is one, in closed form)
+        out["command"] = cmd.source
     if isinstance(cmd, Sine):
         f = cmd.frequency
         r1 = t0 + 2.0 / f

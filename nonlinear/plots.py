@@ -24,7 +24,8 @@ def _format_reference(rep: dict[str, Any]) -> str:
         L.append(f"  ! {w}")
     for name, fr in rep["frames"].items():
         judged = " (judged)" if name == rep["disturbed"] else ""
-        what = (f"{fr['ripple_frequency'] / 2:g} Hz sine" if fr["kind"] == "sine" else "recorded profile")
+        what = (f"{fr['ripple_frequency'] / 2:g} Hz sine" if fr["kind"] == "sine"
+                else fr.get("command", "recorded profile"))
         L.append(f"  {name}{judged}: {what}, disturbed by {', '.join(fr['disturbers'])}")
         L.append(f"    tracking error {fr['tracking_error_min_percent']:+.3f} % / "
                  f"{fr['tracking_error_max_percent']:+.3f} % of the command amplitude (vs. undisturbed)")

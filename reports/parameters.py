@@ -13,7 +13,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
-from linhydro.commands import Hold, Profile, Ramp, Sine, Step
+from linhydro.commands import Hold, Profile, Ramp, Sine, Step, Sweep
 from linhydro.components import Accumulator, Line, Loadframe, Orifice, Volume
 from linhydro.components.registry import kind_of
 from linhydro.fluid import Fluid
@@ -61,6 +61,12 @@ def command_text(cmd: object) -> str:
     if isinstance(cmd, Ramp):
         return (f"ramp at {cmd.rate * 1e3:.4g} mm/s ({cmd.rate / 0.0254:.4g} in/s) from {cmd.start:g} s "
                 f"for {cmd.duration:g} s")
+    if isinstance(cmd, Sweep):                 # before Profile: a sweep is a profile in closed form
+        out = (f"{'logarithmic' if cmd.law == 'log' else 'linear'} sweep of {si_and_us(cmd.amplitude, 'length')} "
+               f"amplitude from {cmd.start_frequency:g} Hz to {cmd.end_frequency:g} Hz over {cmd.duration:g} s")
+        if cmd.offset:
+            out += f" about {si_and_us(cmd.offset, 'length')}"
+        return out + (f", from {cmd.start:g} s" if cmd.start else "") + ", then held"
     if isinstance(cmd, Profile):
         return f"recorded profile {cmd.source} ({len(cmd.time)} points over {cmd.time[-1] - cmd.time[0]:g} s)"
     if isinstance(cmd, Hold):

@@ -153,7 +153,7 @@ def test_bad_runs_get_a_clear_error(kw, words):
 
 def test_kernel_commands_are_the_commands():
     # the kernel's scalar command generator is the Command classes' position(t), written loop-style
-    from linhydro.commands import Profile, Sine, Step, command_row, command_value
+    from linhydro.commands import Profile, Sine, Step, Sweep, command_row, command_value
 
     t = np.linspace(0, 3, 301)
     table: list[np.ndarray] = [np.zeros(3), np.zeros(3)]      # samples already in the table before
@@ -164,7 +164,8 @@ def test_kernel_commands_are_the_commands():
         return start, times.size
 
     prof = Profile(np.array([0.5, 1.0, 2.5]), np.array([0.0, 0.01, -0.02]), "x")
-    for cmd in (Step(0.0762, 1.0), Sine(0.003, 10.0, 0.001, 0.2), Ramp(0.05, 0.5, 1.2), Hold(), prof):
+    sweeps = (Sweep(0.003, 2.0, 12.0, 1.5, 0.001, 0.4), Sweep(0.002, 20.0, 1.0, 2.0, 0.0, 0.3, "log"))
+    for cmd in (Step(0.0762, 1.0), Sine(0.003, 10.0, 0.001, 0.2), Ramp(0.05, 0.5, 1.2), Hold(), prof, *sweeps):
         row = command_row(cmd, series)
         assert np.allclose([command_value(*row, tk, table[0], table[1]) for tk in t], cmd.position(t), atol=1e-15)
 
