@@ -10,6 +10,14 @@ precharge and every other field as the user wrote them): an RC stage of the owne
 the accumulator, add an orifice in front of it".  :func:`enumerate_designs` offers that candidate
 for every orifice on offer (``owned``).
 
+Where the lab already has an RC filter at a frame (one orifice feeding the frame's node, one
+pressure-side accumulator on it: :func:`owned_filters`), method ``rc`` also offers a second stage
+added in front of it: ``[(d, V), (d_own, V_own)]``, the seed's 2nd-order filter (Eq. 3.2.6, Table
+3.3 case 3B) with the lab's own stage kept as the one at the frame (its orifice and accumulator as
+the user wrote them, $0) and only the new stage's orifice and accumulator bought
+(:attr:`Design.ahead`).  The low-rank screen does not represent these (its in-place orifice is the
+first stage's) and leaves them to the full solve.
+
 Software mitigation (issue 18): a design may also switch on a loadframe's supply-pressure flow-gain
 compensation (:class:`Compensation`, the :class:`linhydro.components.Loadframe` parameters
 ``supply_compensation_*``), with the transducer's time constant from the catalogue.  Method
@@ -30,7 +38,10 @@ from linhydro.errors import LabError
 from linhydro.lab import Lab, lab_from_dict
 
 __all__ = ["Stage", "Compensation", "Design", "apply_design", "build", "enumerate_designs", "owned_volumes",
-           "METHODS", "COMPENSATION_LIMITS"]
+           "owned_filters", "METHODS", "COMPENSATION_LIMITS", "AHEAD"]
+
+#: how a design that adds a stage in front of a frame's own RC filter says so (labels, tables)
+AHEAD = "added in front of the existing filter"
 
 METHODS = ("close-coupled", "rc", "rc2", "rc3", "compensation", "compensation+rc", "compensation+close-coupled")
 
@@ -57,20 +68,26 @@ class Compensation:
 
 @dataclass(frozen=True)
 class Design:
-    """Filters per loadframe, and the loadframes whose controllers compensate for their supply pressure."""
+    """Filters per loadframe, and the loadframes whose controllers compensate for their supply pressure.
+
+    ``ahead`` names the frames where the last stage is the lab's own RC filter, kept as it is,
+    and the stages before it are added in front of it (:func:`owned_filters`).
+    """
 
     method: str
     stages: dict[str, tuple[Stage, ...]]
     compensation: dict[str, Compensation] = field(default_factory=dict)
+    ahead: tuple[str, ...] = ()
 
     def label(self) -> str:
         """Short human description, e.g. ``lf2: 4 mm + 0.5 gal``, ``lf2: compensated g<=2, 2 ms`` (the gain
         limit and the transducer's time constant)."""
         parts = []
         for lf, stages in self.stages.items():
+            new = stages[:-1] if lf in self.ahead else stages
             s = " | ".join((f"{st.diameter * 1e3:.4g} mm + " if st.diameter else "")
-                           + f"{st.volume / 3.785411784e-3:.3g} gal" for st in stages)
-            parts.append(f"{lf}: {s}")
+                           + f"{st.volume / 3.785411784e-3:.3g} gal" for st in new)
+            parts.append(f"{lf}: {s}" + (f" {AHEAD}" if lf in self.ahead else ""))
         for lf, c in self.compensation.items():
             parts.append(f"{lf}: compensated g<={c.limit:g}, {c.time_constant * 1e3:.3g} ms")
         return f"{self.method} ({'; '.join(parts)})"
@@ -99,6 +116,17 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
         feeding = [x for x in lines + ors if x.get("to") == node]
         owned_or = {o.name: o.diameter for o in base.orifices}
         in_place: dict[str, Any] | None = None
+        # the stage that takes the owned orifice's place: the first, or for a stage added in front
+        # of the lab's own filter the last (the one at the frame, where it is)
+        own_k = len(stages) - 1 if lf_name in design.ahead else 0
+        if lf_name in design.ahead and not (len(old) == 1 and len(feeding) == 1 and feeding[0] in ors
+                                            and stages[-1].diameter is not None
+                                            and abs(owned_or.get(feeding[0].get("name"), -1.0) - stages[-1].diameter)
+                                            <= 1e-9 * stages[-1].diameter
+                                            and abs(owned.get(old[0].get("name"), -1.0) - stages[-1].volume)
+                                            <= 1e-9 * stages[-1].volume):
+            raise LabError("design", f"{lf_name} has no RC filter of {design.label()}'s last stage to add a stage "
+                           "in front of (one orifice feeding its node, one accumulator on it).")
         if any(st.diameter for st in stages):
             if len(feeding) != 1:
                 raise LabError("design", f"{lf_name}'s node {node!r} must be fed by exactly one line to add a filter.")
@@ -119,13 +147,14 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
         for k, st in enumerate(stages):
             here = node if k == len(stages) - 1 else f"{node}_f{k + 1}"
             if st.diameter is not None:
-                d_own = owned_or.get(in_place.get("name")) if in_place is not None else None
+                d_own = owned_or.get(in_place.get("name")) if in_place is not None and k == own_k else None
                 if d_own is not None and abs(d_own - st.diameter) <= 1e-9 * st.diameter:
-                    ors.append({**in_place, "to": here})      # the owned orifice, as the user wrote it
+                    ors.append({**in_place, "from": prev, "to": here})   # the owned orifice, as the user wrote it
                 else:
                     ors.append({"name": f"orifice_{lf_name}_{k + 1}", "from": prev, "to": here,
                                 "diameter": _fmt(st.diameter, "m"), "cd": cd})
-                in_place = None
+                if k >= own_k:
+                    in_place = None
             same = [a for a in old if here == node and precharge is None
                     and abs(owned.get(a.get("name"), -1.0) - st.volume) <= 1e-9 * st.volume]
             if same:                       # the lab's own accumulator stays, as the user wrote it
@@ -169,9 +198,29 @@ def owned_volumes(lab: Lab, loadframes: Sequence[str]) -> dict[str, float]:
     return out
 
 
+def owned_filters(lab: Lab, loadframes: Sequence[str]) -> dict[str, Stage]:
+    """Loadframe -> the RC filter the lab has at it, as a :class:`Stage` (orifice diameter, volume).
+
+    A frame has one when its node is fed by exactly one branch, an orifice the lab owns (not a
+    switching valve, not to the tank), and exactly one pressure-side accumulator sits on the node.
+    """
+    from linhydro.components import Orifice
+
+    out = {}
+    for name in loadframes:
+        node = lab.loadframe(name).ports[0]
+        feeding = [b for b in lab.two_ports if b.ports[1] == node]
+        accs = [a for a in lab.accumulators if a.side == "pressure" and a.ports[0] == node]
+        if (len(feeding) == 1 and isinstance(feeding[0], Orifice) and feeding[0].opening is None
+                and len(accs) == 1):
+            out[name] = Stage(feeding[0].diameter, accs[0].volume)
+    return out
+
+
 def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
                       diameters: Sequence[float], owned: dict[str, float] | None = None,
-                      transducers: Sequence[float] = (), compensate: Sequence[str] | None = None) -> Iterator[Design]:
+                      transducers: Sequence[float] = (), compensate: Sequence[str] | None = None,
+                      filters: dict[str, Stage] | None = None) -> Iterator[Design]:
     """Every catalogue combination of the given methods, the same filter at each loadframe.
 
     Parameters
@@ -186,6 +235,10 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
         Loadframe -> volume of the accumulator the lab already has there (:func:`owned_volumes`).
         With an RC method, each diameter on offer is also tried in front of those accumulators,
         kept as they are (frames without one are left alone by these candidates).
+    filters : dict, optional
+        Loadframe -> the RC filter the lab already has there (:func:`owned_filters`).  With method
+        ``rc``, each catalogue orifice and accumulator is also tried as a second stage added in
+        front of those filters (:attr:`Design.ahead`), the filters kept as they are.
     transducers : sequence of float
         Time constants [s] of the pressure transducers on offer (the compensation methods).
     compensate : sequence of str, optional
@@ -199,7 +252,7 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
     """
     seen: set[str] = set()
     for d in _enumerate(loadframes, methods, volumes, diameters, owned or {}, transducers,
-                        list(compensate) if compensate else list(loadframes)):
+                        list(compensate) if compensate else list(loadframes), filters or {}):
         if d.label() not in seen:
             seen.add(d.label())
             yield d
@@ -207,8 +260,9 @@ def enumerate_designs(loadframes: Sequence[str], methods: Sequence[str], volumes
 
 def _enumerate(loadframes: Sequence[str], methods: Sequence[str], volumes: Sequence[float],
                diameters: Sequence[float], owned: dict[str, float], transducers: Sequence[float],
-               compensate: Sequence[str]) -> Iterator[Design]:
+               compensate: Sequence[str], filters: dict[str, Stage]) -> Iterator[Design]:
     keep = {lf: v for lf, v in owned.items() if lf in loadframes}
+    rcs = {lf: st for lf, st in filters.items() if lf in loadframes}
     for method in methods:
         if method not in METHODS:
             raise LabError("--methods", f"unknown method {method!r}; expected {', '.join(METHODS)}.")
@@ -216,13 +270,13 @@ def _enumerate(loadframes: Sequence[str], methods: Sequence[str], volumes: Seque
             if not transducers:
                 raise LabError("--methods", f"{method} needs pressure transducers; the catalogue offers none "
                                "([[pressure_transducer]] tables with time_constant and cost).")
-            yield from _compensated(method, loadframes, volumes, diameters, keep, transducers, compensate)
+            yield from _compensated(method, loadframes, volumes, diameters, keep, transducers, compensate, rcs)
             continue
-        yield from _filters(method, loadframes, volumes, diameters, keep)
+        yield from _filters(method, loadframes, volumes, diameters, keep, rcs)
 
 
 def _filters(method: str, loadframes: Sequence[str], volumes: Sequence[float], diameters: Sequence[float],
-             keep: dict[str, float]) -> Iterator[Design]:
+             keep: dict[str, float], rcs: dict[str, Stage] | None = None) -> Iterator[Design]:
     """The hardware candidates of one filter method."""
     if method == "close-coupled":
         stage_sets: Iterator[tuple[Stage, ...]] = ((Stage(None, v),) for v in volumes)
@@ -235,11 +289,15 @@ def _filters(method: str, loadframes: Sequence[str], volumes: Sequence[float], d
     if method == "rc" and keep:
         for d in diameters:
             yield Design("rc", {lf: (Stage(d, v),) for lf, v in keep.items()})
+    if method == "rc" and rcs:                 # a second stage in front of the lab's own RC filters
+        for d in diameters:
+            for v in volumes:
+                yield Design("rc", {lf: (Stage(d, v), own) for lf, own in rcs.items()}, ahead=tuple(rcs))
 
 
 def _compensated(method: str, loadframes: Sequence[str], volumes: Sequence[float], diameters: Sequence[float],
-                 keep: dict[str, float], transducers: Sequence[float], compensate: Sequence[str]
-                 ) -> Iterator[Design]:
+                 keep: dict[str, float], transducers: Sequence[float], compensate: Sequence[str],
+                 rcs: dict[str, Stage] | None = None) -> Iterator[Design]:
     """The software candidates: the compensation alone on each frame and on all, or beside each filter."""
     if method == "compensation":
         groups = [[lf] for lf in loadframes] + ([list(loadframes)] if len(loadframes) > 1 else [])
@@ -249,6 +307,7 @@ def _compensated(method: str, loadframes: Sequence[str], volumes: Sequence[float
                     yield Design(method, {}, {lf: Compensation(g, tau) for lf in grp})
         return
     hw = method.split("+", 1)[1]
-    for d in _filters(hw, loadframes, volumes, diameters, keep):
+    for d in _filters(hw, loadframes, volumes, diameters, keep, rcs):
         for tau in transducers:
-            yield Design(method, d.stages, {lf: Compensation(COMPENSATION_LIMITS[-1], tau) for lf in compensate})
+            yield Design(method, d.stages, {lf: Compensation(COMPENSATION_LIMITS[-1], tau) for lf in compensate},
+                         ahead=d.ahead)

@@ -562,6 +562,9 @@ class LowRankScreen:
                 if getattr(d, "compensation", None):
                     # a controller change moves the frame's own linear port: the full solve's
                     raise _Unrepresentable("a compensating controller")
+                if getattr(d, "ahead", ()):
+                    # a stage added in front of the lab's own filter moves its orifice to the last stage
+                    raise _Unrepresentable("a stage in front of the lab's own filter")
                 if len({self.frames[n].ports[0] if n in self.frames else n for n in d.stages}) < len(d.stages):
                     raise _Unrepresentable("two designed frames on one node")
                 for name, stages in d.stages.items():

@@ -106,13 +106,14 @@ def result_text(result: SearchResult) -> str:
             return "\n".join(L) + "\n"
     rows = [result.base] + sorted(result.confirmed, key=lambda e: e.cost)
     att = t.kind == "attenuation"
-    L.append(f"  {'design':<58}{'cost':>7}{'error %':>9}{'ripple':>12}" + (f"{'atten.':>9}" if att else "")
+    w = max([58] + [len(e.design.label()) for e in rows if e.design and e.design.ahead])   # "added in front ..." whole
+    L.append(f"  {'design':<{w}}{'cost':>7}{'error %':>9}{'ripple':>12}" + (f"{'atten.':>9}" if att else "")
              + f"{'drop @ peak flow':>18}{'settle':>8}  ok")
     for e in rows:
         nl = e.nonlinear or {}
         label = e.design.label() if e.design else "base lab (as it is)"
         st = nl.get("settling_time")
-        L.append(f"  {label[:58]:<58}{e.cost:>7.0f}{nl.get('max_abs_error_percent', math.nan):>9.2f}"
+        L.append(f"  {label[:w]:<{w}}{e.cost:>7.0f}{nl.get('max_abs_error_percent', math.nan):>9.2f}"
                  f"{nl.get('ripple_amplitude', math.nan) / 6894.757:>9.1f} psi"
                  + (f"{nl.get('attenuation_db', math.nan):>6.1f} dB" if att else "")
                  + f"{peak_drop(e) / 6894.757:>14.0f} psi"

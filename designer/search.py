@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from designer.candidates import Design, build, enumerate_designs, owned_volumes
+from designer.candidates import Design, build, enumerate_designs, owned_filters, owned_volumes
 from designer.catalogue import Catalogue, design_cost
 from designer.targets import Target, judgeable
 from linhydro.commands import Profile, Sine, Step
@@ -470,7 +470,8 @@ def search(base: Lab, target: Target, catalogue: Catalogue, methods: Sequence[st
     base_ripple = base_ev.linear["ripple_amplitude"]
     designs = list(enumerate_designs(loadframes, methods, vols, dias, owned_volumes(base, loadframes),
                                      [p.size for p in catalogue.transducers],
-                                     None if target.every else [target.loadframe]))
+                                     None if target.every else [target.loadframe],
+                                     owned_filters(base, loadframes)))
     if any(d.compensation for d in designs):
         base_ev.linear.update(control_figures(base, target, segments, scenarios[0]))
     result = SearchResult(target, base_ev, [], [], None)
