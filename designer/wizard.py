@@ -10,6 +10,7 @@ shown, and the wizard offers to write the design file and the report.  It is a t
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -140,5 +141,5 @@ def run_wizard() -> None:
                     click.echo("The reports package is not available in this installation.")
                     return
                 files = build_report(lab, [load_lab(path)], out_dir, overwrite=click.confirm(
-                    "Replace an existing report there?", default=False))
+                    "Replace an existing report there?", default=False), progress=sys.stderr.isatty())
                 click.echo("wrote " + ", ".join(str(p) for p in files.values()))

@@ -614,7 +614,7 @@ def report(lab: str, designs: tuple[str, ...], formats: str, out_dir: str, overw
 
     fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
     files = build_report(_lab(lab), [_lab(d) for d in designs], Path(out_dir), formats=fmts, overwrite=overwrite,
-                         run_nonlinear=not linear_only)
+                         run_nonlinear=not linear_only, progress=sys.stderr.isatty())   # bars on a terminal only
     for p in files.values():
         click.echo(f"wrote {p}")
 

@@ -12,6 +12,7 @@ import os
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from threadpoolctl import threadpool_limits
 
@@ -99,12 +100,17 @@ def _write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _sections(lab: Lab, designs: list[Lab], run_nonlinear: bool,
-              catalogue: Catalogue | None = None) -> tuple[list[Section], dict[str, float]]:
+def _sections(lab: Lab, designs: list[Lab], run_nonlinear: bool, catalogue: Catalogue | None = None,
+              progress: bool = False, files: int = 1) -> tuple[list[Section], dict[str, float], Any]:
+    """The sections, their timings and the progress bar, left open for the ``files`` steps after them."""
+    from tqdm import tqdm
+
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    cases = prepare_cases(lab, designs, run_nonlinear)
+    cases = prepare_cases(lab, designs, run_nonlinear, progress=progress)
     timings["analysis and runs"] = time.perf_counter() - t0
+    bar = tqdm(total=len(_section_keys(lab, designs)) + files, desc="report: sections and files", unit="step",
+               disable=not progress)
     costs = costs_of(cases, catalogue)
     names = [c.name for c in cases]
     steps = [
@@ -131,16 +137,18 @@ def _sections(lab: Lab, designs: list[Lab], run_nonlinear: bool,
         if key not in wanted:
             continue
         t0 = time.perf_counter()
+        bar.set_postfix_str(key)
         sec = make()
+        bar.update()
         sec.seed = seed
         sections.append(sec)
         timings[key] = time.perf_counter() - t0
-    return sections, timings
+    return sections, timings, bar
 
 
 def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[str] = FORMATS,
                  overwrite: bool = False, run_nonlinear: bool = True, *,
-                 catalogue: Catalogue | None = None) -> dict[str, Path]:
+                 catalogue: Catalogue | None = None, progress: bool = False) -> dict[str, Path]:
     """Write the crosstalk report of ``lab`` and its candidate ``designs``.
 
     Parameters
@@ -163,6 +171,9 @@ def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[
     catalogue : Catalogue, optional
         Parts and prices the designs are costed with (:func:`designer.catalogue.load_catalogue`);
         the built-in catalogue by default.
+    progress : bool
+        Show progress bars on stderr (tqdm): one step per lab analysed and run, then one per
+        section (its figures), the HTML and the PDF.  The command line shows them on a terminal.
 
     Returns
     -------
@@ -195,8 +206,21 @@ def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[
     # One BLAS thread: the networks' many small solves gain nothing from more, and a multithreaded
     # OpenBLAS on a busy 2-core machine spins -- the lumped Bode response then takes 45 s, not 0.4 s.
     with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
-        sections, timings = _sections(lab, designs, run_nonlinear, catalogue)
+        sections, timings, bar = _sections(lab, designs, run_nonlinear, catalogue, progress,
+                                           files=1 + ("pdf" in targets))       # the HTML, the PDF
+    try:
+        written = _render(lab, designs, sections, targets, timings, bar)
+    finally:
+        bar.close()
+    log.info("report timings [s]: %s", {k: round(v, 2) for k, v in timings.items()})
+    return written
+
+
+def _render(lab: Lab, designs: list[Lab], sections: list[Section], targets: dict[str, Path],
+            timings: dict[str, float], bar: Any) -> dict[str, Path]:
+    """Render the sections to HTML and print the PDF, one bar step each."""
     t0 = time.perf_counter()
+    bar.set_postfix_str("html")
     subtitle = (f"Compared with {len(designs)} design{'s' if len(designs) != 1 else ''}: "
                 + ", ".join(short_name(d) for d in designs)) if designs else "No design compared."
     html = render_html(lab.name, subtitle, sections)
@@ -205,7 +229,9 @@ def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[
     if "html" in targets:
         _write_text(targets["html"], html)
         written["html"] = targets["html"]
+    bar.update()
     if "pdf" in targets:
+        bar.set_postfix_str("pdf")
         t0 = time.perf_counter()
         tmp = targets["pdf"].with_name(targets["pdf"].name + ".part")
         try:
@@ -215,5 +241,5 @@ def build_report(lab: Lab, designs: list[Lab], out_dir: Path, formats: Sequence[
             tmp.unlink(missing_ok=True)
         timings["pdf"] = time.perf_counter() - t0
         written["pdf"] = targets["pdf"]
-    log.info("report timings [s]: %s", {k: round(v, 2) for k, v in timings.items()})
+        bar.update()
     return written

@@ -130,7 +130,7 @@ def _case(lab: Lab, is_base: bool, run_nonlinear: bool) -> Case:
     return case
 
 
-def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool) -> list[Case]:
+def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool, progress: bool = False) -> list[Case]:
     """Analyse the base lab and each design once.
 
     Parameters
@@ -141,10 +141,17 @@ def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool) -> list[Cas
         The designs, in the order the report shows them.
     run_nonlinear : bool
         Also run each lab's baseline scenario in the time domain (``run_check``, rtol 1e-5).
+    progress : bool
+        Show a progress bar on stderr, one step per lab (its analysis and its run).
 
     Returns
     -------
     list of Case
         The base lab's case first, then one per design.
     """
-    return [_case(lab, True, run_nonlinear)] + [_case(d, False, run_nonlinear) for d in designs]
+    from tqdm import tqdm
+
+    todo = [(lab, True)] + [(d, False) for d in designs]
+    what = "analysis and runs" if run_nonlinear else "analysis"
+    return [_case(x, is_base, run_nonlinear) for x, is_base in tqdm(todo, desc=f"report: {what}", unit="lab",
+                                                                   disable=not progress)]
