@@ -215,7 +215,7 @@ def judgeable(target: Target, lab: Lab, reference: bool) -> Target:
         no reference, or its frequency is not twice the frame's sine frequency (where the frame's
         ripple is).
     """
-    from linhydro.commands import Profile, Sine
+    from linhydro.commands import Profile, Sine, Sweep
 
     if target.every:
         ok = [x.name for x in lab.loadframes
@@ -230,7 +230,8 @@ def judgeable(target: Target, lab: Lab, reference: bool) -> Target:
     if not isinstance(lf.command, Sine):
         ok = [x.name for x in lab.loadframes if isinstance(x.command, Sine | Profile)]
         if isinstance(lf.command, Profile):
-            raise LabError("--target", f"{target.text!r}: {lf.name!r} runs a recorded profile, which has no ripple "
+            what = "a sweep" if isinstance(lf.command, Sweep) else "a recorded profile"
+            raise LabError("--target", f"{target.text!r}: {lf.name!r} runs {what}, which has no ripple "
                            "frequency of its own; judge it by its error.")
         raise LabError("--target", f"{target.text!r}: {lf.name!r} runs no sine or profile, so it has no ripple or "
                        "tracking error to judge; the frames that do are " + (", ".join(ok) or "none") + ".")

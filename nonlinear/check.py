@@ -506,7 +506,8 @@ def valve_warnings(lab: Lab) -> list[str]:
             have = lf.valve_rated_flow * math.sqrt((lab.pump.set_pressure - lab.tank_pressure)
                                                    / lf.valve_rated_pressure_drop)
             if need > have:
-                out.append(f"{lf.name}: the recorded profile needs {need * 15850.32:.3g} gpm at its fastest, more "
+                what = f"the {c.source}" if isinstance(c, Sweep) else "the recorded profile"
+                out.append(f"{lf.name}: {what} needs {need * 15850.32:.3g} gpm at its fastest, more "
                            f"than the valve passes fully open at the set pressure ({have * 15850.32:.3g} gpm); "
                            "it cannot follow the command.")
     return out

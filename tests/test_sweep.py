@@ -159,3 +159,32 @@ def test_design_runs_on_the_swept_lab_and_agrees_with_check(checked, tmp_path):
     assert res["base"]["nonlinear"]["frames"]["frameA"]["command"].startswith("linear sweep")
     assert res["confirmed"], res["notes"]
     assert all(c["nonlinear"]["frames"]["frameA"]["kind"] == "profile" for c in res["confirmed"])
+
+
+def test_a_sweeping_frame_is_judged_by_its_error_only():
+    from designer.targets import judgeable, parse_target
+    from linhydro.lab import load_lab
+
+    lab = load_lab(LAB)
+    assert judgeable(parse_target("frameA error < 1 %", lab), lab, reference=True).loadframe == "frameA"
+    with pytest.raises(LabError, match="frameA' runs a sweep, which has no ripple frequency"):
+        judgeable(parse_target("frameA ripple < 10 psi", lab), lab, reference=True)
+
+
+def test_a_sweep_faster_than_the_valve_is_warned_of():
+    from dataclasses import replace
+
+    from linhydro.lab import load_lab
+    from nonlinear.check import valve_warnings
+
+    lab = load_lab(LAB)
+    lf = lab.loadframe("frameA")
+    # fully open at the set pressure: Q_rated sqrt((p_s - p_t) / dp_rated) = 15 gpm * sqrt(3) = 26 gpm;
+    # 2 mm at 50 Hz needs A w X = 5.9 in^2 * 2 pi 50 Hz * 2 mm = 38 gpm, at 30 Hz 23 gpm
+    have = lf.valve_rated_flow * math.sqrt((lab.pump.set_pressure - lab.tank_pressure) / lf.valve_rated_pressure_drop)
+    for f1, warned in ((50.0, True), (30.0, False)):
+        sw = replace(lf.command, end_frequency=f1)
+        need = lf.piston_area * 2 * math.pi * f1 * sw.amplitude
+        assert (need > have) == warned
+        got = valve_warnings(lab.replace(loadframes=(replace(lf, command=sw), lab.loadframe("frameB"))))
+        assert bool(got) == warned and all("linear sweep 2-50 Hz" in w for w in got)
