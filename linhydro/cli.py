@@ -669,7 +669,7 @@ def demo(out_dir: str) -> None:
     click.echo("4/4 report (linhydro report seed_baseline --design design.toml --design seed_rc_filter)")
     from reports import build_report
 
-    files = build_report(lab, [load_lab(design_file), load_lab("seed_rc_filter")], d)
+    files = build_report(lab, [load_lab(design_file), load_lab("seed_rc_filter")], d, progress=sys.stderr.isatty())
     for p in files.values():
         click.echo(f"    wrote {p}")
     click.echo(f"Done. Open {files.get('html', next(iter(files.values())))} in a browser.")

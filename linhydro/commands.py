@@ -199,6 +199,11 @@ class Sweep(Profile):
     def __post_init__(self) -> None:
         if self.law not in ("linear", "log"):
             raise ValueError(f"law must be 'linear' or 'log', not {self.law!r}")
+        f0, f1 = self.start_frequency, self.end_frequency
+        if not self.duration > 0 or min(f0, f1) < 0 or f0 == f1 == 0 or (self.law == "log" and (min(f0, f1) <= 0
+                                                                                              or f0 == f1)):
+            raise ValueError(f"no such sweep: {f0:g} Hz to {f1:g} Hz over {self.duration:g} s ({self.law}); "
+                             "command_from_table says why in the lab file's terms")
         total = self.total_phase()
         n = max(int(math.ceil(total / (2 * math.pi) * SWEEP_SAMPLES_PER_CYCLE)), 1)
         phi = np.linspace(0.0, n * 2 * math.pi / SWEEP_SAMPLES_PER_CYCLE, n + 1)
