@@ -119,12 +119,7 @@ def apply_design(base: Lab, design: Design, precharge: str | None = None, cd: fl
         # the stage that takes the owned orifice's place: the first, or for a stage added in front
         # of the lab's own filter the last (the one at the frame, where it is)
         own_k = len(stages) - 1 if lf_name in design.ahead else 0
-        if lf_name in design.ahead and not (len(old) == 1 and len(feeding) == 1 and feeding[0] in ors
-                                            and stages[-1].diameter is not None
-                                            and abs(owned_or.get(feeding[0].get("name"), -1.0) - stages[-1].diameter)
-                                            <= 1e-9 * stages[-1].diameter
-                                            and abs(owned.get(old[0].get("name"), -1.0) - stages[-1].volume)
-                                            <= 1e-9 * stages[-1].volume):
+        if lf_name in design.ahead and not _owns_stage(stages[-1], old, feeding, ors, owned, owned_or):
             raise LabError("design", f"{lf_name} has no RC filter of {design.label()}'s last stage to add a stage "
                            "in front of (one orifice feeding its node, one accumulator on it).")
         if any(st.diameter for st in stages):
@@ -196,6 +191,16 @@ def owned_volumes(lab: Lab, loadframes: Sequence[str]) -> dict[str, float]:
         if len(accs) == 1:
             out[name] = accs[0].volume
     return out
+
+
+def _owns_stage(stage: Stage, accs: list[dict[str, Any]], feeding: list[dict[str, Any]], ors: list[dict[str, Any]],
+                volumes: dict[str, float], diameters: dict[str, float]) -> bool:
+    """Whether the frame's own RC filter is ``stage``: its one accumulator (``accs``) and the one
+    orifice feeding its node have the stage's sizes (``volumes``, ``diameters``: the lab's, by name)."""
+    if stage.diameter is None or len(accs) != 1 or len(feeding) != 1 or not any(feeding[0] is o for o in ors):
+        return False
+    d, v = diameters.get(feeding[0].get("name"), -1.0), volumes.get(accs[0].get("name"), -1.0)
+    return abs(d - stage.diameter) <= 1e-9 * stage.diameter and abs(v - stage.volume) <= 1e-9 * stage.volume
 
 
 def owned_filters(lab: Lab, loadframes: Sequence[str]) -> dict[str, Stage]:
