@@ -120,7 +120,13 @@ def _case(lab: Lab, is_base: bool, run_nonlinear: bool) -> Case:
     if run_nonlinear:
         t0 = time.perf_counter()
         try:
-            case.check, case.sim = run_check(lab)
+            check, sim = run_check(lab)
+            if check.get("method") == "pre-step":
+                case.check, case.sim = check, sim
+            else:           # the time-domain sections read the pre-step window (traces, the seed's tables)
+                case.check_error = (f"its scenario (no single step before settled sines) is checked against a run "
+                                    f"with its disturbers held still, which this report does not show yet; "
+                                    f"`linhydro check {lab.source or lab.name}` gives its measures per frame.")
         except LabError as exc:
             case.check_error = str(exc)
         case.timings["nonlinear"] = time.perf_counter() - t0

@@ -188,3 +188,16 @@ def test_a_sweep_faster_than_the_valve_is_warned_of():
         assert (need > have) == warned
         got = valve_warnings(lab.replace(loadframes=(replace(lf, command=sw), lab.loadframe("frameB"))))
         assert bool(got) == warned and all("linear sweep 2-50 Hz" in w for w in got)
+
+
+def test_the_report_of_a_swept_lab_says_where_its_measures_are():
+    # the report's time traces and tables read the seed's pre-step window; a swept lab (as any
+    # reference-run lab) has none: it raised a KeyError in the "At a glance" section before.  Now the
+    # case carries no check but a sentence, as a linear-only report's does (whose sections
+    # tests/test_fixed_pump_report.py builds)
+    from linhydro.lab import load_lab
+    from reports.cases import prepare_cases
+
+    (case,) = prepare_cases(load_lab(LAB), [], run_nonlinear=True)
+    assert case.check is None and case.sim is None
+    assert "held still" in case.check_error and "linhydro check" in case.check_error
