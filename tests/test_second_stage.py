@@ -10,6 +10,7 @@ catalogue's price of the parts it adds, nothing for what the lab owns.
 """
 
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -116,13 +117,20 @@ def test_the_low_rank_screen_leaves_it_to_the_full_solve(rc, catalogue):
     assert got[0] is None and got[1] is not None
 
 
-def test_design_confirms_a_second_stage_at_its_new_parts_price(rc, catalogue):
+def test_design_confirms_a_second_stage_at_its_new_parts_price(rc, tmp_path):
     from designer.output import result_text
     from designer.search import search
     from designer.targets import parse_target
 
-    res = search(rc, parse_target("lf2 error < 0.2 %", rc), catalogue, methods=("rc",), loadframes=["lf2"],
-                 max_confirm=6)
+    # one orifice, one accumulator: three candidates (8 mm + 0.25 gal instead of the lab's stage,
+    # 8 mm in front of the lab's 0.5 gal, and 8 mm + 0.25 gal in front of the lab's filter)
+    p = tmp_path / "parts.toml"
+    p.write_text('[[accumulator]]\nvolume = "0.25 gal"\ncost = 300\n[[orifice]]\ndiameter = "8 mm"\ncost = 60\n')
+    catalogue = load_catalogue(p)
+
+    with ThreadPoolExecutor(1) as ex:          # in this process: no pool of fresh interpreters to start
+        res = search(rc, parse_target("lf2 error < 0.2 %", rc), catalogue, methods=("rc",), loadframes=["lf2"],
+                     max_confirm=6, executor=ex)
     assert res.base.nonlinear["max_abs_error_percent"] > 0.2                 # the lab as it stands fails
     ahead = [e for e in res.confirmed if e.design.ahead]
     assert ahead, [e.design.label() for e in res.confirmed]
@@ -131,4 +139,5 @@ def test_design_confirms_a_second_stage_at_its_new_parts_price(rc, catalogue):
         assert e.cost == catalogue.price("orifice", new.diameter) + catalogue.price("accumulator", new.volume)
         assert {"acc_lf2", "orifice_lf2"} <= {p["name"] for p in e.parts["kept"]} and not e.parts["removed"]
     text = result_text(res)
-    assert f"lf2: 6 mm + 0.25 gal {AHEAD}" in text or f"lf2: 8 mm + 0.25 gal {AHEAD}" in text
+    assert f"lf2: 8 mm + 0.25 gal {AHEAD}" in text
+    assert {e.design.label() for e in ahead} == {f"rc (lf2: 8 mm + 0.25 gal {AHEAD})"}

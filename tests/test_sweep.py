@@ -148,17 +148,26 @@ def test_check_runs_on_a_lab_whose_disturber_sweeps(checked):
 
 
 def test_design_runs_on_the_swept_lab_and_agrees_with_check(checked, tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from designer.catalogue import load_catalogue
+    from designer.search import search
+    from designer.targets import parse_target
+    from linhydro.lab import load_lab
+
     rep, _ = checked
-    r = run("design", str(LAB), "--target", "frameB error < 0.1 %", "--at", "frameB", "--methods", "rc",
-            "--confirm", "1", "--json", "-o", str(tmp_path / "design.toml"))
-    assert r.returncode in (0, 1), r.stderr
-    res = json.loads(r.stdout)
+    cat = tmp_path / "parts.toml"
+    cat.write_text('[[accumulator]]\nvolume = "1 L"\ncost = 300\n[[orifice]]\ndiameter = "8 mm"\ncost = 60\n')
+    lab = load_lab(LAB)
+    with ThreadPoolExecutor(1) as ex:          # in this process: no pool of fresh interpreters to start
+        res = search(lab, parse_target("frameB error < 0.1 %", lab), load_catalogue(cat), methods=("rc",),
+                     loadframes=["frameB"], max_confirm=1, executor=ex)
     # the design's base is the check's own figure for the judged frame, with the same command
-    assert res["base"]["nonlinear"]["max_abs_error_percent"] == pytest.approx(
+    assert res.base.nonlinear["max_abs_error_percent"] == pytest.approx(
         rep["frames"]["frameB"]["max_abs_error_percent"], rel=1e-9)
-    assert res["base"]["nonlinear"]["frames"]["frameA"]["command"].startswith("linear sweep")
-    assert res["confirmed"], res["notes"]
-    assert all(c["nonlinear"]["frames"]["frameA"]["kind"] == "profile" for c in res["confirmed"])
+    assert res.base.nonlinear["frames"]["frameA"]["command"].startswith("linear sweep")
+    assert len(res.confirmed) == 1, res.notes
+    assert res.confirmed[0].nonlinear["frames"]["frameA"]["kind"] == "profile"
 
 
 def test_a_sweeping_frame_is_judged_by_its_error_only():
