@@ -19,10 +19,14 @@ def test_the_loop_shows_each_rounds_signatures_on_a_terminal_and_not_in_json(tmp
     child = pexpect.spawn(sys.executable, args, cwd=str(tmp_path), encoding="utf-8", codec_errors="replace",
                           timeout=900, dimensions=(40, 200))
     child.expect(r"round \d+: signatures")
+    # seen: end it there (Ctrl-C, exit 130; tests/test_interrupt.py checks that in depth) rather
+    # than wait out the whole loop -- the --json run below does that, once
+    child.sendintr()
+    child.expect("interrupted")
     child.expect(pexpect.EOF)
     child.wait()
     child.close()
-    assert child.exitstatus == 0
+    assert child.exitstatus == 130
     js = subprocess.run([sys.executable, *args, "--json"], capture_output=True, text=True, timeout=900, cwd=tmp_path)
     assert js.returncode == 0 and "signatures" not in js.stderr      # no bars where a program reads the output
 
