@@ -681,6 +681,8 @@ class LowRankScreen:
         for i, d in enumerate(designs):
             if getattr(d, "compensation", None):
                 continue       # a controller change moves the frame's own linear port: the full solve's
+            if getattr(d, "ahead", ()):
+                continue       # a stage in front of the lab's own filter moves its orifice: the full solve's
             key = tuple([(name, tuple([st.diameter is None for st in stages])) for name, stages in d.stages.items()])
             groups.setdefault(key, []).append(i)
         for key, idx in groups.items():

@@ -520,7 +520,7 @@ def report(lab: str, designs: tuple[str, ...], formats: str, out_dir: str, overw
 
     fmts = tuple(f.strip() for f in formats.split(",") if f.strip())
     files = build_report(_lab(lab), [_lab(d) for d in designs], Path(out_dir), formats=fmts, overwrite=overwrite,
-                         run_nonlinear=not linear_only)
+                         run_nonlinear=not linear_only, progress=sys.stderr.isatty())   # bars on a terminal only
     for p in files.values():
         click.echo(f"wrote {p}")
 
@@ -574,7 +574,7 @@ def demo(out_dir: str) -> None:
     click.echo("4/4 report (linhydro report seed_baseline --design design.toml --design seed_rc_filter)")
     from reports import build_report
 
-    files = build_report(lab, [load_lab(design_file), load_lab("seed_rc_filter")], d)
+    files = build_report(lab, [load_lab(design_file), load_lab("seed_rc_filter")], d, progress=sys.stderr.isatty())
     for p in files.values():
         click.echo(f"    wrote {p}")
     click.echo(f"Done. Open {files.get('html', next(iter(files.values())))} in a browser.")

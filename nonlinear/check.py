@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from linhydro.commands import Hold, Profile, Ramp, Sine, Step
+from linhydro.commands import Hold, Profile, Ramp, Sine, Step, Sweep
 from linhydro.errors import LabError
 from linhydro.filters import find_filters
 from linhydro.lab import Lab, Scenario, parse_scenarios, read_tables_file
@@ -368,6 +368,8 @@ def _frame_measures(lab: Lab, name: str, tr: Traces, ref: Traces, disturbers: tu
     win = tr.t >= t0 - 1e-12
     out: dict[str, Any] = {"kind": "sine" if isinstance(cmd, Sine) else "profile", "disturbers": list(disturbers),
                            "reference": f"run with {', '.join(disturbers)} held still", "measured_from": t0}
+    if isinstance(cmd, Sweep):                     # measured as a profile (it is one, in closed form)
+        out["command"] = cmd.source
     if isinstance(cmd, Sine):
         f = cmd.frequency
         r1 = t0 + 2.0 / f
@@ -507,7 +509,8 @@ def valve_warnings(lab: Lab) -> list[str]:
             have = lf.valve_rated_flow * math.sqrt((lab.pump.set_pressure - lab.tank_pressure)
                                                    / lf.valve_rated_pressure_drop)
             if need > have:
-                out.append(f"{lf.name}: the recorded profile needs {need * 15850.32:.3g} gpm at its fastest, more "
+                what = f"the {c.source}" if isinstance(c, Sweep) else "the recorded profile"
+                out.append(f"{lf.name}: {what} needs {need * 15850.32:.3g} gpm at its fastest, more "
                            f"than the valve passes fully open at the set pressure ({have * 15850.32:.3g} gpm); "
                            "it cannot follow the command.")
     return out

@@ -120,7 +120,13 @@ def _case(lab: Lab, is_base: bool, run_nonlinear: bool) -> Case:
     if run_nonlinear:
         t0 = time.perf_counter()
         try:
-            case.check, case.sim = run_check(lab)
+            check, sim = run_check(lab)
+            if check.get("method") == "pre-step":
+                case.check, case.sim = check, sim
+            else:           # the time-domain sections read the pre-step window (traces, the seed's tables)
+                case.check_error = (f"its scenario (no single step before settled sines) is checked against a run "
+                                    f"with its disturbers held still, which this report does not show yet; "
+                                    f"`linhydro check {lab.source or lab.name}` gives its measures per frame.")
         except LabError as exc:
             case.check_error = str(exc)
         case.timings["nonlinear"] = time.perf_counter() - t0
@@ -130,7 +136,7 @@ def _case(lab: Lab, is_base: bool, run_nonlinear: bool) -> Case:
     return case
 
 
-def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool) -> list[Case]:
+def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool, progress: bool = False) -> list[Case]:
     """Analyse the base lab and each design once.
 
     Parameters
@@ -141,10 +147,17 @@ def prepare_cases(lab: Lab, designs: list[Lab], run_nonlinear: bool) -> list[Cas
         The designs, in the order the report shows them.
     run_nonlinear : bool
         Also run each lab's baseline scenario in the time domain (``run_check``, rtol 1e-5).
+    progress : bool
+        Show a progress bar on stderr, one step per lab (its analysis and its run).
 
     Returns
     -------
     list of Case
         The base lab's case first, then one per design.
     """
-    return [_case(lab, True, run_nonlinear)] + [_case(d, False, run_nonlinear) for d in designs]
+    from tqdm import tqdm
+
+    todo = [(lab, True)] + [(d, False) for d in designs]
+    what = "analysis and runs" if run_nonlinear else "analysis"
+    return [_case(x, is_base, run_nonlinear) for x, is_base in tqdm(todo, desc=f"report: {what}", unit="lab",
+                                                                   disable=not progress)]
