@@ -107,6 +107,13 @@ def _loadframe():
                                         "command": {"kind": "hold"}}, "loadframe[0]")
 
 
+def _thermal_accumulator():
+    # the gas heat transfer option: tau = 0.3 s puts the lowest frequency (0.3 Hz) at omega gamma tau
+    # = 0.8, mid-way from isothermal to adiabatic, where the gas's heat exchange (its state) matters most
+    return Accumulator.from_table("acc", {"node": "s", "volume": "1 gal", "precharge": "1200 psi",
+                                          "thermal_time_constant": "0.3 s", "port_volume": "0.1 L"}, "accumulator[0]")
+
+
 SAMPLES = {Pump: _pump, FixedPump: _fixed_pump, Line: _line, Orifice: _orifice, ReliefValve: _relief,
            Accumulator: _accumulator, Volume: _volume, Loadframe: _loadframe}
 SAMPLES[CheckValve] = _check_valve
@@ -236,9 +243,14 @@ def test_every_registered_kind_has_a_sample():
     assert not missing, f"kinds without a tie sample in tests/test_kinds.py: {missing}"
 
 
-@pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.cls.__name__)
-def test_the_linearised_rates_are_the_linear_port(kind):
-    comp = SAMPLES[kind.cls]()
+#: a kind's options that switch on a law of their own, tied as samples of their own
+OPTIONS = [(k, _thermal_accumulator, f"{k.cls.__name__}-thermal") for k in KINDS if k.cls is Accumulator]
+CASES = [(k, SAMPLES.get(k.cls), k.cls.__name__) for k in KINDS] + OPTIONS
+
+
+@pytest.mark.parametrize(("kind", "sample"), [c[:2] for c in CASES], ids=[c[2] for c in CASES])
+def test_the_linearised_rates_are_the_linear_port(kind, sample):
+    comp = sample()
     lin_ctx, _ = _contexts(comp)
     loc = _Local(kind, comp)
     A, B, C, D, cap, Co, Do = loc.linearise()
