@@ -13,16 +13,37 @@ simulation.  The loop (:func:`trace`):
    ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
    come within ``BIC_ALIKE`` of it are recorded as its *alternatives*, one finding with several
    readings (the data cannot tell them apart: a gas precharge and a polytropic exponent, say, or,
-   on weaker data, Coulomb and viscous friction against a sine).  A candidate whose fitted value
-   ends at an end of its plausible range (:func:`nonlinear.calibration.fit.bound_reached`) is
-   never accepted: it stands in for something larger than that effect, and is reported as a
-   warning (``TraceResult.warnings``);
+   on weaker data, Coulomb and viscous friction against a sine).  Of such a finding's readings,
+   physics names the first (:func:`choose`): one inside the range its prior expects (or with no
+   prior) before one outside it, the lower BIC among equals -- the others stay readings of the
+   same finding, each with the reason it is less likely.  A candidate whose fitted value ends at
+   an end of its fit range (:func:`nonlinear.calibration.fit.bound_reached`) is never accepted:
+   it stands in for something larger than that effect; nor is one whose 95 % interval spans more
+   than a factor :data:`INTERVAL_FACTOR` (the data cannot tell its size).  Both are reported as
+   warnings (``TraceResult.warnings``);
 4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
    replaced by the runners-up of its own round (swap step: a close pair can be chosen wrongly);
    an accepted effect's other readings are not sought again as effects of their own;
 5. refit the lab with them and repeat, until every residual is white *and* unbiased (its mean
    within a HAC t-test of zero, :func:`nonlinear.calibration.covariance.mean_test`: the whiteness
    test removes the mean, so a constant bias passed as white) or no candidate earns its place.
+
+Priors.  An effect's fit range (``lower .. upper``) is where the data may pull it; its
+``plausible`` range is where physics expects it, with the reason (``prior``):
+
+* a gas precharge: at most 1.1 of the lab's label value -- a precharge falls over time (the
+  bladder's nitrogen permeates and leaks) and reads above its label only by the gas being warmer
+  than at filling (50 degC oil against a 20 degC fill: 323/293);
+* the polytropic exponent: 1.0-1.4, isothermal to the adiabatic ``c_p/c_v = 7/5`` of an ideal
+  diatomic gas.  Real nitrogen's adiabatic exponent is higher at 100-200 bar (Pourmovahed & Otis
+  1990 treat the gas as real for that reason), but the model's gas is ideal, so an n above 1.4 is
+  the model wanting something else (gas heat transfer, a compliance), not a property of the gas;
+  the fit range stays 1.0-1.7;
+* the oil's bulk modulus: 1.0-2.0 GPa, a mineral oil with its usual air content;
+* the gas's heat transfer (the thermal time-constant model of
+  :mod:`linhydro.components.accumulator`, its time constant free over 0.5-100 s, the gas's
+  exponent then an outcome of speed: 1 slow, 1.4 fast) has no prior beyond its fit range, nor
+  do the other effects.  The exponent is not sought where a thermal time constant is set.
 
 Sensor offsets take no search: each is its signal's mean misfit, and its BIC gain is known in
 closed form, so every offset that earns its place is taken before each round's ranking and once
@@ -67,7 +88,7 @@ from nonlinear.calibration.paths import declared, get_param, with_params
 from nonlinear.calibration.residuals import whiteness
 
 __all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic",
-           "BIC_MARGIN", "BIC_ALIKE"]
+           "BIC_MARGIN", "BIC_ALIKE", "INTERVAL_FACTOR", "unbounded", "implausible", "choose"]
 
 #: an effect is accepted when it lowers the BIC by more than this (Kass & Raftery 1995: a BIC
 #: difference above 10 is "very strong" evidence)
@@ -96,6 +117,23 @@ class Effect:
     additive: bool = False  # the trial is the current value plus ``absolute`` (a signed parameter)
     companion: str = ""     # a phase of the same component fitted with it (a periodic source)
     companion_bounds: tuple[float, float] = (-4 * math.pi, 4 * math.pi)
+    #: the range physics expects its value in (inside the fit range ``lower .. upper``, which is what
+    #: the data may pull it to); ``None``: no prior beyond the fit range (module docstring, "Priors")
+    plausible: tuple[float, float] | None = None
+    relative: bool = False  # ``plausible`` is a ratio to the lab's (label) value
+    prior: str = ""         # why, with its source: said when a value falls outside ``plausible``
+    absent_with: str = ""   # a parameter of the same component that, non-zero, takes its place
+
+    def plausible_range(self, lab: Lab, path: str) -> tuple[float, float] | None:
+        """``plausible`` in SI at ``path`` of ``lab`` (a relative one times the lab's label value)."""
+        if self.plausible is None:
+            return None
+        if not self.relative:
+            return self.plausible
+        from nonlinear.calibration.findings import label_value
+
+        ref = label_value(lab, path)
+        return (self.plausible[0] * ref, self.plausible[1] * ref)
 
     def places(self, lab: Lab, signals: list[str] | None = None) -> list[str]:
         """Parameter paths where this effect can sit in ``lab`` (components that declare it; a
@@ -115,6 +153,8 @@ class Effect:
         paths = [p for p in paths if declared(lab, p)]
         if self.requires:
             paths = [p for p in paths if get_param(lab, f"{p.rsplit('.', 1)[0]}.{self.requires}") > 0]
+        if self.absent_with:
+            paths = [p for p in paths if not get_param(lab, f"{p.rsplit('.', 1)[0]}.{self.absent_with}") > 0]
         return paths
 
 
@@ -135,11 +175,27 @@ LIBRARY: tuple[Effect, ...] = (
     Effect("specimen stiffness", "a stiff specimen (or fixture) the actuator works against", "loadframe",
            "specimen_stiffness", 1e3, 1e9, 3.0, 1e6),
     Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
-           1e5, 3e7, 1.3),
+           1e5, 3e7, 1.3, plausible=(0.0, 1.1), relative=True,
+           prior="a precharge falls over time (nitrogen permeates the bladder and leaks at the valve) and "
+                 "rises above its label only as far as the gas is warmer than when it was filled (oil at "
+                 "50 degC, filled at 20 degC: 323/293 = 1.10 of the label)"),
     Effect("gas thermal behaviour", "polytropic exponent of the accumulator gas", "accumulator",
-           "polytropic_exponent", 1.0, 1.7, 1.15),
+           "polytropic_exponent", 1.0, 1.7, 1.15, plausible=(1.0, 1.4), absent_with="thermal_time_constant",
+           prior="the model's gas is ideal nitrogen, whose exponent lies between isothermal (1) and "
+                 "adiabatic (c_p/c_v = 7/5 for a diatomic gas); real nitrogen's adiabatic exponent exceeds "
+                 "1.4 at 100-200 bar, but a real-gas law is not in the model"),
+    # the thermal time-constant model (linhydro.components.accumulator): the exponent becomes an
+    # outcome of how fast the gas is worked (1 slow, 1.4 fast).  The range 0.5-100 s is an assumed
+    # one, not a correlation's: Pourmovahed & Otis's needs the gas's Rayleigh number and the shell's
+    # shape, which a lab file does not give
+    Effect("gas heat transfer", "heat exchanged by the accumulator's gas with its shell: its thermal time "
+           "constant (Pourmovahed & Otis 1990), the gas isothermal when slow, adiabatic when fast",
+           "accumulator", "thermal_time_constant", 0.5, 100.0, 2.0, 5.0),
     Effect("oil bulk modulus", "the oil's own bulk modulus other than the lab file's (grade, temperature, "
-           "or compliance the lab file leaves out)", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7),
+           "or compliance the lab file leaves out)", "fluid", "bulk_modulus", 2e8, 2.5e9, 0.7,
+           plausible=(1.0e9, 2.0e9),
+           prior="a mineral oil's effective bulk modulus with its usual air content is 1.0-2.0 GPa; below "
+                 "that it stands in for a compliance the lab file lacks"),
     # up to 5 % of free air at atmospheric pressure (there the oil is then a foam of 3 MPa modulus);
     # on the ZeMA rig, whose low-pressure section the lab file gives an assumed 1 L, a 20 % bound
     # let the loop take 20 % (pinned) for compliance the model lacks, and then misread a lower
@@ -234,6 +290,64 @@ def bic(rss: float, n: int, k: int) -> float:
     return n * math.log(max(rss, 1e-300) / n) + k * math.log(n)
 
 
+#: an effect's 95 % interval wider than this factor (hi/lo), or reaching zero or infinity, says the
+#: data cannot tell its size: a warning, never an accepted answer (a valve overlap of 4e-7 .. 78,000
+#: was accepted once)
+INTERVAL_FACTOR = 10.0
+
+
+def unbounded(ci95: tuple[float, float] | list[float]) -> bool:
+    """Whether a positive parameter's 95 % interval is too wide to size it (:data:`INTERVAL_FACTOR`)."""
+    lo, hi = float(ci95[0]), float(ci95[1])
+    return not (math.isfinite(lo) and math.isfinite(hi)) or lo <= 0 or hi / lo > INTERVAL_FACTOR
+
+
+def implausible(c: Candidate, value: float, lab: Lab) -> str:
+    """Why ``value`` of candidate ``c`` is outside the range physics expects ("" if inside or none)."""
+    rng = c.effect.plausible_range(lab, c.path)
+    if rng is None or rng[0] <= value <= rng[1]:
+        return ""
+    unit = param_unit(c.path)
+    lo, hi = (f"{x:.3g}" for x in rng)
+    return f"outside the {lo}-{hi}{' ' + unit if unit else ''} physics expects: {c.effect.prior}"
+
+
+def choose(rows: list[tuple[Candidate, dict[str, Any]]], bic_now: float, lab: Lab
+           ) -> tuple[tuple[Candidate, dict[str, Any]] | None, list[dict[str, Any]], list[str]]:
+    """The effect a round accepts among its fitted candidates, the readings alike to it, and warnings.
+
+    ``rows`` pair each candidate with its fit's row (``value``, ``ci95``, ``at_bound``, ``bic``).  A
+    candidate earns its place if it lowers the BIC below ``bic_now - BIC_MARGIN``; one pinned at an
+    end of its fit range, or whose interval cannot size it (:func:`unbounded`), is a warning instead,
+    never the answer.  Of those that earn it, the ones within :data:`BIC_ALIKE` of the best are one
+    finding: the data cannot tell them apart, so physics names it -- the first by (outside its
+    plausible range (:func:`implausible`), BIC): a reading inside the range physics expects (or with
+    no prior) comes before one outside it, and among equals the lower BIC.  Each other reading is
+    returned with its ``implausible`` reason ("" for none).  (On ZeMA cycle 1921 the exponent 1.49,
+    outside an ideal gas's 1.0-1.4, had the lower BIC; the precharge 121 bar, down from its lab's
+    130, is named.)
+    """
+    warnings, ok = [], []
+    for c, t in rows:
+        if t["bic"] >= bic_now - BIC_MARGIN:
+            continue
+        if t["at_bound"]:
+            warnings.append(_at_bound_warning(c, t))
+        elif unbounded(t["ci95"]):
+            warnings.append(_unbounded_warning(c, t))
+        else:
+            ok.append((c, t))
+    if not ok:
+        return None, [], warnings
+    best = min(t["bic"] for _, t in ok)
+    alike = [(implausible(c, t["value"], lab), c, t) for c, t in ok if t["bic"] < best + BIC_ALIKE]
+    alike.sort(key=lambda x: (bool(x[0]), x[2]["bic"]))
+    _, c, t = alike[0]
+    readings = [{**{k: r[k] for k in ("effect", "path", "value", "ci95", "bic")}, "implausible": why}
+                for why, _, r in alike[1:]]
+    return (c, t), readings, warnings
+
+
 @dataclass
 class TraceResult:
     """What the loop found."""
@@ -268,12 +382,18 @@ def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]
     return {s: mean_test(meas.signals[s] - model[s]) for s in names}
 
 
-def _at_bound_warning(c: Candidate, res: FitResult) -> str:
-    v = res.params[c.path]
-    unit = f" {v['unit']}" if v["unit"] else ""
+def _at_bound_warning(c: Candidate, v: dict[str, Any]) -> str:
+    unit = f" {param_unit(c.path)}" if param_unit(c.path) else ""
     return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit}, the {v['at_bound']} end of the range it "
             f"can plausibly take ({c.effect.lower:g} .. {c.effect.upper:g}{unit}): not accepted -- it stands in for "
             f"more than that effect (a compliance, a volume or a source the model lacks).")
+
+
+def _unbounded_warning(c: Candidate, v: dict[str, Any]) -> str:
+    unit = f" {param_unit(c.path)}" if param_unit(c.path) else ""
+    lo, hi = v["ci95"]
+    return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit} with a 95 % interval of {lo:.3g} .. "
+            f"{hi:.3g}{unit}: the data cannot tell its size, so it is not accepted.")
 
 
 def _init_worker() -> None:
@@ -414,7 +534,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                               c.companion_path: math.remainder(phase0 + math.atan2(coef[1], coef[0]), 2 * math.pi)}
         scores.sort(key=lambda x: -x[0])
         tried = []
-        best: tuple[float, Candidate, FitResult] | None = None
+        results: dict[str, FitResult] = {}
+        rows: list[tuple[Candidate, dict[str, Any]]] = []
         picks = scores[:top]
         # each fit starts where the search stands: the accepted effects at their fitted values, the
         # candidate at its value, or at its trial value where the lab has it absent (zero); a
@@ -427,28 +548,30 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                                                     desc=f"round {len(out.rounds) + 1}: fits",
                                                     disable=not progress, leave=False), strict=True):
             out.simulations += res.evaluations
-            at = res.params[c.path]["at_bound"]
             tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
-                          "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"], "at_bound": at})
+                          "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"],
+                          "at_bound": res.params[c.path]["at_bound"],
+                          "unbounded": unbounded(res.params[c.path]["ci95"]),
+                          "implausible": implausible(c, res.params[c.path]["value"], lab)})
             if c.companion_path:
                 tried[-1]["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
-            if at:          # pinned at its plausible range's end: a warning, never the answer
-                if b2 < bic_now - BIC_MARGIN and not any(w.startswith(f"{c.effect.name} at {c.path} fitted")
-                                                          for w in out.warnings):    # once per candidate
-                    out.warnings.append(_at_bound_warning(c, res))
-                continue
-            if best is None or b2 < best[0]:
-                best = (b2, c, res)
+            results[c.path] = res
+            rows.append((c, tried[-1]))
         out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
-        if best is None or best[0] > bic_now - BIC_MARGIN:
+        # pinned at its range's end, or an interval that cannot size it: a warning, never the answer;
+        # of the readings the data cannot tell apart, the one physics expects is named (:func:`choose`)
+        chosen, readings, warned = choose(rows, bic_now, lab)
+        for w in warned:        # once per candidate
+            if not any(w.split(" fitted")[0] == old.split(" fitted")[0] for old in out.warnings):
+                out.warnings.append(w)
+        if chosen is None:
             break
-        out.rounds[-1]["accepted"] = best[1].path
-        # candidates that also earn their place and come within BIC_MARGIN of the best explain the
-        # data as well: the data cannot tell them apart, and the report says so
-        alike = [t for t in tried if t["path"] != best[1].path and not t["at_bound"]
-                 and t["bic"] < min(best[0] + BIC_ALIKE, bic_now - BIC_MARGIN)]
-        alternatives[best[1].path] = [{k: t[k] for k in ("effect", "path", "value", "ci95", "bic")} for t in alike]
-        bic_now, c, res = best
+        c, row = chosen
+        out.rounds[-1]["accepted"] = c.path
+        if row["bic"] > min(t["bic"] for _, t in rows if not t["at_bound"] and not t["unbounded"]):
+            out.rounds[-1]["named_by_prior"] = c.path     # a reading with a lower BIC lies outside its prior
+        alternatives[c.path] = readings
+        bic_now, res = row["bic"], results[c.path]
         fitted.append(c)
         runners[c.path] = [cand for _, cand in picks if cand.path != c.path]
         # backward step: an effect accepted earlier that the new one makes redundant is dropped
@@ -489,7 +612,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             done = list(zip(swaps, ex.map(_fit_job, jobs), strict=True))
             out.simulations += sum(r.evaluations for _, (r, _) in done)
             # a swap to a value pinned at its range's end is no better an answer than an accepted one
-            done = [d for d in done if not d[1][0].params[d[0][1].path]["at_bound"]]
+            done = [d for d in done if not d[1][0].params[d[0][1].path]["at_bound"]
+                    and not unbounded(d[1][0].params[d[0][1].path]["ci95"])]
             (old, alt), (r4, b4) = min(done, key=lambda x: x[1][1]) if done else ((None, None), (None, math.inf))
             if old is not None and alt is not None and r4 is not None and b4 < bic_now - BIC_MARGIN:
                 fitted[fitted.index(old)] = alt
@@ -509,6 +633,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     out.accepted = [{"effect": p.effect.name, "description": p.effect.description, "path": p.path,
                      "value": info[p.path]["value"], "ci95": info[p.path]["ci95"], "unit": param_unit(p.path),
                      "at_bound": info[p.path]["at_bound"],
+                     "implausible": "" if p.effect.additive else implausible(p, info[p.path]["value"], lab),
                      "bic": bic_now, "alternatives": alternatives.get(p.path, []),
                      **({"companion": {"path": p.companion_path, **info[p.companion_path]}}
                         if p.companion_path else {})}
@@ -527,4 +652,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         if info[p.path]["at_bound"]:
             out.warnings.append(f"{p.effect.name} at {p.path} ended at the {info[p.path]['at_bound']} end of its "
                                 f"plausible range in the final joint fit; its value and interval mean little.")
+        elif not p.effect.additive and unbounded(info[p.path]["ci95"]):
+            lo, hi = info[p.path]["ci95"]
+            out.warnings.append(f"{p.effect.name} at {p.path}: its 95 % interval in the final joint fit, {lo:.3g} .. "
+                                f"{hi:.3g}, is too wide to size it; the data cannot tell its size.")
     return out

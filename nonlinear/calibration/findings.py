@@ -14,7 +14,10 @@ the **ratio** found / calibrated with its interval (the interval divided by the 
 and one sentence: "the gas precharge at accumulator acc has fallen to about 100 bar (95 %:
 94-106), 0.85 (0.80-0.90) of its calibrated 117 bar; the lab file says 130 bar".  Readings the
 data cannot tell apart from it (within :data:`nonlinear.calibration.effects.BIC_ALIKE`) are given
-in the same finding.
+in the same finding.  Where those readings are the data's to tie, physics names the finding
+(:func:`nonlinear.calibration.effects.choose`): the reading inside the range its prior expects
+comes first, and each reading outside one says so ("..., less likely: outside the 1-1.4 physics
+expects: ...").
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ class Finding:
     at_bound: str
     sentence: str
     readings: list[dict[str, Any]] = field(default_factory=list)
+    implausible: str = ""       # why its value is outside the range physics expects ("" inside, or no prior)
 
     def shown(self, x: float) -> str:
         """``x`` [SI] in this finding's unit, three significant figures."""
@@ -159,9 +163,13 @@ def _sentence(f: Finding, description: str) -> str:
             out += f"; the lab file says {f.shown(f.lab_value)}{unit}"
     if f.at_bound:
         out += f" -- at the {f.at_bound} end of its plausible range, so it stands in for more than {description}"
+    if f.implausible:
+        out += f" -- {f.implausible}"
     for r in f.readings:
         out += (f"; the data explain it as well by the {r['effect']} {_place(r['path'])} at {r['shown']} "
                 f"(95 %: {r['shown_ci95'][0]}-{r['shown_ci95'][1]})")
+        if r.get("implausible") and not f.implausible:
+            out += f", less likely: {r['implausible']}"
     return out[0].upper() + out[1:] + "."
 
 
@@ -194,9 +202,11 @@ def findings(lab: Lab, start: Lab, accepted: Sequence[Mapping[str, Any]], meas: 
             u2, s2 = display_unit(alt["path"], meas)
             readings.append({"effect": alt["effect"], "path": alt["path"], "value": alt["value"],
                              "ci95": list(alt["ci95"]), "unit": u2, "bic": alt.get("bic"),
+                             "implausible": alt.get("implausible", ""),
                              "shown": f"{fmt(alt['value'] / s2)}{' ' + u2 if u2 else ''}",
                              "shown_ci95": [fmt(alt["ci95"][0] / s2), fmt(alt["ci95"][1] / s2)]})
         f = Finding(a["effect"], path, _place(path), unit, scale, labv, cal, float(a["value"]),
-                    (float(a["ci95"][0]), float(a["ci95"][1])), ratio, rci, a.get("at_bound", ""), "", readings)
+                    (float(a["ci95"][0]), float(a["ci95"][1])), ratio, rci, a.get("at_bound", ""), "", readings,
+                    a.get("implausible", ""))
         out.append(Finding(**{**f.__dict__, "sentence": _sentence(f, a.get("description", a["effect"]))}))
     return out
