@@ -260,9 +260,9 @@ def test_an_effect_pinned_at_its_range_is_a_warning_never_the_answer(lab):
     # the hidden precharge is 1400 psi (9.65 MPa); here its effect may range up to 8 MPa only: its fit
     # ends at the upper end, lowering the BIC by far more than 10 -- the old loop took it -- and now
     # it is a warning, not accepted.  (The exponent that would mimic it, n' = ln 3 / (ln(3000/1400)
-    # / 1.4) = 2.0, lies above 1.7 too; what the loop takes instead are exponents -- LF1's, which
-    # this record barely sees, then LF2's beside it, off its bound in that joint fit: stand-ins
-    # with wide intervals, the not-identifiable case the loop does not refuse yet.)
+    # / 1.4) = 2.0, lies above 1.7 too; session 7's loop took exponents instead -- LF1's, which
+    # this record barely sees, then LF2's beside it: stand-ins with wide intervals, which an
+    # interval wider than a factor 10 now keeps out too.)
     from nonlinear.calibration.effects import Effect
 
     narrow = Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",

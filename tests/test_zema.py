@@ -64,16 +64,22 @@ def test_a_lower_precharge_is_traced_to_the_accumulator(calibrated):
 
     Above its precharge an accumulator's pressure rise fixes only V_T p0^(1/n) over the narrow
     band it works in, so a lower precharge and a higher polytropic exponent explain the cycle
-    alike (their BICs within a few units, either may win on solver noise): the loop accepts one
-    and reports the other as an equally good alternative."""
+    alike (their BICs within a few units, either may win on solver noise).  Physics names the
+    precharge (issue 16 item 2): the exponent's reading, 1.49, lies above the 1.4 an ideal gas can
+    reach even adiabatically (the gas's heat transfer only lowers it), while a precharge below its
+    label is the usual drift; the exponent stays a reading of the same finding, marked less likely."""
     _, tr = calibrated
     meas = read_measurements(DATA / "c1921_acc115.data.toml", tr.lab)
     # a flow sensor's offset may come with it (FS1 reads about 0.07 l/min high on 1921)
     found = [a for a in trace(tr.lab, meas, weighting="noise").accepted if not a["path"].endswith(".offset")]
     gas = {"accumulator.acc.precharge", "accumulator.acc.polytropic_exponent"}
-    assert len(found) == 1 and found[0]["path"] in gas
+    assert len(found) == 1 and found[0]["path"] == "accumulator.acc.precharge"
     options = {a["path"]: a for a in [found[0], *found[0]["alternatives"]]}
-    assert set(options) <= gas | {"fluid.bulk_modulus"}
+    assert set(options) <= gas | {"fluid.bulk_modulus", "accumulator.acc.thermal_time_constant"}
+    # a reading the data tie with it but physics doubts says why
+    for alt in found[0]["alternatives"]:
+        if alt["path"] == "accumulator.acc.polytropic_exponent" and alt["value"] > 1.4:
+            assert alt["implausible"].startswith("outside the 1-1.4")
     pre = options["accumulator.acc.precharge"]
     # session 7: the calibration no longer takes the pinned bulk modulus and air, so its lab keeps
     # the label's 130 bar, and the precharge reading is absolute: 121 bar, 95 % 114-129 (issue 16's

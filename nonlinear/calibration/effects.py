@@ -54,8 +54,8 @@ counts every sample as independent would take a slow wander for a bias.  A bias
 left where the library has no offset (or none earns its place) is named in ``unexplained``.
 
 Effects here are changes of declared component parameters the lab file left at their defaults
-(internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge and polytropic
-exponent, the oil's bulk modulus, entrained air, a line's wall compliance, compensator gains, a
+(internal leakage, spool bandwidth, null opening, overlap, friction, gas precharge, polytropic
+exponent and heat transfer, the oil's bulk modulus, entrained air, a line's wall compliance, compensator gains, a
 fixed pump's leakage) and
 of the transducers that record each signal (lag, delay: :mod:`linhydro.transducer`, a
 ``[[transducer]]`` added where the lab has none; opt-in, :data:`SENSOR_EFFECTS`).  The seals'
