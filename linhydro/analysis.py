@@ -82,6 +82,7 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
     "accumulator.min_gas_fraction": ("assumed", "linhydro's bladder dead volume, 2 % of V_T; matters only near "
                                                 "full charge"),
     "accumulator.port_volume": ("off", "no oil counted in the accumulator's port"),
+    "accumulator.thermal_time_constant": ("off", "no gas heat transfer: the polytropic law with its exponent"),
     "loadframe.dead_volume": ("off", "no oil beyond the swept volume (the seed gives none): the actuator's "
                                      "hydraulic frequency is then an upper bound; state the ports' and "
                                      "manifold's volume"),
