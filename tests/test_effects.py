@@ -244,12 +244,15 @@ def test_a_planted_offset_is_named_as_the_sensor_offset(lab):
 
 def test_a_bias_no_effect_explains_is_named_unexplained(lab):
     # the same offset, with no sensor offset in the library: the residual is white but its mean is
-    # 0.3 bar off, and the loop says so instead of passing it.  (What it does take meanwhile is
-    # no answer either: an overlap of LF1's valve -- a frame not recorded here -- of 0.19 with an
-    # unbounded interval, which lowers the pooled BIC by 53 through the supply pressure's level.)
+    # 0.3 bar off, and the loop says so instead of passing it.  (Session 7's loop took meanwhile an
+    # overlap of LF1's valve -- a frame not recorded here -- of 0.19 with an unbounded interval,
+    # which lowers the pooled BIC by 53 through the supply pressure's level: now a warning (at the
+    # end of its range, or an interval that cannot size it), and nothing is accepted.)
     library = tuple(e for e in LIBRARY if e.name != "sensor offset")
     res = trace(lab, _offset_free_data(lab, 30e3), library=library)
-    assert not any(a["path"].endswith(".offset") for a in res.accepted)
+    assert res.accepted == []
+    assert any(w.startswith("valve overlap at loadframe.lf1") and "not accepted" in w for w in res.warnings), \
+        res.warnings
     assert res.unexplained and set(res.unexplained) == {"lf2.pressure"}
     m = res.unexplained["lf2.pressure"]["mean"]
     assert m["biased"] and abs(m["mean"] - 30e3) < 3 * m["se"] + 1e3

@@ -40,6 +40,12 @@ and, with ``Q = -dV/dt = V/(gamma p) dp/dt - (V/gamma) dsigma/dt``, the gas is a
 compliance ``V/(gamma p)`` at its node plus a flow source ``(V/gamma) dsigma/dt`` into it.  The gas
 temperature ``T/T_w`` is recorded as the output ``gas_temperature_ratio``.
 
+At rest the gas is at the wall's temperature, ``V = V_T P_pre / p`` whatever tau: with the same
+precharge it holds more gas than the polytropic law does at rest (``V_T (P_pre/p)^(1/n)``), so a
+precharge fitted with the polytropic law is an effective one; tau -> infinity is the adiabatic law
+from that isothermal rest, i.e. the polytropic law with n = gamma and the precharge
+``p_0 (P_pre/p_0)^gamma`` (``tests/test_gas_heat_transfer.py``).
+
 Its linear port (at rest T = T_w, so V = V_T P_pre / p: the steady gas is isothermal): with
 ``theta = T^/T``, ``v = V^/V``, ``pi = p^/p`` the small-signal parts at s = j omega,
 ``theta = pi + v`` (ideal gas), ``s sigma^ = -theta/tau`` and ``sigma^ = pi + gamma v``; so
