@@ -244,12 +244,15 @@ def test_a_planted_offset_is_named_as_the_sensor_offset(lab):
 
 def test_a_bias_no_effect_explains_is_named_unexplained(lab):
     # the same offset, with no sensor offset in the library: the residual is white but its mean is
-    # 0.3 bar off, and the loop says so instead of passing it.  (What it does take meanwhile is
-    # no answer either: an overlap of LF1's valve -- a frame not recorded here -- of 0.19 with an
-    # unbounded interval, which lowers the pooled BIC by 53 through the supply pressure's level.)
+    # 0.3 bar off, and the loop says so instead of passing it.  (Session 7's loop took meanwhile an
+    # overlap of LF1's valve -- a frame not recorded here -- of 0.19 with an unbounded interval,
+    # which lowers the pooled BIC by 53 through the supply pressure's level: now a warning (at the
+    # end of its range, or an interval that cannot size it), and nothing is accepted.)
     library = tuple(e for e in LIBRARY if e.name != "sensor offset")
     res = trace(lab, _offset_free_data(lab, 30e3), library=library)
-    assert not any(a["path"].endswith(".offset") for a in res.accepted)
+    assert res.accepted == []
+    assert any(w.startswith("valve overlap at loadframe.lf1") and "not accepted" in w for w in res.warnings), \
+        res.warnings
     assert res.unexplained and set(res.unexplained) == {"lf2.pressure"}
     m = res.unexplained["lf2.pressure"]["mean"]
     assert m["biased"] and abs(m["mean"] - 30e3) < 3 * m["se"] + 1e3
@@ -260,9 +263,9 @@ def test_an_effect_pinned_at_its_range_is_a_warning_never_the_answer(lab):
     # the hidden precharge is 1400 psi (9.65 MPa); here its effect may range up to 8 MPa only: its fit
     # ends at the upper end, lowering the BIC by far more than 10 -- the old loop took it -- and now
     # it is a warning, not accepted.  (The exponent that would mimic it, n' = ln 3 / (ln(3000/1400)
-    # / 1.4) = 2.0, lies above 1.7 too; what the loop takes instead are exponents -- LF1's, which
-    # this record barely sees, then LF2's beside it, off its bound in that joint fit: stand-ins
-    # with wide intervals, the not-identifiable case the loop does not refuse yet.)
+    # / 1.4) = 2.0, lies above 1.7 too; session 7's loop took exponents instead -- LF1's, which
+    # this record barely sees, then LF2's beside it: stand-ins with wide intervals, which an
+    # interval wider than a factor 10 now keeps out too.)
     from nonlinear.calibration.effects import Effect
 
     narrow = Effect("gas precharge", "accumulator precharge different from its label", "accumulator", "precharge",
