@@ -23,7 +23,13 @@ PSI = 6894.757
 
 @pytest.fixture(scope="module")
 def lab():
-    return load_lab("seed_baseline")
+    # the seed baseline with steady line friction (the seed's Eq. 2.2.5; linhydro's default is the
+    # laminar theory, weight 1): the cases below plant effects in it, the line-friction case
+    # the laminar theory itself, and their cut factors were measured on it
+    from dataclasses import replace
+
+    base = load_lab("seed_baseline")
+    return base.replace(lines=tuple(replace(ln, unsteady_friction=0.0) for ln in base.lines))
 
 
 def _physical(res):

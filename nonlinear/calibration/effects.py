@@ -79,6 +79,7 @@ from typing import Any
 
 import numpy as np
 
+from linhydro.components.registry import components_of, kind_named
 from linhydro.lab import Lab
 from linhydro.transducer import path_name
 from nonlinear.calibration.covariance import mean_test
@@ -107,7 +108,7 @@ class Effect:
 
     name: str
     description: str
-    section: str            # "loadframe", "accumulator", "hpu", "fluid", "line", "hose", "transducer"
+    section: str            # a registered kind's table (registry.KINDS), "fluid", "hose" (a hose line) or "transducer"
     param: str
     lower: float
     upper: float
@@ -140,16 +141,13 @@ class Effect:
         transducer effect at every measured signal of ``signals``)."""
         if self.section == "transducer":
             return [f"transducer.{path_name(s)}.{self.param}" for s in (signals or []) if not s.endswith(".command")]
-        if self.section == "loadframe":
-            paths = [f"loadframe.{lf.name}.{self.param}" for lf in lab.loadframes]
-        elif self.section == "hose":       # a hose's wall is uncertain; a hardline's steel wall is not
+        if self.section == "hose":       # a hose's wall is uncertain; a hardline's steel wall is not
             paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines if ln.kind == "hose"]
-        elif self.section == "line":
-            paths = [f"line.{ln.name}.{self.param}" for ln in lab.lines]
-        elif self.section == "accumulator":
-            paths = [f"accumulator.{a.name}.{self.param}" for a in lab.accumulators if a.side == "pressure"]
-        else:
+        elif self.section in ("hpu", "fluid"):      # the lab's single tables
             paths = [f"{self.section}.{self.param}"]
+        else:           # every component of the kind, on the pressure side (a return line's is not placed)
+            paths = [f"{self.section}.{c.name}.{self.param}" for c in components_of(lab, kind_named(self.section))
+                     if getattr(c, "side", "pressure") == "pressure"]
         paths = [p for p in paths if declared(lab, p)]
         if self.requires:
             paths = [p for p in paths if get_param(lab, f"{p.rsplit('.', 1)[0]}.{self.requires}") > 0]
@@ -204,8 +202,9 @@ LIBRARY: tuple[Effect, ...] = (
            "(its volume fraction at atmospheric pressure)", "fluid", "entrained_air", 1e-4, 0.05, 2.0, 0.005),
     Effect("hose wall compliance", "a hose's wall more compliant than the lab file says: its effective wall "
            "bulk modulus", "hose", "wall_bulk_modulus", 5e7, 1e12, 0.5, 1e9),
-    Effect("frequency-dependent line friction", "a line's unsteady (frequency-dependent) wall friction, "
-           "Zielke's laminar weighting function (Trikha's form): its weight, 1 = the laminar theory", "line",
+    Effect("frequency-dependent line friction", "a line's unsteady (frequency-dependent) wall friction other "
+           "than the lab file's, Zielke's laminar weighting function (Trikha's form): its weight, 1 = the laminar "
+           "theory (the default), 0 = steady friction", "line",
            "unsteady_friction", 0.01, 3.0, 2.0, 1.0),
     Effect("compensator gain", "pump compensator proportional gain", "hpu", "kp", 1e-12, 1e-7, 1.5),
     Effect("compensator lag", "the pump compensator's first-order response (swashplate lag)", "hpu",

@@ -13,8 +13,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from linhydro.components import Accumulator, FixedPump, Loadframe, Pump
-from linhydro.components.registry import BRANCH_KINDS
+from linhydro.components.registry import KINDS, components_of, kind_named
 from linhydro.errors import LabError
 from linhydro.fluid import Fluid
 from linhydro.lab import Lab, lab_from_dict
@@ -23,9 +22,10 @@ from linhydro.transducer import QUANTITY_UNITS, Transducer
 
 __all__ = ["param_decl", "get_param", "with_params", "declared"]
 
-_TABLES = {**{k.section: k.cls for k in BRANCH_KINDS}, "accumulator": Accumulator, "loadframe": Loadframe,
-           "transducer": Transducer}
-_SINGLE = {"hpu": (Pump, FixedPump), "fluid": Fluid}
+#: the tables of named components: every registered kind's (the registry's KINDS), and the transducers
+_TABLES = {**{k.section: k.cls for k in KINDS if k.field}, "transducer": Transducer}
+#: the lab's single tables: the pump (any registered kind of pump) and the fluid
+_SINGLE = {"hpu": tuple(k.cls for k in KINDS if not k.field), "fluid": Fluid}
 
 
 def _decls(cls: Any) -> dict[str, Param]:
@@ -84,8 +84,7 @@ def _obj(lab: Lab, section: str, comp: str | None) -> Any:
         return lab.pump
     if section == "fluid":
         return lab.fluid
-    own = {"accumulator": lab.accumulators, "loadframe": lab.loadframes, "transducer": lab.transducers}
-    group = own[section] if section in own else lab.of(section)
+    group = lab.transducers if section == "transducer" else components_of(lab, kind_named(section))
     for c in group:
         if c.name == comp:
             return c
