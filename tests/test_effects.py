@@ -26,10 +26,15 @@ def lab():
     # the seed baseline with steady line friction (the seed's Eq. 2.2.5; linhydro's default is the
     # laminar theory, weight 1): the cases below plant effects in it, the line-friction case
     # the laminar theory itself, and their cut factors were measured on it
-    from dataclasses import replace
+    # (in the lab file's tables too: the loop rebuilds its candidate labs from them)
+    import tomllib
 
-    base = load_lab("seed_baseline")
-    return base.replace(lines=tuple(replace(ln, unsteady_friction=0.0) for ln in base.lines))
+    from linhydro.lab import example_path, lab_from_dict
+
+    doc = tomllib.loads(example_path("seed_baseline").read_text())
+    for ln in doc["line"]:
+        ln["unsteady_friction"] = 0.0
+    return lab_from_dict(doc, source="seed_baseline with steady line friction")
 
 
 def _physical(res):
