@@ -66,11 +66,10 @@ DEFAULT_SOURCES: dict[str, tuple[str, str]] = {
     "line.wall_bulk_modulus": ("assumed", "a rigid wall (a hardline); a hose needs its own"),
     "line.roughness": ("assumed", "drawn tubing, 0.0015 mm (the usual tables of absolute roughness for the "
                                   "Moody chart)"),
-    "line.unsteady_friction": ("assumed", "1: laminar frequency-dependent wall friction (Zielke 1968; Trikha's "
-                                          "three-term form in the nonlinear and lumped models, the exact "
-                                          "Bessel line in the distributed one), so both models read one "
-                                          "friction; 0 is the seed's steady friction (Eq. 2.2.5), as "
-                                          "the seed's Simscape pipeline has"),
+    "line.unsteady_friction": ("off", "steady wall friction (the seed's Eq. 2.2.5) in both models: the nonlinear and "
+                                      "lumped lines, and the distributed line with Hagen-Poiseuille friction; 1 "
+                                      "adds the laminar frequency-dependent friction (Zielke 1968) to both, "
+                                      "physically closer, at 1.4x the nonlinear model's cost"),
     "orifice.cd": ("assumed", "0.6, the sharp-edged orifice (seed Eq. 2.2.1; pi/(pi + 2) = 0.611 in theory)"),
     "orifice.re_critical": ("assumed", "12, the critical Reynolds number Simscape's hydraulic orifice blocks "
                                        "default to (the seed's tool)"),

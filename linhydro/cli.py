@@ -561,8 +561,8 @@ def demo(out_dir: str) -> None:
     for r in ct["ripple"][:1]:
         click.echo(f"    LF2's {r['frequency_hz']:g} Hz ripple at LF2, predicted: "
                    f"{r['pressure_amplitude'][lab.loadframe('lf2').ports[0]] / 6894.757:.0f} psi by the linear "
-                   "model; the time-domain runs below agree within 1 dB, both models taking the lines' "
-                   "laminar frequency-dependent friction (README, 'Physics')")
+                   "model; the time-domain runs below agree within 1 dB, both models taking steady line "
+                   "friction by default (README, 'Physics')")
     click.echo("2/4 filter design: target 'lf2 error < 1 %' (linhydro design ... --methods close-coupled,rc)")
     result = search(lab, parse_target("lf2 error < 1 %", lab), load_catalogue(), ("close-coupled", "rc"),
                     max_confirm=4, progress=sys.stderr.isatty())

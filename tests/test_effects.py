@@ -23,10 +23,10 @@ PSI = 6894.757
 
 @pytest.fixture(scope="module")
 def lab():
-    # the seed baseline with steady line friction (the seed's Eq. 2.2.5; linhydro's default is the
-    # laminar theory, weight 1): the cases below plant effects in it, the line-friction case
-    # the laminar theory itself, and their cut factors were measured on it
-    # (in the lab file's tables too: the loop rebuilds its candidate labs from them)
+    # the seed baseline with steady line friction (the seed's Eq. 2.2.5, linhydro's default),
+    # stated in its tables so that a change of the default leaves these cases as measured (the
+    # loop rebuilds its candidate labs from the tables): the line-friction case plants the
+    # laminar theory in it
     import tomllib
 
     from linhydro.lab import example_path, lab_from_dict

@@ -39,9 +39,10 @@ def test_kernel_ripple_matches_the_linear_prediction():
     # a q_0, against the nonlinear run's spectral amplitude.  With the nonlinear run's own lines
     # (the lumped model, its segments) the two solve the same equations for a small ripple:
     # within 0.2 dB (0.016 measured).  Against the default distributed lines, within 1 dB down
-    # the hardlines; at the pump's node within 1.5 dB: the seed's segment rule (15 % of the
+    # the hardlines; at the pump's node within 2 dB: the seed's segment rule (15 % of the
     # wavelength at 100 Hz) gives the 1.5 m pump hose one pi section, k l = 0.59 rad at 73 Hz
-    # (-1.2 dB measured; four sections give 0.35 dB)
+    # (-1.5 dB measured with steady friction, -1.2 dB with the laminar theory's; four sections
+    # give -0.22 dB)
     base = load_lab("seed_baseline")
     lab = base.replace(loadframes=tuple(replace(lf, command=Hold()) for lf in base.loadframes),
                        pump=replace(base.pump, flow_ripple=0.02, ripple_frequency=73.0))
@@ -53,7 +54,7 @@ def test_kernel_ripple_matches_the_linear_prediction():
     for node in ("hpu", "wall", "lf1"):
         got = ripple_amplitude(tr, f"{node}.pressure", 1.0, 2.0, 73.0)
         assert 20 * np.log10(got / same["pressure_amplitude"][node]) == pytest.approx(0.0, abs=0.2), node
-        bound = 1.5 if node == "hpu" else 1.0
+        bound = 2.0 if node == "hpu" else 1.0
         assert 20 * np.log10(got / pred["pressure_amplitude"][node]) == pytest.approx(0.0, abs=bound), node
     # without a ripple the 73 Hz line is gone (40 dB down: what is left is the start's settling)
     calm = simulate(lab.replace(pump=replace(lab.pump, flow_ripple=0.0)), 2.0, sample_rate=4000.0)

@@ -3,16 +3,18 @@
 For each example with a sine-tracking frame (the disturber of the ripple: its 4-way valve draws
 ``A |v|``, harmonics at 2f, 4f, 6f), the linear prediction
 (:func:`linhydro.ripple_prediction.ripple_prediction`, the lab's default line model: distributed
-lines with laminar frequency-dependent friction) is held against the nonlinear run's spectral
+lines with the friction the lab's lines declare, steady by default) is held against the nonlinear run's spectral
 amplitude at the frame's node, read with the lock-in :func:`nonlinear.measures.ripple_amplitude`
 over whole periods.  Both use the lab file as written: every default is the tool's.
 
 Tolerance: 1 dB on each harmonic that carries the ripple (at least 10 % of the largest); measured
-within 0.25 dB.  The smaller harmonics (0.04-2 psi here, under 5 % of the ripple) are where the
-linear model's ideal ``A |v|`` flow source leaves out the valve's own square-root law and the
-orifices' and gas laws' curvature, and a 1.5 s window still holds some of the start-up: they
-differ by up to 3 dB (a 0.04 psi component of the 2 gal close-coupled case), so they are held only
-to being small in the nonlinear run too (under 10 % of its largest).
+within 0.3 dB with the default steady friction, 0.25 dB with every line at
+``unsteady_friction`` 1.  The smaller harmonics (0.04-2 psi here, under 5 % of the ripple) are
+where the linear model's ideal ``A |v|`` flow source leaves out the valve's own square-root law
+and the orifices' and gas laws' curvature, and a 1.5 s window still holds some of the start-up:
+they differ by up to 3 dB (2.3 dB at 30 Hz in the two-station lab; a 0.04 psi component of the
+2 gal close-coupled case), so they are held only to being small in the nonlinear run too (under
+10 % of its largest).
 """
 
 from __future__ import annotations

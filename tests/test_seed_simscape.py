@@ -70,11 +70,9 @@ def test_every_seed_case_has_a_simscape_twin_differing_only_in_the_calibrated_se
             # the loop gain kp * Kq the tuning rig calibrated stays within 6 % (kp refitted: 29.8 /m)
             assert lb.kp * lb.valve_rated_flow == pytest.approx(la.kp * la.valve_rated_flow, rel=0.06)
             assert replace(lb, valve_rated_flow=la.valve_rated_flow, kp=la.kp, ki=la.ki) == la
-        # the seed's Simscape pipeline has steady friction; ours, the laminar theory's by default
+        # the seed's Simscape pipeline has steady friction, as linhydro's default: the twins say so
         assert all(ln.unsteady_friction == 0.0 for ln in b.lines)
-        assert all(ln.unsteady_friction == 1.0 for ln in a.lines)
-        assert a.lines == tuple(replace(ln, unsteady_friction=1.0) for ln in b.lines)
-        assert (a.accumulators, a.orifices) == (b.accumulators, b.orifices)
+        assert (a.lines, a.accumulators, a.orifices) == (b.lines, b.accumulators, b.orifices)
 
 
 def test_the_simscape_twin_reproduces_the_seed_baseline():

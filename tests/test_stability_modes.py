@@ -119,7 +119,7 @@ def test_an_unstable_actuator_mode_is_named_and_the_pump_loop_judged_on_its_own(
     assert any("unstable mode at 402" in w and "lf1 position loop" in w for w in res["warnings"])
     text = format_text(res)
     assert "UNSTABLE lf1 (lf1 position loop)" in text
-    assert "pump pressure loop" in text and "PM 42" in text
+    assert "pump pressure loop" in text and f"PM {pm.phase_margin_deg:.1f}" in text
 
 
 def test_a_pump_loop_that_is_unstable_is_called_so():

@@ -92,10 +92,10 @@ def test_unsteady_friction_damps_the_lines_resonance_as_the_exact_line_does():
 
 def test_unsteady_friction_is_declared_and_checked():
     doc = tomllib.loads(example_path("seed_baseline").read_text())
-    doc["line"][1]["unsteady_friction"] = 0.0
-    lab = lab_from_dict(doc, source="with steady friction in one line")
-    # the laminar theory (1) unless a line says otherwise, in both models (issue 14 item 3)
-    assert lab.lines[1].unsteady_friction == 0.0 and lab.lines[0].unsteady_friction == 1.0
+    doc["line"][1]["unsteady_friction"] = 1.0
+    lab = lab_from_dict(doc, source="with unsteady friction in one line")
+    # steady friction (0) unless a line says otherwise, in both models (issue 14 item 3)
+    assert lab.lines[1].unsteady_friction == 1.0 and lab.lines[0].unsteady_friction == 0.0
     doc["line"][1]["unsteady_friction"] = -0.5
     with pytest.raises(LabError, match=r"line\..*unsteady_friction"):
         lab_from_dict(doc, source="negative")

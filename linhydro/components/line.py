@@ -11,9 +11,11 @@ Hose (or thin-wall) compliance enters through the effective bulk modulus
 ``1/beta_e = 1/beta_oil + 1/beta_wall``.  ``unsteady_friction`` = w weighs the frequency-dependent
 wall friction in every form: the lumped and nonlinear models carry Trikha's three states per
 segment (:func:`linhydro.lines.unsteady_friction_drop`), the distributed one w times the exact
-laminar line's frequency-dependent impedance.  The default w = 1 is the laminar theory in both
-models (issue 14: with steady friction the nonlinear model gave 21-33 % more 20 Hz ripple than
-the linear one); 0 is the seed's steady friction (Eq. 2.2.5), as its Simscape pipeline has.
+laminar line's frequency-dependent impedance.  The default w = 0 is steady friction in all three
+(the seed's Eq. 2.2.5), so both models read one friction by default (issue 14: the distributed
+line used to have the exact friction whatever the setting, 21-33 % less 20 Hz ripple than the
+nonlinear run).  w = 1 is the laminar theory, physically closer (steady friction underestimates
+the dissipation of a line's modes), at 1.4x the nonlinear model's cost on the seed baseline.
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ class Line:
     inner_diameter: float
     roughness: float
     wall_bulk_modulus: float  # math.inf for a rigid wall
-    unsteady_friction: float = 1.0
+    unsteady_friction: float = 0.0
 
     PARAMS: ClassVar[tuple[Param, ...]] = (
         Param("length", "m", "length", "Line length"),
@@ -91,9 +93,9 @@ class Line:
         Param("roughness", "m", "length", "Absolute wall roughness (Haaland, seed Eq. 2.2.6)",
               default="0.0015 mm", inclusive=True),
         Param("unsteady_friction", "", "dimensionless", "Weight of the frequency-dependent (unsteady) wall "
-              "friction: Zielke's laminar weighting function in Trikha's form, 1 = the laminar theory "
-              "(default, in both models), 0 = steady friction only (the seed's Eq. 2.2.5 and its "
-              "Simscape pipeline)", default=1.0, inclusive=True, maximum=3.0),
+              "friction: Zielke's laminar weighting function in Trikha's form, 1 = the laminar theory, "
+              "0 = steady friction only (the seed's Eq. 2.2.5; the default, in both models)", default=0.0,
+              inclusive=True, maximum=3.0),
     )
     WALL: ClassVar[Param] = Param("wall_bulk_modulus", "Pa", "pressure",
                                   "Effective bulk modulus of the wall (hose compliance)")
@@ -257,7 +259,7 @@ class Line:
         Its series impedance per length is the steady one (Hagen-Poiseuille friction, plug-flow
         inertance) plus ``unsteady_friction`` = w times the frequency-dependent rest of the exact
         laminar line's (:func:`linhydro.lines.series_impedance_dissipative`, Bessel functions):
-        ``Z = Z_0 + w (Z_exact - Z_0)``.  w = 1, the default, is the exact dissipative line; w = 0
+        ``Z = Z_0 + w (Z_exact - Z_0)``.  w = 1 is the exact dissipative line; w = 0, the default,
         the line the nonlinear model integrates with steady friction, so both models read one
         setting (the nonlinear model's Trikha terms are w times the same frequency-dependent rest,
         within a few per cent: ``tests/test_unsteady_friction.py``).
