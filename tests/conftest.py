@@ -22,6 +22,24 @@ def rc_lab():
 
 
 @pytest.fixture(scope="session", autouse=True)
+def _interrupts_as_from_a_terminal():
+    """Ctrl-C reaches the commands the tests spawn, however pytest was started.
+
+    A shell without job control starts a background command (``cmd &``) with SIGINT and SIGQUIT
+    ignored, and every child inherits that across exec: the pty tests' Ctrl-C then does nothing
+    and each waits out pexpect's 600 s.  A handler, unlike an ignored signal, is reset to the
+    default on exec, so the spawned ``linhydro`` starts as from a terminal.
+    """
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if signal.getsignal(signal.SIGQUIT) is signal.SIG_IGN:
+        signal.signal(signal.SIGQUIT, signal.SIG_DFL)
+    yield
+
+
+@pytest.fixture(scope="session", autouse=True)
 def _one_blas_thread():
     """The networks are small dense systems; several BLAS threads only spin on a busy machine."""
     with threadpool_limits(limits=1):
