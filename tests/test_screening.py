@@ -157,6 +157,16 @@ def test_newtons_operating_state_is_the_bracketing_searchs(monkeypatch):
         assert a["pa"] == pytest.approx(b["pa"], rel=1e-11) and a["u"] == pytest.approx(b["u"], rel=1e-10, abs=1e-13)
 
 
+def _same_figures_and_rankings(full, fast):
+    """Each candidate's figures agree, and both rank the candidates alike by ripple and by crosstalk."""
+    for a, b in zip(full, fast, strict=True):
+        _same_figures(a, b)
+    n = len(full)
+    for key in ("ripple_amplitude", "crosstalk_proxy"):
+        order = sorted(range(n), key=lambda i: (full[i].linear[key], full[i].cost))
+        assert order == sorted(range(n), key=lambda i: (fast[i].linear[key], fast[i].cost)), key
+
+
 def test_same_figures_and_ranking_as_the_full_solve_on_the_seed_catalogue(seed):
     """Every candidate of the default methods (close-coupled, rc) on the built-in catalogue."""
     base, cat, target, seg, ref = seed
@@ -164,11 +174,8 @@ def test_same_figures_and_ranking_as_the_full_solve_on_the_seed_catalogue(seed):
     fast = screen_designs(base, designs, target, cat, seg, ref)
     assert all(ev is not None for ev in fast)
     full = [_full(base, d, target, cat, seg, ref) for d in designs]
-    for a, b in zip(full, fast, strict=True):
-        _same_figures(a, b)
+    _same_figures_and_rankings(full, fast)
     for key in ("ripple_amplitude", "crosstalk_proxy"):
-        order = sorted(range(len(designs)), key=lambda i: (full[i].linear[key], full[i].cost))
-        assert order == sorted(range(len(designs)), key=lambda i: (fast[i].linear[key], fast[i].cost)), key
         front_full = pareto(full, lambda e, k=key: (e.cost, e.linear[k]))
         front_fast = pareto(fast, lambda e, k=key: (e.cost, e.linear[k]))
         assert [e.design.label() for e in front_full] == [e.design.label() for e in front_fast]
@@ -331,10 +338,6 @@ def test_same_figures_and_ranking_on_labs_that_are_not_the_seeds(seed, lab, fram
     fast = screen_designs(base, designs, target, cat, seg, ref)
     assert all(isinstance(ev, DeferredEvaluation) for ev in fast)
     full = [_full(base, d, target, cat, seg, ref) for d in designs]
-    for a, b in zip(full, fast, strict=True):
-        _same_figures(a, b)
-    for key in ("ripple_amplitude", "crosstalk_proxy"):
-        order = sorted(range(len(designs)), key=lambda i: (full[i].linear[key], full[i].cost))
-        assert order == sorted(range(len(designs)), key=lambda i: (fast[i].linear[key], fast[i].cost)), key
+    _same_figures_and_rankings(full, fast)
     rip = [e.linear["ripple_amplitude"] for e in full]
     assert max(rip) / min(rip) > 3
