@@ -39,9 +39,9 @@ from linhydro.errors import LabError
 from linhydro.lab import Lab
 from nonlinear import kernel as _kernel
 from nonlinear.kernel import make_kernel
-from nonlinear.radau import RadauWork
+from nonlinear.radau import ADAPTIVE, RECORD, REPLAY, RadauWork
 
-__all__ = ["Plant", "build_plant", "simulate", "SimResult", "jacobian", "initial_state", "steady_state"]
+__all__ = ["Plant", "build_plant", "simulate", "SimResult", "ReplayError", "jacobian", "initial_state", "steady_state"]
 
 #: the default integrator: Radau IIA compiled with the kernel (nonlinear.radau)
 COMPILED_RADAU = "numba-Radau"
@@ -308,6 +308,12 @@ def jacobian_sparsity(plant: Plant) -> lil_matrix:
     return S
 
 
+class ReplayError(LabError):
+    """A replayed grid (``simulate(grid=...)``) did not carry the run: it ends before ``t_end``, or
+    Newton does not converge on one of its steps (the lab's parameters moved too far from the run
+    that chose it)."""
+
+
 @dataclass
 class SimResult:
     """Time traces and solver statistics of one run."""
@@ -325,11 +331,14 @@ class SimResult:
     states: np.ndarray
     plant: Plant
     method: str = COMPILED_RADAU    # the integrator that ran (SciPy's name where SciPy's ran)
+    #: each step's end (``simulate(record=True)``, or the grid replayed): what another run replays
+    grid: np.ndarray | None = None
 
 
 def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = ATOL_SCALE,
              method: str = COMPILED_RADAU, compiled: bool = True, sample_rate: float = 2000.0,
-             segments: dict[str, int] | None = None, max_wall: float = 600.0) -> SimResult:
+             segments: dict[str, int] | None = None, max_wall: float = 600.0, record: bool = False,
+             grid: np.ndarray | None = None) -> SimResult:
     """Integrate the lab's nonlinear model from rest for ``t_end`` seconds.
 
     Parameters
@@ -358,6 +367,13 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = ATO
         Segments per line (default: the seed's rule at the analysis frequency).
     max_wall : float
         Give up after this many seconds of wall time (a clear message, never a hang).
+    record : bool
+        Keep each step's end in ``SimResult.grid`` (the compiled Radau only).
+    grid : ndarray, optional
+        Take these steps (a recorded run's ``grid``, to ``t_end``) instead of choosing them:
+        Newton iterated tighter, no error control (:data:`nonlinear.radau.REPLAY`), so two labs'
+        runs on one grid differ smoothly in their parameters.  A grid that does not carry the run
+        raises :class:`ReplayError`.
     """
     if not (t_end > 0 and math.isfinite(t_end)):
         raise LabError("t_end", f"got {t_end!r}; the simulated time must be a positive number of seconds.")
@@ -387,11 +403,16 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = ATO
     t_eval = t_eval[np.concatenate([np.diff(t_eval) > 1e-12, [True]])]
     too_slow = LabError("simulation", f"stopped after {max_wall:.0f} s of wall time before reaching "
                         f"t = {t_end:g} s; loosen rtol or shorten the run.")
+    if (record or grid is not None) and not (method == COMPILED_RADAU and is_compiled):
+        raise LabError("simulation", "recording or replaying steps needs the compiled Radau (method "
+                       f"{COMPILED_RADAU!r}, compiled=True).")
     if method == COMPILED_RADAU and is_compiled:
         sol = _radau(_kernel.advance(), rhs, arrays, aux, y0, t_end, t_eval, rtol, atol, scale, t_start, max_wall,
-                     jacobian_sparsity(plant))
+                     jacobian_sparsity(plant), grid, record)
         if sol is None:
             raise too_slow
+        if grid is not None and not sol.success:
+            raise ReplayError("simulation", sol.message)
     else:
         kw = {"jac_sparsity": jacobian_sparsity(plant)} if method in ("BDF", "Radau", COMPILED_RADAU) else {}
         try:
@@ -419,7 +440,8 @@ def simulate(lab: Lab, t_end: float, rtol: float = 1e-5, atol_scale: float = ATO
     nsteps = sol.nsteps if ours else 0      # 0: unknown (solve_ivp does not report its steps)
     used = COMPILED_RADAU if ours else ("Radau" if method == COMPILED_RADAU else method)
     return SimResult(sol.t, signals, sol.nfev, sol.njev, nsteps, wall, is_compiled,
-                     bool(sol.success), str(sol.message), warnings, sol.y, plant, used)
+                     bool(sol.success), str(sol.message), warnings, sol.y, plant, used,
+                     sol.grid if ours else None)
 
 
 @dataclass
@@ -433,25 +455,37 @@ class _Solution:
     nsteps: int
     success: bool
     message: str
+    grid: np.ndarray | None = None      # each step's end, where recorded or replayed
 
 
 def _radau(advance, rhs, arrays: tuple, aux: np.ndarray, y0: np.ndarray, t_end: float, t_eval: np.ndarray,
            rtol: float, atol: np.ndarray, typ: np.ndarray, t_start: float, max_wall: float,
-           sparsity: lil_matrix) -> _Solution | None:
+           sparsity: lil_matrix, grid: np.ndarray | None = None, record: bool = False) -> _Solution | None:
     """Integrate with the compiled Radau (:mod:`nonlinear.radau`), in slices of 2000 steps so the
-    wall-clock limit is checked; None when it is reached.  Slicing changes no step."""
+    wall-clock limit is checked; None when it is reached.  Slicing changes no step.
+
+    ``record``: each step's end is kept (``_Solution.grid``); ``grid``: the steps are those
+    (replay, :data:`nonlinear.radau.REPLAY`)."""
+    slice_steps = 2000
     work = RadauWork.start(rhs, 0.0, y0, 1e-6, aux, arrays, sparsity)
     out = np.zeros((t_eval.size, y0.size))
+    mode = REPLAY if grid is not None else (RECORD if record else ADAPTIVE)
+    steps = np.asarray(grid, dtype=float) if grid is not None else np.empty(4 * slice_steps if record else 0)
     while True:
-        status = work.advance(advance, t_end, 2000, rtol, atol, typ, t_eval, out, aux, arrays)
+        if mode == RECORD and steps.size < work.nsteps + slice_steps:
+            steps = np.concatenate([steps, np.empty(steps.size + slice_steps)])
+        status = work.advance(advance, t_end, slice_steps, rtol, atol, typ, t_eval, out, aux, arrays, steps, mode)
         if status != 1:
             break
         if _time.perf_counter() - t_start > max_wall:
             return None
     n_done = work.n_out
     message = {0: "The solver successfully reached the end of the integration interval.",
-               -1: "Required step size is less than spacing between numbers."}[status]
-    return _Solution(t_eval[:n_done], out[:n_done].T, work.nfev, work.njev, work.nsteps, status == 0, message)
+               -1: "Required step size is less than spacing between numbers.",
+               -2: f"the replayed grid did not carry the run (at step {work.nsteps} of {steps.size}: the grid ends "
+                   "early, or Newton does not converge on its step)."}[status]
+    return _Solution(t_eval[:n_done], out[:n_done].T, work.nfev, work.njev, work.nsteps, status == 0, message,
+                     steps[:work.nsteps].copy() if mode == RECORD else (steps if mode == REPLAY else None))
 
 
 def steady_state(plant: Plant, t: float = 0.0) -> np.ndarray:

@@ -18,6 +18,16 @@ The integrator state lives in arrays owned by the caller (:class:`RadauWork`), s
 advanced in slices (for a wall-clock limit and a progress bar) and resumes exactly where it
 stopped: slicing does not change a single step.
 
+A run can record its steps and another replay them (:data:`RECORD`, :data:`REPLAY`): the replay
+takes the same steps with Newton iterated tighter and no error control, so its result is the
+collocation solution on that grid, a smooth function of the model's parameters.  Finite
+differences between replays on one grid are then the derivative of one discrete map, free of the
+step-size controller's jumps (internal numerical differentiation: H. G. Bock, *Numerical treatment
+of inverse problems in chemical reaction kinetics*, Springer Ser. Chem. Phys. 18, 1981; J.
+Albersmeyer & H. G. Bock, *Sensitivity generation in an adaptive BDF-method*, 2008): a fit's
+Jacobian by differences between adaptive runs carries the change in their step sequences, 11-65 %
+of the difference on a two-frame lab at atol_scale 1 (:mod:`nonlinear.calibration.fit`).
+
 The right-hand side is called by global name, ``_fun(t, y, dy, aux, *args)``.
 :func:`make_advance` binds it: the lab kernel's binding is compiled once and cached on disk
 (:func:`nonlinear.kernel.advance`); any other RHS (tests on closed forms) is compiled in memory.
@@ -32,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RadauWork", "make_advance", "column_groups", "band_order"]
+__all__ = ["RadauWork", "make_advance", "column_groups", "band_order", "ADAPTIVE", "RECORD", "REPLAY"]
 
 S6 = 6.0 ** 0.5
 C = np.array([(4.0 - S6) / 10.0, (4.0 + S6) / 10.0, 1.0])
@@ -53,10 +63,20 @@ P = np.array([
     [13.0 / 3.0 - 7.0 * S6 / 3.0, -23.0 / 3.0 + 22.0 * S6 / 3.0, 10.0 / 3.0 - 5.0 * S6],
     [1.0 / 3.0, -8.0 / 3.0, 10.0 / 3.0]])
 NEWTON_MAXITER = 6
+#: a replayed step's Newton tolerance, as a share of the usual one (``max(10 eps / rtol,
+#: min(0.03, sqrt(rtol)))`` of the error scale ``atol + rtol |y|``), and its iterations at most: the
+#: result is then the collocation solution to 1e-4 of the error scale or better, so two runs on one
+#: grid differ by what their parameters change, not by where their Newton iterations stopped
+REPLAY_NEWTON = 1e-1
+REPLAY_MAXITER = 12
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 EPS = float(np.finfo(float).eps)
 
+
+#: how :func:`_advance` chooses its steps: by the error estimate; the same, writing each step's end to
+#: a grid; on a grid given (replay)
+ADAPTIVE, RECORD, REPLAY = 0, 1, 2
 
 # indices into the scalar state vector ``RadauWork.st``
 _T = 0  # current time
@@ -73,7 +93,12 @@ _NJEV = 10
 _NLU = 11
 _NSTEPS = 12
 _I_EVAL = 13  # next output sample to fill
-_SIZE = 14
+_H_LU = 14  # the step the LU factors were made for
+_NLOOSE = 15  # replayed steps whose Newton met only the usual tolerance, not the replay's
+_K_GRID = 16  # replay: the grid point the run is heading for
+_H_SUB = 17  # replay: the halved step a point that Newton could not reach in one is taken in (-1: none)
+_NSUB = 18  # replay: halvings
+_SIZE = 19
 
 
 def _fun(t, y, dy, aux, *args):
@@ -201,9 +226,10 @@ def _factor(h, J, lur, pr, luc, pc, perm, kl, ku):
     _lu_factor(luc, pc, kl, ku)
 
 
-def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, perm, kl, ku, Z, W, F, ytmp, fr, fc, tr, tc,
+def _collocation(t, y, h, z0, scale, tol, maxiter, lur, pr, luc, pc, perm, kl, ku, Z, W, F, ytmp, fr, fc, tr, tc,
                  aux, args, st):
-    """Simplified Newton on the collocation system; returns (converged, iterations, rate)."""
+    """Simplified Newton on the collocation system, at most ``maxiter`` iterations; returns
+    (converged, iterations, rate)."""
     n = y.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
@@ -215,7 +241,7 @@ def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, perm, kl, ku, Z, W, 
     rate = -1.0
     converged = False
     k = 0
-    for k in range(NEWTON_MAXITER):
+    for k in range(maxiter):
         finite = True
         for i in range(3):
             for j in range(n):
@@ -242,7 +268,7 @@ def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, perm, kl, ku, Z, W, 
         dw_norm = math.sqrt(s / (3 * n))
         if dw_norm_old >= 0.0:
             rate = dw_norm / dw_norm_old
-        if rate >= 0.0 and (rate >= 1.0 or rate ** (NEWTON_MAXITER - k) / (1.0 - rate) * dw_norm > tol):
+        if rate >= 0.0 and (rate >= 1.0 or rate ** (maxiter - k) / (1.0 - rate) * dw_norm > tol):
             break
         for j in range(n):
             W[0, j] += fr[j]
@@ -259,14 +285,22 @@ def _collocation(t, y, h, z0, scale, tol, lur, pr, luc, pc, perm, kl, ku, Z, W, 
 
 
 def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, perm, kl, ku, Z, Q, y_old, st,
-             t_eval, out, aux, args, groups, n_groups, indptr, indices):
+             t_eval, out, aux, args, groups, n_groups, indptr, indices, grid, mode):
     """Take up to max_steps steps towards t_bound, filling out[i] at t_eval[i] on the way.
 
+    ``mode`` 0: steps chosen by the error estimate; 1: the same, each accepted step's end written to
+    ``grid[k]`` (k the step's number; the caller keeps ``grid`` long enough); 2 (replay): step k ends
+    at ``grid[k]``, no error estimate, Newton iterated to :data:`REPLAY_NEWTON` of its usual
+    tolerance (:data:`REPLAY_MAXITER` iterations), so that the result is the collocation solution on
+    that grid, a smooth function of the RHS's parameters (module docstring).
+
     Returns 0 at t_bound, 1 after max_steps steps (call again), -1 if the step became too small
-    (a singularity, or an RHS that is not finite however small the step).
+    (a singularity, or an RHS that is not finite however small the step), -2 in replay where the
+    grid ends before t_bound or Newton does not converge on a step of it.
     """
     n = y.shape[0]
     newton_tol = max(10.0 * EPS / rtol, min(0.03, rtol ** 0.5))
+    replay_tol = newton_tol * REPLAY_NEWTON
     z0 = np.empty((3, n))
     W = np.empty((3, n))
     F = np.empty((3, n))
@@ -314,6 +348,71 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
         safety = 0.9
         t_new = t
         h = h_abs
+        if mode == 2:
+            # the grid's next point; a step Newton cannot carry is taken in halves (the same halves
+            # in every run that meets the same failure), so one stubborn step does not end the replay
+            k_grid = int(st[_K_GRID])
+            if k_grid >= grid.shape[0] or not grid[k_grid] > t:
+                st[_I_EVAL] = i_eval
+                return -2
+            t_target = grid[k_grid]
+            h = t_target - t
+            if 0.0 < st[_H_SUB] < h:
+                h = st[_H_SUB]
+            while not accepted:
+                if h < min_step:
+                    st[_I_EVAL] = i_eval
+                    return -2
+                # (a remainder of rounding error is no step of its own)
+                t_new = t_target if h >= (t_target - t) * (1.0 - 1e-9) else t + h
+                h = t_new - t
+                h_abs = h
+                if h != st[_H_LU]:
+                    have_lu = False
+                if st[_HAVE_SOL] > 0.0:
+                    for i in range(3):
+                        x = (t + h * C[i] - st[_T_OLD]) / st[_H_LAST]
+                        for j in range(n):
+                            z0[i, j] = y_old[j] + x * (Q[j, 0] + x * (Q[j, 1] + x * Q[j, 2])) - y[j]
+                else:
+                    z0[:, :] = 0.0
+                for j in range(n):
+                    scale[j] = atol[j] + abs(y[j]) * rtol
+                converged = False
+                tight = True        # the replay's tolerance first; where it stalls, the usual one
+                while not converged:
+                    if not have_lu:
+                        _factor(h, J, lur, pr, luc, pc, perm, kl, ku)
+                        st[_NLU] += 2
+                        st[_H_LU] = h
+                        have_lu = True
+                    converged, n_iter, rate = _collocation(t, y, h, z0, scale, replay_tol if tight else newton_tol,
+                                                           REPLAY_MAXITER if tight else NEWTON_MAXITER, lur, pr, luc,
+                                                           pc, perm, kl, ku, Z, W, F, ytmp, fr, fc, tr, tc, aux, args,
+                                                           st)
+                    if not converged:
+                        if current_jac:
+                            if not tight:
+                                break
+                            tight = False
+                            st[_NLOOSE] += 1
+                            continue
+                        _jacobian(t, y, f, typ, J, ytmp, ftmp, dj, aux, args, groups, n_groups, indptr, indices)
+                        st[_NFEV] += n_groups
+                        st[_NJEV] += 1
+                        current_jac = True
+                        have_lu = False
+                if converged:
+                    accepted = True
+                else:
+                    h *= 0.5
+                    st[_H_SUB] = h
+                    st[_NSUB] += 1
+            for j in range(n):
+                y_new[j] = y[j] + Z[2, j]
+            if t_new == t_target:
+                st[_K_GRID] += 1
+                st[_H_SUB] = -1.0
         while not accepted:
             if h_abs < min_step:
                 st[_I_EVAL] = i_eval
@@ -338,9 +437,10 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
                 if not have_lu:
                     _factor(h, J, lur, pr, luc, pc, perm, kl, ku)
                     st[_NLU] += 2
+                    st[_H_LU] = h
                     have_lu = True
-                converged, n_iter, rate = _collocation(t, y, h, z0, scale, newton_tol, lur, pr, luc, pc, perm,
-                                                       kl, ku, Z, W, F, ytmp, fr, fc, tr, tc, aux, args, st)
+                converged, n_iter, rate = _collocation(t, y, h, z0, scale, newton_tol, NEWTON_MAXITER, lur, pr, luc,
+                                                       pc, perm, kl, ku, Z, W, F, ytmp, fr, fc, tr, tc, aux, args, st)
                 if not converged:
                     if current_jac:
                         break
@@ -379,11 +479,18 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
             else:
                 accepted = True
         recompute_jac = n_iter > 2 and rate > 1e-3
-        factor = min(MAX_FACTOR, safety * _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old))
-        if not recompute_jac and factor < 1.2:
+        if mode == 2:       # the grid sets the next step; the LU is kept while the step stays the same
             factor = 1.0
+            if recompute_jac:
+                have_lu = False
         else:
-            have_lu = False
+            factor = min(MAX_FACTOR, safety * _predict_factor(h_abs, h_abs_old, error_norm, error_norm_old))
+            if not recompute_jac and factor < 1.2:
+                factor = 1.0
+            else:
+                have_lu = False
+            if mode == 1:
+                grid[int(st[_NSTEPS])] = t_new
         y_old[:] = y
         y[:] = y_new
         _fun(t_new, y, f, aux, *args)
@@ -490,6 +597,7 @@ class RadauWork:
         st[_ERR_OLD] = -1.0
         st[_CURRENT_JAC] = 1.0
         st[_NFEV] = 1
+        st[_H_SUB] = -1.0
         return cls(y, f, np.zeros((n, n)), np.empty((n, n)), np.zeros(n, dtype=np.int64),
                    np.empty((n, n), dtype=np.complex128), np.zeros(n, dtype=np.int64), perm, kl, ku, np.zeros((3, n)),
                    np.zeros((n, 3)), y.copy(), st, groups, indptr, indices)
@@ -515,13 +623,23 @@ class RadauWork:
         return int(self.st[_NSTEPS])
 
     @property
+    def n_loose(self) -> int:
+        """Replayed steps whose Newton met only the usual tolerance, not :data:`REPLAY_NEWTON`'s."""
+        return int(self.st[_NLOOSE])
+
+    @property
+    def n_halved(self) -> int:
+        """Replayed grid steps halved because Newton could not carry them whole."""
+        return int(self.st[_NSUB])
+
+    @property
     def n_out(self) -> int:
         """Output samples filled so far."""
         return int(self.st[_I_EVAL])
 
     def advance(self, advance: Callable[..., int], t_bound: float, max_steps: int, rtol: float,
                 atol: np.ndarray, typ: np.ndarray, t_eval: np.ndarray, out: np.ndarray, aux: np.ndarray,
-                args: tuple) -> int:
+                args: tuple, grid: np.ndarray | None = None, mode: int = ADAPTIVE) -> int:
         """Run the compiled ``advance`` (from :func:`make_advance`) on this state.
 
         Parameters
@@ -540,16 +658,28 @@ class RadauWork:
             Output times (increasing) and the array (len(t_eval), n) their states are written to.
         aux, args : ndarray, tuple
             The RHS's scratch array and its further arguments.
+        grid : ndarray, optional
+            Step ends: written with :data:`RECORD` (at least ``nsteps + max_steps`` long), read
+            with :data:`REPLAY`.
+        mode : int
+            :data:`ADAPTIVE` (the default), :data:`RECORD` or :data:`REPLAY` (module docstring).
 
         Returns
         -------
         int
-            0 at t_bound, 1 after max_steps steps, -1 if the step became too small.
+            0 at t_bound, 1 after max_steps steps, -1 if the step became too small, -2 in replay
+            where the grid ends early or a step of it does not converge.
         """
+        if grid is None:
+            if mode != ADAPTIVE:
+                raise ValueError("recording or replaying steps needs a grid array")
+            grid = np.empty(0)
+        elif mode == RECORD and grid.size < self.nsteps + max_steps:
+            raise ValueError(f"the grid holds {grid.size} steps; recording up to {self.nsteps + max_steps} needs more")
         return advance(t_bound, max_steps, rtol, atol, typ, self.y, self.f, self.J, self.lur, self.pr,
                        self.luc, self.pc, self.perm, self.kl, self.ku, self.Z, self.Q, self.y_old, self.st,
                        t_eval, out, aux, args,
-                       self.groups, self.n_groups, self.indptr, self.indices)
+                       self.groups, self.n_groups, self.indptr, self.indices, grid, mode)
 
 
 def column_groups(structure) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
