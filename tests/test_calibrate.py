@@ -98,7 +98,10 @@ def test_a_fit_that_ends_at_its_range_says_which_end():
     meas = synthesize(lab, {path: 1400 * 6894.757}, SIGNALS, 1.0)
     res = fit(lab, meas, [parse_fit_spec(f"{path}=5e6..8e6", lab)])
     assert res.params[path]["at_bound"] == "upper"
-    assert res.params[path]["value"] == pytest.approx(8e6, rel=1e-5)
+    # within the thousandth of the range that counts as at it (fit.AT_BOUND): the search stops once
+    # its steps are below a hundredth of the parameter's standard error (fit.STOP_SHARE), here
+    # 2e-5 of the value short of the bound
+    assert res.params[path]["value"] == pytest.approx(8e6, rel=1e-3)
     assert any("edge of its range" in w for w in res.warnings)
 
 

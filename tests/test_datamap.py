@@ -223,7 +223,7 @@ def _own_bases(meas, step, *names):
 
 def test_simulate_like_samples_each_signal_at_its_own_times_to_the_latest():
     from nonlinear.calibration.data import Measurements
-    from nonlinear.calibration.fit import FIT_RTOL, simulate_like
+    from nonlinear.calibration.fit import FIT_ATOL_SCALE, FIT_RTOL, simulate_like
     from nonlinear.model import simulate
 
     t_main = np.arange(0, 0.5, 1 / 500)
@@ -233,7 +233,7 @@ def test_simulate_like_samples_each_signal_at_its_own_times_to_the_latest():
     out = simulate_like(LAB, meas)
     assert out["lf2.pressure"].shape == t_main.shape and out["lf1.flow"].shape == t_flow.shape
     # the same integration as simulate_like's (its tolerance, its end): only the sampling differs
-    sim = simulate(LAB, float(t_flow[-1]), sample_rate=500.0, rtol=FIT_RTOL)
+    sim = simulate(LAB, float(t_flow[-1]), sample_rate=500.0, rtol=FIT_RTOL, atol_scale=FIT_ATOL_SCALE)
     assert out["lf1.flow"] == pytest.approx(np.interp(t_flow, sim.t, sim.signals["lf1.flow"]), rel=1e-6, abs=1e-12)
     late = Measurements(t_main, {"lf2.pressure": np.zeros(t_main.size)}, "test", {"lf2.pressure": t_main - 0.1})
     with pytest.raises(LabError, match=r"'lf2\.pressure' starts at t = -0\.1 s"):

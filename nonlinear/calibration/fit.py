@@ -8,9 +8,11 @@ measured, non-command signal, each scaled by its own spread and by 1/sqrt(its sa
 that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh alike.  Each signal is
 compared on its own time base (:meth:`Measurements.time_of`); the model runs once, to the latest
 measured time, at the highest sample rate of any signal (at most 4 kHz).  The search's Jacobian
-is forward differences at its start (:data:`DIFF_STEP`) and Broyden's update after
-(:data:`BROYDEN`); the outputs at every point it evaluated are kept, so the optimum is never
-simulated again (``FitResult.model``).
+is forward differences at its start (:data:`DIFF_STEP`), every run replayed on the steps of the
+run at that point (:data:`FIT_RTOL`), and Broyden's update after (:data:`BROYDEN`); the search
+stops once its steps are small against the parameters' standard errors (:data:`STOP_SHARE`);
+the outputs at every point it evaluated are kept, so the optimum is never simulated again
+(``FitResult.model``).
 95 % confidence intervals come from the Jacobian at the optimum and a HAC (Newey-West) sandwich
 ``(J^T J)^-1 Omega (J^T J)^-1`` whose ``Omega`` is the long-run covariance of the scores
 (:mod:`nonlinear.calibration.covariance`): they hold when the residual is coloured, as a model
@@ -45,10 +47,10 @@ from nonlinear.calibration.covariance import mean_test, sandwich_covariance
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.paths import get_param, param_decl, with_params
 from nonlinear.calibration.residuals import residual_report
-from nonlinear.model import simulate
+from nonlinear.model import ReplayError, simulate
 
-__all__ = ["FitResult", "simulate_like", "recorded", "driven_by", "fit", "parse_fit_spec", "param_unit", "noise_level",
-           "offset_estimate", "offset_signal"]
+__all__ = ["FitResult", "simulate_like", "simulate_run", "recorded", "driven_by", "fit", "parse_fit_spec", "param_unit",
+           "noise_level", "offset_estimate", "offset_signal"]
 
 
 @dataclass
@@ -110,17 +112,31 @@ def _sim_span(meas: Measurements) -> tuple[float, float]:
     return t_end, min(rate, 4000.0)
 
 
-#: The integrator's relative tolerance in a fit.  ``least_squares`` differentiates the outputs
-#: with a step of 1e-3 of each parameter, so the integration error must be small against what
-#: that step changes, or the Jacobian (and the intervals) are integration noise.  Measured on the
-#: weak viscous-friction fit of tests/test_calibrate.py (truth 6000 N s/m): rtol 1e-5 gave 2980
-#: (95 % 2170-4100, the truth outside), 1e-6 8205 (3120-21580), 1e-8 8112 (3060-21540).
-FIT_RTOL = 1e-6
+#: The integrator's relative tolerance in a fit.  The fit's Jacobian is differences between runs
+#: replayed on one run's steps (:func:`fit`'s ``differences``; :data:`nonlinear.radau.REPLAY`), so
+#: it is the derivative of one discrete map whatever the tolerance, and the tolerance need only
+#: keep the outputs' integration error far below what the data resolve.  Measured on
+#: benchmarks/labs/outside_two_frames.toml (2.5 s against rtol 1e-10, ``python
+#: benchmarks/bench_replay.py``): at rtol 1e-5, atol_scale 1 the pressures' error is about 1 Pa rms
+#: (5 Pa at most at the frames, 81 Pa at the pump; the signals' spreads are 1-2 bar) in 6.7 times
+#: fewer steps than at rtol 1e-6, atol_scale 1e-3; a precharge's difference is off by 2e-5 of
+#: itself replayed, 2e-3 between adaptive runs.  Before the replay, differences between adaptive
+#: runs needed rtol 1e-6: on the weak viscous-friction fit of tests/test_calibrate.py (truth 6000
+#: N s/m) rtol 1e-5 gave 2980 (95 % 2170-4100, the truth outside), 1e-6 8205 (3120-21580).
+FIT_RTOL = 1e-5
 
 #: The integrator's absolute tolerance in a fit, as a fraction of rtol times each state's size
-#: (:data:`nonlinear.model.ATOL_SCALE`): kept at the tight 1e-3 the fits above were measured
-#: with, for the same reason as :data:`FIT_RTOL`.
-FIT_ATOL_SCALE = 1e-3
+#: (:data:`nonlinear.model.ATOL_SCALE`): pressures to rtol times the set pressure (207 Pa for a
+#: 3000 psi pump), flows to rtol times the pump's flow.  At 1e-3 the near-zero states -- a return
+#: line's pressures, a hardline's segment flows -- were resolved to 0.02 Pa and 1e-12 m^3/s, and set
+#: the step: 3.5 times the steps on the two-frame lab above.
+FIT_ATOL_SCALE = 1.0
+
+#: The integrator's tolerances for synthetic data (:mod:`nonlinear.calibration.synth`) and the
+#: fits over several records (:mod:`nonlinear.calibration.records`, whose differences are SciPy's
+#: between adaptive runs, not replayed): the tight ones the fits were first measured with.
+TIGHT_RTOL = 1e-6
+TIGHT_ATOL_SCALE = 1e-3
 
 
 def simulate_like(lab: Lab, meas: Measurements, rtol: float = FIT_RTOL,
@@ -130,11 +146,25 @@ def simulate_like(lab: Lab, meas: Measurements, rtol: float = FIT_RTOL,
     Each signal is interpolated at its own times (``meas.time_of(name)``); the simulation runs to
     the latest of them.  Commands recorded in the data drive the simulation; anything not recorded
     comes from the lab.  ``rtol``, ``atol_scale``: the integrator's (default the fit's; the loop's
-    signatures take looser ones, :data:`nonlinear.calibration.effects.SIGNATURE_RTOL`).
+    signatures take a looser rtol, :data:`nonlinear.calibration.effects.SIGNATURE_RTOL`).
+    """
+    return simulate_run(lab, meas, rtol, atol_scale)[0]
+
+
+def simulate_run(lab: Lab, meas: Measurements, rtol: float = FIT_RTOL, atol_scale: float = FIT_ATOL_SCALE,
+                 record: bool = False, grid: np.ndarray | None = None
+                 ) -> tuple[dict[str, np.ndarray], np.ndarray | None]:
+    """:func:`simulate_like`, and the run's steps.
+
+    ``record`` keeps each step's end (returned second); ``grid`` takes those steps instead of
+    choosing them (:func:`nonlinear.model.simulate`'s replay, raising
+    :class:`nonlinear.model.ReplayError` where the grid does not carry the run).
     """
     t_end, rate = _sim_span(meas)
-    sim = simulate(driven_by(lab, meas), t_end, rtol=rtol, atol_scale=atol_scale, sample_rate=rate)
-    return {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
+    sim = simulate(driven_by(lab, meas), t_end, rtol=rtol, atol_scale=atol_scale, sample_rate=rate, record=record,
+                   grid=grid)
+    out = {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
+    return out, sim.grid
 
 
 def recorded(lab: Lab, sim: Any, names: Any) -> dict[str, np.ndarray]:
@@ -268,10 +298,22 @@ DIFF_STEP = 1e-3
 #: same effects accepted; on its precharge case 193 -> 150, the precharge moving by 4e-6 of itself.
 BROYDEN = True
 
+#: The search stops once its last step -- or a trial it rejected -- moved every parameter by less
+#: than this share of its standard error (the HAC one its interval takes, from the search's
+#: Jacobian): the optimum is then known far better than the data know the parameter.  SciPy's xtol is relative
+#: to |x|, which for a log10 coordinate near 0 (a weight near 1) is an absolute 1e-8 of a decade:
+#: on benchmarks/labs/outside_two_frames.toml a line's unsteady-friction weight took 20
+#: simulations, the last 9 of them moving it by less than 2e-6 of itself, its interval +-18 %.
+STOP_SHARE = 0.01
+
 #: a fit "ends at" an end of its range within this fraction of the range (in the fit's own coordinate:
 #: log10 for a range spanning a decade or more): the solver stops short of a bound by its xtol, which
 #: is relative to the value, so an absolute tolerance missed an exponent at 1.69998 of 1.0-1.7
 AT_BOUND = 1e-3
+
+
+class _Settled(Exception):
+    """A fit's search has settled (:data:`STOP_SHARE`): raised from its residual to end it."""
 
 
 def bound_reached(x: float, lo: float, hi: float) -> str:
@@ -710,6 +752,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     x0 = np.clip(to_x([given.get(p, get_param(lab, p)) for p in paths]), lo + 1e-9, hi - 1e-9)
     count = [0]
     failures: list[str] = []
+    #: the steps of every point the search evaluated (its differences replay them)
+    grids: dict[bytes, np.ndarray] = {}
     #: the outputs at every point the search evaluated, before the offsets' projection (a few
     #: hundred kB: the search runs at most ``max_evaluations`` simulations)
     kept: dict[bytes, dict[str, np.ndarray]] = {}
@@ -724,34 +768,66 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
             model[sig] = model[sig] + shift[p]
         return shift
 
+    def lab_at(x: np.ndarray) -> Lab:
+        return with_params(lab, dict(zip(paths, from_x(x).tolist(), strict=True)))
+
+    def stacked(model: dict[str, np.ndarray]) -> np.ndarray:
+        project(model)
+        return np.concatenate([(model[n] - meas.signals[n]) * weight[n] for n in names])
+
     def resid(x: np.ndarray) -> np.ndarray:
         count[0] += 1
         try:
-            model = simulate_like(with_params(lab, dict(zip(paths, from_x(x).tolist(), strict=True))), meas)
+            model, grid = simulate_run(lab_at(x), meas, record=True)
         except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
             failures.append(str(exc))
             return np.full(sum(meas.signals[n].size for n in names), 1e3)
-        kept[np.asarray(x, dtype=float).tobytes()] = dict(model)
-        project(model)
-        r = np.concatenate([(model[n] - meas.signals[n]) * weight[n] for n in names])
-        residuals[np.asarray(x, dtype=float).tobytes()] = r
+        key = np.asarray(x, dtype=float).tobytes()
+        kept[key] = dict(model)
+        if grid is not None:
+            grids[key] = grid
+        r = stacked(model)
+        residuals[key] = r
         return r
+
+    def replayed(x: np.ndarray, grid: np.ndarray) -> np.ndarray:
+        """The residual at ``x`` on ``grid``'s steps (raises ReplayError where they do not carry it)."""
+        count[0] += 1
+        return stacked(simulate_run(lab_at(x), meas, grid=grid)[0])
 
     def differences(x: np.ndarray) -> np.ndarray:
         """Forward differences, the step DIFF_STEP times max(1, |x|) in the fit's coordinate
-        (:data:`DIFF_STEP`), backward where forward would leave the bounds."""
+        (:data:`DIFF_STEP`), backward where forward would leave the bounds; every run replayed on
+        the steps of the run at ``x`` (the point itself too), so the differences carry what the
+        parameters change and not what the step-size controller chose (:data:`FIT_RTOL`).  Where a
+        replay fails, differences between adaptive runs."""
         x = np.asarray(x, dtype=float)
         f0 = residuals.get(x.tobytes())
         if f0 is None:
             f0 = resid(x)
         sign = np.where(x >= 0, 1.0, -1.0)
         h = DIFF_STEP * sign * np.maximum(1.0, np.abs(x))
-        out = np.empty((f0.size, x.size))
+        points = []
         for i in range(x.size):
             xi = x.copy()
             xi[i] = x[i] + h[i]
-            if (xi[i] < lo[i] or xi[i] > hi[i]) and abs(h[i]) <= max(lo[i] - x[i], hi[i] - x[i]):
-                xi[i] = x[i] - h[i]
+            if not lo[i] <= xi[i] <= hi[i]:
+                # backward where forward leaves the bounds (a search that ended at its upper bound);
+                # where both would, to the farther bound
+                back = x[i] - h[i]
+                xi[i] = back if lo[i] <= back <= hi[i] else (hi[i] if hi[i] - x[i] >= x[i] - lo[i] else lo[i])
+            points.append(xi)
+        out = np.empty((f0.size, x.size))
+        grid = grids.get(x.tobytes())
+        if grid is not None:
+            try:
+                g0 = replayed(x, grid)
+                for i, xi in enumerate(points):
+                    out[:, i] = (replayed(xi, grid) - g0) / (xi[i] - x[i])
+                return out
+            except ReplayError:
+                pass
+        for i, xi in enumerate(points):
             out[:, i] = (resid(xi) - f0) / (xi[i] - x[i])
         return out
 
@@ -772,18 +848,56 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         last[:] = [x.copy(), residuals[x.tobytes()], J, exact]
         return J
 
+    #: the search's accepted points, and the standard errors at the last (the HAC ones the intervals
+    #: take, from the search's Jacobian)
+    visited: list[np.ndarray] = []
+    se_now: list[np.ndarray] = []
+
+    def settled(intermediate_result: Any) -> None:
+        """Stop the search once its last step moved every parameter by less than
+        :data:`STOP_SHARE` of its standard error."""
+        x = np.asarray(intermediate_result.x, dtype=float)
+        prev = visited[-1] if visited else x0
+        visited.append(x.copy())
+        se_now.clear()
+        if not last:
+            return
+        try:
+            cov1 = sandwich_covariance(last[2], np.asarray(intermediate_result.fun, dtype=float),
+                                       time_groups(meas, names), x.size + len(offsets))
+        except np.linalg.LinAlgError:
+            return
+        se_now.append(np.sqrt(np.maximum(np.diag(cov1), 0.0)))
+        if np.all(np.abs(x - prev) < STOP_SHARE * se_now[0]):
+            raise StopIteration
+
+    def probe(x: np.ndarray) -> np.ndarray:
+        """The search's residual; a trial within :data:`STOP_SHARE` of a standard error of its last
+        accepted point in every parameter ends the search there (:class:`_Settled`): the trust
+        region shrinking onto the optimum, each trial rejected by a cost change the integration's
+        own error can make."""
+        if visited and se_now and np.all(np.abs(np.asarray(x, dtype=float) - visited[-1]) < STOP_SHARE * se_now[0]):
+            raise _Settled
+        return resid(x)
+
     base_model = dict(lab_model) if lab_model is not None else simulate_like(lab, meas)
     extra = 0 if lab_model is not None else 1       # simulations outside the search
     inputs = _commands(meas)
     before = {n: residual_report(meas.time_of(n), meas.signals[n], base_model[n], inputs, inputs_t=meas.t)
               for n in names}
     if paths:
-        sol = least_squares(resid, x0, jac=jac, bounds=(lo, hi), max_nfev=max_evaluations, method="trf",
-                            xtol=1e-6, ftol=1e-6)   # 1e-6 in log10: far below any interval
-        x_best, r_best = sol.x, sol.fun
+        try:
+            sol = least_squares(probe, x0, jac=jac, bounds=(lo, hi), max_nfev=max_evaluations, method="trf",
+                                xtol=1e-6, ftol=1e-6, callback=settled)   # 1e-6 in log10: far below any interval
+            x_best, r_best = sol.x, sol.fun
+        except _Settled:
+            x_best = visited[-1]
+            r_best = residuals[x_best.tobytes()]
+            sol = None
         # the intervals from differences at the optimum, as SciPy's own Jacobian gave them (the
         # search's Broyden one only steers it)
-        J = sol.jac if last and last[3] and np.array_equal(last[0], x_best) else differences(x_best)
+        J = (sol.jac if sol is not None and last and last[3] and np.array_equal(last[0], x_best)
+             else differences(x_best))
     else:       # offsets alone: projected in closed form, no search
         x_best, J, r_best = np.zeros(0), np.zeros((1, 0)), np.zeros(1)
     values = dict(zip(paths, from_x(x_best).tolist(), strict=True))

@@ -36,6 +36,8 @@ from nonlinear.calibration.covariance import sandwich_covariance
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.fit import (
     DIFF_STEP,
+    TIGHT_ATOL_SCALE,
+    TIGHT_RTOL,
     FitResult,
     _commands,
     _fitted_signals,
@@ -234,7 +236,9 @@ def fit_records(lab: Lab, records: Sequence[Record], specs: Sequence[tuple[str, 
 
     def outputs(values: dict[str, float]) -> list[dict[str, np.ndarray]]:
         count[0] += len(records)
-        return [simulate_like(with_params(lab, {**values, **r.condition}), r.meas) for r in records]
+        # (SciPy's differences between adaptive runs: at the tight tolerances, :data:`TIGHT_RTOL`)
+        return [simulate_like(with_params(lab, {**values, **r.condition}), r.meas, rtol=TIGHT_RTOL,
+                              atol_scale=TIGHT_ATOL_SCALE) for r in records]
 
     def stack(models: list[dict[str, np.ndarray]]) -> np.ndarray:
         return np.concatenate([(m[n] - r.meas.signals[n]) * w[n]

@@ -16,7 +16,7 @@ import numpy as np
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from nonlinear.calibration.data import Measurements, write_signals_csv
-from nonlinear.calibration.fit import FIT_ATOL_SCALE, FIT_RTOL, recorded
+from nonlinear.calibration.fit import TIGHT_ATOL_SCALE, TIGHT_RTOL, recorded
 from nonlinear.calibration.paths import with_params
 from nonlinear.model import simulate
 
@@ -45,11 +45,11 @@ def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: fl
                sensors: dict[str, Sensor] | None = None, seed: int = 0) -> Measurements:
     """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured.
 
-    The truth is integrated at the fit's tolerances (:data:`nonlinear.calibration.fit.FIT_RTOL`,
-    :data:`~nonlinear.calibration.fit.FIT_ATOL_SCALE`).
+    The truth is integrated at tight tolerances (:data:`nonlinear.calibration.fit.TIGHT_RTOL`,
+    :data:`~nonlinear.calibration.fit.TIGHT_ATOL_SCALE`).
     """
     truth = with_params(lab, hidden) if hidden else lab
-    sim = simulate(truth, t_end, rtol=FIT_RTOL, atol_scale=FIT_ATOL_SCALE, sample_rate=rate)
+    sim = simulate(truth, t_end, rtol=TIGHT_RTOL, atol_scale=TIGHT_ATOL_SCALE, sample_rate=rate)
     rng = np.random.default_rng(seed)
     sensors = {**DEFAULT_SENSORS, **(sensors or {})}
     out = {}
