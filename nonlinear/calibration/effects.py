@@ -91,9 +91,19 @@ from linhydro.lab import Lab
 from linhydro.transducer import path_name
 from nonlinear.calibration.covariance import mean_test
 from nonlinear.calibration.data import Measurements
-from nonlinear.calibration.fit import FitResult, _scales, fit, offset_estimate, offset_signal, param_unit, simulate_like
+from nonlinear.calibration.fit import (
+    FitResult,
+    _scales,
+    fit,
+    offset_estimate,
+    offset_signal,
+    param_unit,
+    simulate_like,
+    simulate_run,
+)
 from nonlinear.calibration.paths import declared, get_param, with_params
 from nonlinear.calibration.residuals import whiteness
+from nonlinear.model import ReplayError
 
 __all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic",
            "BIC_MARGIN", "BIC_ALIKE", "INTERVAL_FACTOR", "unbounded", "implausible", "choose", "known"]
@@ -329,6 +339,20 @@ INTERVAL_FACTOR = 10.0
 MORE_BATCHES = 1
 
 
+#: a round fits the best-ranked candidate and those whose signature's angle to the residual is
+#: within this many degrees of the best's (at most ``top``): signatures further apart are told apart
+#: by the ranking itself.  The compliance effects (oil modulus, entrained air, each accumulator's
+#: precharge and exponent) lie within a few degrees of each other on steady data, which is why a
+#: round may fit four; on benchmarks/labs/outside_two_frames.toml round 1 ranks its first four at
+#: 50.7, 53.3, 58.1 and 62.3 degrees, and the last two, fitted, ran to their range's ends
+FIT_ANGLE = 5.0
+
+
+def _angle(score: float) -> float:
+    """The angle [deg] between a signature and the residual whose cosine is ``score``."""
+    return math.degrees(math.acos(min(max(score, 0.0), 1.0)))
+
+
 def unbounded(ci95: tuple[float, float] | list[float]) -> bool:
     """Whether a positive parameter's 95 % interval is too wide to size it (:data:`INTERVAL_FACTOR`)."""
     lo, hi = float(ci95[0]), float(ci95[1])
@@ -406,23 +430,27 @@ class TraceResult:
     simulations: int = 0        # every simulation the loop ran, in this process and the workers
 
 
-#: the integrator's tolerances of a signature run (``simulate_like``'s ``rtol``, ``atol_scale``): a
-#: trial moves its parameter by a factor 1.3-3 (or from zero to a trial value), 100-500 times the
-#: fit's finite-difference step (:data:`nonlinear.calibration.fit.DIFF_STEP`, 1e-3 in log10), so the
-#: integration error the difference carries may be that much larger.  Measured on
-#: benchmarks/labs/outside_two_frames.toml (2.5 s, against rtol 1e-9): a 1e-3 (log10) difference at
-#: rtol 1e-5, atol_scale 1 is off by 1.2-15 times itself, i.e. a factor-1.3 signature by about 1 %
-#: and a factor-2 one by 4 %, for 6.6 times fewer steps than the fit's rtol 1e-6, atol_scale 1e-3
-#: (5048 against 33580); the ranking needs only the signature's direction
-SIGNATURE_RTOL = 1e-5
+#: the integrator's tolerances of a signature run (``simulate_like``'s ``rtol``, ``atol_scale``): each
+#: trial is replayed on the steps of the round's base run (:data:`nonlinear.radau.REPLAY`), so its
+#: difference from the base is what the trial value changes, free of the step-size controller's
+#: choices, and the ranking needs only the signature's direction.  Measured on
+#: benchmarks/labs/outside_two_frames.toml (``python benchmarks/bench_replay.py``): at rtol 1e-4,
+#: atol_scale 1 the outputs' integration error is 12-21 Pa rms against spreads of 1-2 bar, and a
+#: replayed difference is off by 2e-4 of itself (6 % between adaptive runs), in 3.7 times fewer
+#: steps than at rtol 1e-5.  (Before the replay the signatures ran at rtol 1e-5, where a 1e-3
+#: (log10) difference between adaptive runs was off by 1.2-15 times itself.)
+SIGNATURE_RTOL = 1e-4
 SIGNATURE_ATOL_SCALE = 1.0
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
-    current, meas, values, names, scales = args
+    current, meas, values, names, scales, grid = args
+    lab = with_params(current, values) if values else current
     try:
-        trial = simulate_like(with_params(current, values) if values else current, meas, rtol=SIGNATURE_RTOL,
-                              atol_scale=SIGNATURE_ATOL_SCALE)
+        try:
+            trial, _ = simulate_run(lab, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE, grid=grid)
+        except ReplayError:     # the trial moved the lab too far for the base's steps
+            trial = simulate_like(lab, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE)
     except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
         return None
     return _stack(meas, trial, names, scales)
@@ -510,6 +538,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     k_now = 0
     bic_now = bic(float(e @ e), n, k_now)
     info: dict[str, dict[str, Any]] = {}      # value and interval of each accepted effect
+    #: each candidate's signature (columns: its trials' changes of the scaled outputs), taken once
+    signatures: dict[str, np.ndarray | None] = {}
     offsets = [c for c in candidates(lab, library, names) if c.effect.additive]
 
     def offset_step() -> None:
@@ -563,34 +593,44 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         readings = {alt["path"] for p in fitted for alt in alternatives.get(p.path, [])}
         cands = [c for c in candidates(current, library, names)
                  if c not in fitted and not c.effect.additive and c.path not in readings]
-        base_stack = _stack(meas, model, names, scales)
         # one signature per candidate; a periodic source's also a quarter period on (its phase +
         # pi/2), so that it ranks by the residual's projection on both whatever its true phase.
-        # Signatures run at SIGNATURE_RTOL, against the current lab at the same tolerance (the
-        # first job), so that the integrators' errors cancel as far as they can
-        jobs_sig, owner = [(current, meas, {}, names, scales)], [-1]
-        for i, c in enumerate(cands):
-            jobs_sig.append((current, meas, {c.path: c.trial(current)}, names, scales))
-            owner.append(i)
-            if c.companion_path:
-                phase = get_param(current, c.companion_path) + math.pi / 2
-                jobs_sig.append((current, meas, {c.path: c.trial(current), c.companion_path: phase}, names, scales))
+        # Signatures run at SIGNATURE_RTOL, replayed on the steps of the current lab's run at the
+        # same tolerance (the base), so that their differences are the trials' alone.  Each is
+        # taken once, in the first round its candidate is ranked: a later round ranks by the
+        # projection of its own residual on it -- the sensitivity at the lab as the file has it, a
+        # linearisation the fits (nonlinear, from where the search stands) do not rest on
+        new = [c for c in cands if c.path not in signatures]
+        if new:
+            base_model, grid = simulate_run(current, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE,
+                                            record=True)
+            base_stack = _stack(meas, base_model, names, scales)
+            jobs_sig, owner = [], []
+            for i, c in enumerate(new):
+                jobs_sig.append((current, meas, {c.path: c.trial(current)}, names, scales, grid))
                 owner.append(i)
-        sigs: list[list[np.ndarray | None]] = [[] for _ in cands]
-        for i, trial in zip(owner, tqdm(ex.map(_signature_job, jobs_sig), total=len(jobs_sig), unit="run",
-                                        desc=f"round {len(out.rounds) + 1}: signatures", disable=not progress,
-                                        leave=False), strict=True):
-            if i < 0:
-                base_stack = trial if trial is not None else base_stack
-            else:
+                if c.companion_path:
+                    phase = get_param(current, c.companion_path) + math.pi / 2
+                    jobs_sig.append((current, meas, {c.path: c.trial(current), c.companion_path: phase}, names,
+                                     scales, grid))
+                    owner.append(i)
+            sigs: list[list[np.ndarray | None]] = [[] for _ in new]
+            for i, trial in zip(owner, tqdm(ex.map(_signature_job, jobs_sig), total=len(jobs_sig), unit="run",
+                                            desc=f"round {len(out.rounds) + 1}: signatures", disable=not progress,
+                                            leave=False), strict=True):
                 sigs[i].append(trial)
-        out.simulations += len(jobs_sig)
+            out.simulations += len(jobs_sig) + 1
+            for c, trials in zip(new, sigs, strict=True):
+                # the change in the scaled outputs; None where a trial could not be simulated
+                signatures[c.path] = (None if any(t is None for t in trials)
+                                      else np.column_stack([base_stack - t for t in trials]))
         scores = []
         starts: dict[str, dict[str, float]] = {}
-        for c, trials in zip(cands, sigs, strict=True):
-            if any(t is None for t in trials):
+        for c in cands:
+            S = signatures[c.path]
+            if S is None:
                 continue
-            S = np.column_stack([base_stack - t for t in trials])   # change in the scaled outputs
+            trials = list(S.T)
             if len(trials) == 1:
                 s = S[:, 0]
                 den = float(np.linalg.norm(s) * np.linalg.norm(e))
@@ -614,10 +654,15 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         now = {path: get_param(current, path) for p in fitted for path, *_ in p.specs()}
         picks: list[tuple[float, Candidate]] = []
         chosen, readings, warned = None, [], []
-        for batch in range(1 + MORE_BATCHES):
-            more = scores[batch * top:(batch + 1) * top]
+        remaining = list(scores)
+        for _batch in range(1 + MORE_BATCHES):
+            # a batch: the best left, and the next ones whose signatures lie within FIT_ANGLE of the
+            # residual's angle to it, at most ``top``
+            more = [sc for sc in remaining[:top] if _angle(sc[0]) <= _angle(remaining[0][0]) + FIT_ANGLE] \
+                if remaining else []
             if not more:
                 break
+            remaining = remaining[len(more):]
             picks += more
             jobs = [(lab, meas, [sp for p in fitted for sp in p.specs()] + c.specs(), names, n,
                      weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})}, lab_model)
