@@ -339,20 +339,6 @@ INTERVAL_FACTOR = 10.0
 MORE_BATCHES = 1
 
 
-#: a round fits the best-ranked candidate and those whose signature's angle to the residual is
-#: within this many degrees of the best's (at most ``top``): signatures further apart are told apart
-#: by the ranking itself.  The compliance effects (oil modulus, entrained air, each accumulator's
-#: precharge and exponent) lie within a few degrees of each other on steady data, which is why a
-#: round may fit four; on benchmarks/labs/outside_two_frames.toml round 1 ranks its first four at
-#: 50.7, 53.3, 58.1 and 62.3 degrees, and the last two, fitted, ran to their range's ends
-FIT_ANGLE = 5.0
-
-
-def _angle(score: float) -> float:
-    """The angle [deg] between a signature and the residual whose cosine is ``score``."""
-    return math.degrees(math.acos(min(max(score, 0.0), 1.0)))
-
-
 def unbounded(ci95: tuple[float, float] | list[float]) -> bool:
     """Whether a positive parameter's 95 % interval is too wide to size it (:data:`INTERVAL_FACTOR`)."""
     lo, hi = float(ci95[0]), float(ci95[1])
@@ -654,15 +640,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         now = {path: get_param(current, path) for p in fitted for path, *_ in p.specs()}
         picks: list[tuple[float, Candidate]] = []
         chosen, readings, warned = None, [], []
-        remaining = list(scores)
-        for _batch in range(1 + MORE_BATCHES):
-            # a batch: the best left, and the next ones whose signatures lie within FIT_ANGLE of the
-            # residual's angle to it, at most ``top``
-            more = [sc for sc in remaining[:top] if _angle(sc[0]) <= _angle(remaining[0][0]) + FIT_ANGLE] \
-                if remaining else []
+        for batch in range(1 + MORE_BATCHES):
+            more = scores[batch * top:(batch + 1) * top]
             if not more:
                 break
-            remaining = remaining[len(more):]
             picks += more
             jobs = [(lab, meas, [sp for p in fitted for sp in p.specs()] + c.specs(), names, n,
                      weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})}, lab_model)

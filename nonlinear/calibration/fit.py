@@ -298,13 +298,18 @@ DIFF_STEP = 1e-3
 #: same effects accepted; on its precharge case 193 -> 150, the precharge moving by 4e-6 of itself.
 BROYDEN = True
 
-#: The search stops once its last step -- or a trial it rejected -- moved every parameter by less
-#: than this share of its standard error (the HAC one its interval takes, from the search's
-#: Jacobian): the optimum is then known far better than the data know the parameter.  SciPy's xtol is relative
+#: The search stops where its Gauss-Newton step moves every parameter by less than this share of
+#: its standard error (the HAC one its interval takes, from the search's Jacobian): the optimum is
+#: then known far better than the data know the parameter.  (A rule on the step just taken stopped
+#: searches short: far from the optimum the residual, and so the HAC error, is large.)  SciPy's xtol is relative
 #: to |x|, which for a log10 coordinate near 0 (a weight near 1) is an absolute 1e-8 of a decade:
 #: on benchmarks/labs/outside_two_frames.toml a line's unsteady-friction weight took 20
 #: simulations, the last 9 of them moving it by less than 2e-6 of itself, its interval +-18 %.
 STOP_SHARE = 0.01
+#: near its optimum (the Gauss-Newton step within this many times :data:`STOP_SHARE` of a standard
+#: error) a search also stops at a trial within :data:`STOP_SHARE` of one of its accepted point: its
+#: trust region shrinking onto the optimum, the trials rejected by the cost's integration noise
+SETTLED_PROBE = 10.0
 
 #: a fit "ends at" an end of its range within this fraction of the range (in the fit's own coordinate:
 #: log10 for a range spanning a decade or more): the solver stops short of a bound by its xtol, which
@@ -848,35 +853,51 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         last[:] = [x.copy(), residuals[x.tobytes()], J, exact]
         return J
 
-    #: the search's accepted points, and the standard errors at the last (the HAC ones the intervals
-    #: take, from the search's Jacobian)
+    #: the search's accepted points; the standard errors at the last (the HAC ones the intervals
+    #: take, from the search's Jacobian) and whether its Gauss-Newton step there is within
+    #: SETTLED_PROBE of them
     visited: list[np.ndarray] = []
     se_now: list[np.ndarray] = []
+    near: list[bool] = [False]
 
     def settled(intermediate_result: Any) -> None:
-        """Stop the search once its last step moved every parameter by less than
-        :data:`STOP_SHARE` of its standard error."""
+        """Stop the search where the Gauss-Newton step from its accepted point moves every free
+        parameter by less than :data:`STOP_SHARE` of its standard error: the optimum of a locally
+        quadratic cost is that step away."""
         x = np.asarray(intermediate_result.x, dtype=float)
-        prev = visited[-1] if visited else x0
         visited.append(x.copy())
         se_now.clear()
-        if not last:
+        near[0] = False
+        if not last or not np.array_equal(last[0], x):
             return
+        J1, r1 = last[2], np.asarray(intermediate_result.fun, dtype=float)
         try:
-            cov1 = sandwich_covariance(last[2], np.asarray(intermediate_result.fun, dtype=float),
-                                       time_groups(meas, names), x.size + len(offsets))
+            cov1 = sandwich_covariance(J1, r1, time_groups(meas, names), x.size + len(offsets))
+            step = np.linalg.lstsq(J1, -r1, rcond=None)[0]
         except np.linalg.LinAlgError:
             return
-        se_now.append(np.sqrt(np.maximum(np.diag(cov1), 0.0)))
-        if np.all(np.abs(x - prev) < STOP_SHARE * se_now[0]):
+        se = np.sqrt(np.maximum(np.diag(cov1), 0.0))
+        # a parameter at an end of its range that the step would take beyond it is held there
+        held = np.array([(bound_reached(float(x[i]), float(lo[i]), float(hi[i])) == "lower" and step[i] < 0)
+                         or (bound_reached(float(x[i]), float(lo[i]), float(hi[i])) == "upper" and step[i] > 0)
+                         for i in range(x.size)], dtype=bool)
+        if held.any() and (~held).any():
+            step = np.zeros_like(step)
+            step[~held] = np.linalg.lstsq(J1[:, ~held], -r1, rcond=None)[0]
+        step[held] = 0.0
+        se_now.append(se)
+        near[0] = bool(np.all(np.abs(step) < SETTLED_PROBE * STOP_SHARE * se))
+        if np.all(np.abs(step) < STOP_SHARE * se):
             raise StopIteration
 
     def probe(x: np.ndarray) -> np.ndarray:
-        """The search's residual; a trial within :data:`STOP_SHARE` of a standard error of its last
-        accepted point in every parameter ends the search there (:class:`_Settled`): the trust
-        region shrinking onto the optimum, each trial rejected by a cost change the integration's
-        own error can make."""
-        if visited and se_now and np.all(np.abs(np.asarray(x, dtype=float) - visited[-1]) < STOP_SHARE * se_now[0]):
+        """The search's residual.  Near its optimum (the Gauss-Newton step within
+        :data:`SETTLED_PROBE` times :data:`STOP_SHARE` of a standard error), a trial within
+        :data:`STOP_SHARE` of one of its last accepted point ends the search there
+        (:class:`_Settled`): the trust region shrinking onto the optimum, each trial rejected by a
+        cost change the integration's own error can make."""
+        if (visited and se_now and near[0]
+                and np.all(np.abs(np.asarray(x, dtype=float) - visited[-1]) < STOP_SHARE * se_now[0])):
             raise _Settled
         return resid(x)
 
