@@ -284,6 +284,21 @@ def _collocation(t, y, h, z0, scale, tol, maxiter, lur, pr, luc, pc, perm, kl, k
     return converged, k + 1, rate
 
 
+def _newton_start(t, h, y, y_old, Q, st, z0, scale, atol, rtol):
+    """Newton's start for a step of ``h`` from ``t``: the last step's collocation polynomial
+    extrapolated to the stages (zero before the first step), and the error scale at ``y``."""
+    n = y.shape[0]
+    if st[_HAVE_SOL] > 0.0:
+        for i in range(3):
+            x = (t + h * C[i] - st[_T_OLD]) / st[_H_LAST]
+            for j in range(n):
+                z0[i, j] = y_old[j] + x * (Q[j, 0] + x * (Q[j, 1] + x * Q[j, 2])) - y[j]
+    else:
+        z0[:, :] = 0.0
+    for j in range(n):
+        scale[j] = atol[j] + abs(y[j]) * rtol
+
+
 def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, perm, kl, ku, Z, Q, y_old, st,
              t_eval, out, aux, args, groups, n_groups, indptr, indices, grid, mode):
     """Take up to max_steps steps towards t_bound, filling out[i] at t_eval[i] on the way.
@@ -369,15 +384,7 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
                 h_abs = h
                 if h != st[_H_LU]:
                     have_lu = False
-                if st[_HAVE_SOL] > 0.0:
-                    for i in range(3):
-                        x = (t + h * C[i] - st[_T_OLD]) / st[_H_LAST]
-                        for j in range(n):
-                            z0[i, j] = y_old[j] + x * (Q[j, 0] + x * (Q[j, 1] + x * Q[j, 2])) - y[j]
-                else:
-                    z0[:, :] = 0.0
-                for j in range(n):
-                    scale[j] = atol[j] + abs(y[j]) * rtol
+                _newton_start(t, h, y, y_old, Q, st, z0, scale, atol, rtol)
                 converged = False
                 tight = True        # the replay's tolerance first; where it stalls, the usual one
                 while not converged:
@@ -423,15 +430,7 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
                 t_new = t_bound
             h = t_new - t
             h_abs = abs(h)
-            if st[_HAVE_SOL] > 0.0:
-                for i in range(3):
-                    x = (t + h * C[i] - st[_T_OLD]) / st[_H_LAST]
-                    for j in range(n):
-                        z0[i, j] = y_old[j] + x * (Q[j, 0] + x * (Q[j, 1] + x * Q[j, 2])) - y[j]
-            else:
-                z0[:, :] = 0.0
-            for j in range(n):
-                scale[j] = atol[j] + abs(y[j]) * rtol
+            _newton_start(t, h, y, y_old, Q, st, z0, scale, atol, rtol)
             converged = False
             while not converged:
                 if not have_lu:
@@ -526,7 +525,8 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
     return 0
 
 
-_HELPERS = ("_lu_factor", "_lu_solve", "_solve", "_rms", "_predict_factor", "_jacobian", "_factor", "_collocation")
+_HELPERS = ("_lu_factor", "_lu_solve", "_solve", "_rms", "_predict_factor", "_jacobian", "_factor", "_collocation",
+            "_newton_start")
 
 
 def make_advance(fun: Callable[..., None], cache: bool = False) -> Callable[..., int]:
