@@ -47,7 +47,8 @@ def test_a_replay_takes_the_recorded_steps_and_reproduces_the_run(advance):
     grid = grid[:rec.nsteps]
     assert status == 0 and np.all(np.diff(grid) > 0) and grid[-1] == 4.0
     status, rep, out2, _ = _run(advance, 1.3, t_eval, 1e-5, REPLAY, grid)
-    assert status == 0 and rep.nsteps == rec.nsteps and rep.n_halved == 0
+    # on a smooth RHS the tight Newton converges on every recorded step: no halving, no fallback
+    assert status == 0 and rep.nsteps == rec.nsteps and rep.n_halved == 0 and rep.n_loose == 0
     # the same steps, Newton converged tighter: the two differ by the adaptive run's Newton error,
     # at most its tolerance sqrt(rtol) of the error scale rtol (|y| + 1)
     assert np.abs(out2 - out).max() < 1e-5 * 3.2e-3 * 2
