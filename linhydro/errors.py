@@ -22,3 +22,8 @@ class LabError(ValueError):
         self.field = field
         self.message = message
         super().__init__(f"{field}: {message}" if field else message)
+
+    def __reduce__(self) -> tuple:
+        # rebuilt from (field, message), so that it crosses a process pool's pickling intact (the
+        # default rebuilds from the one formatted argument, which this constructor refuses)
+        return (self.__class__, (self.field, self.message))

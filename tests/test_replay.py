@@ -98,3 +98,18 @@ def test_simulate_replays_a_lab_run_and_refuses_what_it_cannot():
         simulate(lab, 0.5, rtol=1e-5, atol_scale=1.0, grid=base.grid[: base.grid.size // 2])
     with pytest.raises(LabError, match="compiled Radau"):
         simulate(lab, 0.5, compiled=False, record=True)
+
+
+def test_a_replay_error_crosses_a_process_pool_intact():
+    # a fit's differences are replayed on a process pool: a grid that does not carry a trial raises
+    # ReplayError in the worker, which must reach the fit as itself (it falls back to adaptive runs
+    # on exactly that), with its field and sentence
+    import pickle
+
+    from linhydro.errors import LabError
+    from nonlinear.model import ReplayError
+
+    for exc in (ReplayError("simulate.grid", "the grid ends at 1.2 s, before t_end 2 s."),
+                LabError("line.main.length", "must be positive; got -3 m.")):
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and (back.field, back.message, str(back)) == (exc.field, exc.message, str(exc))
