@@ -31,8 +31,9 @@ def test_a_broyden_steered_fit_lands_where_differences_at_every_step_do(case, mo
     # cost's minimum by some 1e-4 of the value: 1.2e-4 measured after a change of the kernel's state
     # vector), and the intervals come from differences at it in both.  What matters is that the
     # two answers are the same answer: they differ by a small part of the interval's half-width
-    # (0.6 % of the value; measured 2 %, held to 10 %).  On this one-parameter fit the search is
-    # short and both take the same count; the loop's cases are where Broyden saves (README)
+    # (0.6 % of the value; measured 2 %, held to 10 %).  On this one-parameter fit Broyden's secant
+    # takes a step or two more than exact differences (measured 15 against 13 simulations, each new
+    # Jacobian costing 2): the saving, k simulations per step, is in the joint fits of several
     lab, meas = case
     spec = [parse_fit_spec(PATH, lab)]
     fast = fit(lab, meas, spec)
@@ -43,7 +44,7 @@ def test_a_broyden_steered_fit_lands_where_differences_at_every_step_do(case, mo
     assert abs(a["value"] - b["value"]) < 0.1 * half
     assert np.allclose(a["ci95"], b["ci95"], rtol=0, atol=0.1 * half)
     assert a["ci95"][0] < TRUE < a["ci95"][1] and b["ci95"][0] < TRUE < b["ci95"][1]
-    assert fast.evaluations <= slow.evaluations
+    assert fast.evaluations <= slow.evaluations + 2
 
 
 def test_the_outputs_a_fit_keeps_are_its_fitted_labs(case):

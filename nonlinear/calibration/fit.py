@@ -47,6 +47,7 @@ from nonlinear.calibration.covariance import mean_test, sandwich_covariance
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.paths import get_param, param_decl, with_params
 from nonlinear.calibration.residuals import residual_report
+from nonlinear.calibration.search import hybrid_least_squares
 from nonlinear.model import ReplayError, simulate
 
 __all__ = ["FitResult", "simulate_like", "simulate_run", "recorded", "driven_by", "fit", "parse_fit_spec", "param_unit",
@@ -66,6 +67,8 @@ class FitResult:
     #: the fitted lab's outputs at the measured times (:func:`simulate_like` of ``lab``), so that a
     #: caller needs no simulation of its own to judge the fit
     model: dict[str, np.ndarray] | None = None
+    #: evaluations a frozen ``grid`` did not carry (each then ran adaptively: the cost is not smooth there)
+    fallbacks: int = 0
 
 
 COMMAND_MATCH = 0.005   # a recorded command within 0.5 % of its range of the lab's keeps the lab's form
@@ -165,6 +168,12 @@ def simulate_run(lab: Lab, meas: Measurements, rtol: float = FIT_RTOL, atol_scal
                    grid=grid)
     out = {name: np.interp(meas.time_of(name), sim.t, y) for name, y in recorded(lab, sim, meas.signals).items()}
     return out, sim.grid
+
+
+def _replay_job(args: tuple) -> dict[str, np.ndarray]:
+    """:func:`simulate_run` of ``(lab, meas, rtol, atol_scale, grid)`` on ``grid`` (a process pool's job)."""
+    lab, meas, rtol, atol_scale, grid = args
+    return simulate_run(lab, meas, rtol, atol_scale, grid=grid)[0]
 
 
 def recorded(lab: Lab, sim: Any, names: Any) -> dict[str, np.ndarray]:
@@ -281,14 +290,22 @@ def _fitted_signals(meas: Measurements) -> list[str]:
     return [n for n in meas.signals if not n.endswith(".command")]
 
 
-#: The finite-difference step of a fit's Jacobian in the fit's coordinate (log10 of a positive
-#: parameter): ``DIFF_STEP * max(1, |x|)``, i.e. at least 1e-3 in log10 (a 0.23 % change of the
-#: value), large against the integration error (:data:`FIT_RTOL`).  SciPy's relative step
+#: The finite-difference step of a fit's Jacobian in the fit's coordinate: ``DIFF_STEP`` in log10
+#: of a positive parameter (a 0.23 % change of the value), ``DIFF_STEP * max(1, |x|)`` for a signed
+#: one (a phase), large against the integration error (:data:`FIT_RTOL`) and small against an
+#: interval.  (It was ``DIFF_STEP * max(1, |x|)`` in log10 too, so a precharge, log10 7.1 in Pa,
+#: took a 1.7 % step, 0.8 of its standard error on the outside two-frame recording: the forward
+#: difference's bias, half a step's curvature, put its optimum 0.35 of a standard error off, where
+#: every trial the search then made was rejected.)  SciPy's relative step
 #: (``diff_step * |x|``) shrank with |x| to 1e-7 of a decade where the value is near 1 (a line's
 #: unsteady-friction weight starts at exactly 1, log10 = 0: scipy then takes 1.5e-8), where the
 #: differences are integration noise and the search crept up in steps doubling from 4e-4 (38
 #: simulations on the seed's precharge case where 12 do).
 DIFF_STEP = 1e-3
+#: ... and at most this share of the parameter's standard error once the search knows it (a
+#: precharge known to +-0.6 % took a 0.23 % step, 0.74 of its standard error: two searches ended
+#: 0.35 of it apart, the difference's bias)
+DIFF_SE_SHARE = 0.05
 
 #: The search's Jacobian after its first: Broyden's rank-one update along each accepted step (the
 #: secant condition J dx = df; Broyden 1965, Dennis & Schnabel 1983 s. 8.1) instead of new
@@ -298,9 +315,11 @@ DIFF_STEP = 1e-3
 #: same effects accepted; on its precharge case 193 -> 150, the precharge moving by 4e-6 of itself.
 BROYDEN = True
 
-#: The search stops where its Gauss-Newton step moves every parameter by less than this share of
-#: its standard error (the HAC one its interval takes, from the search's Jacobian): the optimum is
-#: then known far better than the data know the parameter.  (A rule on the step just taken stopped
+#: The search stops where its Newton step (the model Hessian's, :mod:`nonlinear.calibration.search`)
+#: moves every parameter by less than this share of its standard error (the HAC one its interval
+#: takes, from the search's Jacobian), or by less than the difference step (:data:`DIFF_STEP`,
+#: what forward differences resolve): the optimum is then known far better than the data know the
+#: parameter.  (A rule on the step just taken stopped
 #: searches short: far from the optimum the residual, and so the HAC error, is large.)  SciPy's xtol is relative
 #: to |x|, which for a log10 coordinate near 0 (a weight near 1) is an absolute 1e-8 of a decade:
 #: on benchmarks/labs/outside_two_frames.toml a line's unsteady-friction weight took 20
@@ -690,7 +709,9 @@ def _profile_warning(path: str, lab: Lab, meas: Measurements, pr: Mapping[str, A
 
 def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max_evaluations: int = 40,
         weighting: str = "spread", start: Mapping[str, float] | None = None,
-        lab_model: Mapping[str, np.ndarray] | None = None, profile: bool = True) -> FitResult:
+        lab_model: Mapping[str, np.ndarray] | None = None, profile: bool = True, *,
+        grid: np.ndarray | None = None, rtol: float = FIT_RTOL, atol_scale: float = FIT_ATOL_SCALE,
+        intervals: bool = True, executor: Any = None) -> FitResult:
     """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
 
     The search starts from ``start[path]`` where given, else from the lab's value (clipped into the
@@ -713,6 +734,14 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     outputs at the search's optimum are kept, not simulated again; a sensor offset shifts its
     signal only, :func:`linhydro.transducer.apply_transducer`), and one more where nothing is
     searched, and the profiles' (``profile``).
+
+    ``grid`` (a run's steps, :func:`simulate_run` with ``record``) freezes the steps: every
+    evaluation is replayed on it (adaptive where the replay fails), so the cost is a smooth function
+    of the parameters even at a loose ``rtol`` -- a *screening* fit (:mod:`nonlinear.calibration.effects`).
+    ``rtol``, ``atol_scale``: the integrator's for every simulation of the fit.  ``intervals`` False
+    takes the intervals from the search's own last Jacobian (Broyden-updated, so approximate) and
+    runs no profile: no simulation after the search.  ``executor`` (a ``concurrent.futures``
+    executor) runs the replays of each Jacobian's differences in parallel.
 
     ``profile`` checks the local interval of each parameter that may be false by its profile
     (module docstring; :func:`profile_flags`, :func:`profile_interval`): each such parameter's row
@@ -764,6 +793,9 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     kept: dict[bytes, dict[str, np.ndarray]] = {}
     #: the residual at every point evaluated (the Jacobian's differences start from it)
     residuals: dict[bytes, np.ndarray] = {}
+    #: the points evaluated by a replay on the frozen ``grid``, and the count it did not carry
+    frozen: set[bytes] = set()
+    missed = [0]
 
     def project(model: dict[str, np.ndarray]) -> dict[str, float]:
         """Shift each offset signal by its mean misfit; the shifts [SI]."""
@@ -782,27 +814,44 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
 
     def resid(x: np.ndarray) -> np.ndarray:
         count[0] += 1
+        key = np.asarray(x, dtype=float).tobytes()
         try:
-            model, grid = simulate_run(lab_at(x), meas, record=True)
+            model = None
+            if grid is not None:
+                try:
+                    model, steps = simulate_run(lab_at(x), meas, rtol, atol_scale, grid=grid)[0], grid
+                    frozen.add(key)
+                except ReplayError:     # a trial the frozen steps do not carry: its own adaptive run
+                    model = None
+                    missed[0] += 1
+            if model is None:
+                model, steps = simulate_run(lab_at(x), meas, rtol, atol_scale, record=True)
         except LabError as exc:     # a trial value the lab cannot run with: a large, counted residual
             failures.append(str(exc))
             return np.full(sum(meas.signals[n].size for n in names), 1e3)
-        key = np.asarray(x, dtype=float).tobytes()
         kept[key] = dict(model)
-        if grid is not None:
-            grids[key] = grid
+        if steps is not None:
+            grids[key] = steps
         r = stacked(model)
         residuals[key] = r
         return r
 
-    def replayed(x: np.ndarray, grid: np.ndarray) -> np.ndarray:
-        """The residual at ``x`` on ``grid``'s steps (raises ReplayError where they do not carry it)."""
-        count[0] += 1
-        return stacked(simulate_run(lab_at(x), meas, grid=grid)[0])
+    def replays(points: list[np.ndarray], steps: np.ndarray) -> list[np.ndarray]:
+        """The residuals at ``points`` on ``steps`` (raises ReplayError where they do not carry one),
+        on ``executor`` where given."""
+        count[0] += len(points)
+        jobs = [(lab_at(x), meas, rtol, atol_scale, steps) for x in points]
+        runs = executor.map(_replay_job, jobs) if executor is not None and len(jobs) > 1 else map(_replay_job, jobs)
+        return [stacked(m) for m in runs]
+
+    def step_of(x: np.ndarray) -> np.ndarray:
+        """The difference step at ``x`` (:data:`DIFF_STEP`, :data:`DIFF_SE_SHARE`)."""
+        base = DIFF_STEP * np.where(logs, 1.0, np.maximum(1.0, np.abs(x)))
+        return np.minimum(base, DIFF_SE_SHARE * se_known[0]) if se_known else base
 
     def differences(x: np.ndarray) -> np.ndarray:
-        """Forward differences, the step DIFF_STEP times max(1, |x|) in the fit's coordinate
-        (:data:`DIFF_STEP`), backward where forward would leave the bounds; every run replayed on
+        """Forward differences, the step :data:`DIFF_STEP` in the fit's coordinate (times max(1,
+        |x|) for a signed one), backward where forward would leave the bounds; every run replayed on
         the steps of the run at ``x`` (the point itself too), so the differences carry what the
         parameters change and not what the step-size controller chose (:data:`FIT_RTOL`).  Where a
         replay fails, differences between adaptive runs."""
@@ -810,8 +859,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         f0 = residuals.get(x.tobytes())
         if f0 is None:
             f0 = resid(x)
-        sign = np.where(x >= 0, 1.0, -1.0)
-        h = DIFF_STEP * sign * np.maximum(1.0, np.abs(x))
+        h = np.where(x >= 0, 1.0, -1.0) * step_of(x)
         points = []
         for i in range(x.size):
             xi = x.copy()
@@ -823,12 +871,14 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
                 xi[i] = back if lo[i] <= back <= hi[i] else (hi[i] if hi[i] - x[i] >= x[i] - lo[i] else lo[i])
             points.append(xi)
         out = np.empty((f0.size, x.size))
-        grid = grids.get(x.tobytes())
-        if grid is not None:
+        steps = grids.get(x.tobytes())
+        if steps is not None:
             try:
-                g0 = replayed(x, grid)
-                for i, xi in enumerate(points):
-                    out[:, i] = (replayed(xi, grid) - g0) / (xi[i] - x[i])
+                # the point itself replayed too, unless it is a replay on these steps already
+                runs = replays(points if x.tobytes() in frozen else [x, *points], steps)
+                g0 = f0 if x.tobytes() in frozen else runs.pop(0)
+                for i, (xi, gi) in enumerate(zip(points, runs, strict=True)):
+                    out[:, i] = (gi - g0) / (xi[i] - x[i])
                 return out
             except ReplayError:
                 pass
@@ -841,9 +891,11 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     #: point it was asked at
     last: list[Any] = []
 
-    def jac(x: np.ndarray) -> np.ndarray:
+    def jac(x: np.ndarray, exact: bool = True) -> np.ndarray:
         x = np.asarray(x, dtype=float)
-        if not BROYDEN or not last or x.tobytes() not in residuals:
+        if exact and last and last[3] and np.array_equal(last[0], x):
+            return last[2]
+        if exact or not BROYDEN or not last or x.tobytes() not in residuals:
             J, exact = differences(x), True
         else:
             x1, f1, J1, _ = last
@@ -858,6 +910,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     #: SETTLED_PROBE of them
     visited: list[np.ndarray] = []
     se_now: list[np.ndarray] = []
+    #: the standard errors at the last accepted point (they cap the difference step)
+    se_known: list[np.ndarray] = []
     near: list[bool] = [False]
 
     def settled(intermediate_result: Any) -> None:
@@ -871,9 +925,12 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         if not last or not np.array_equal(last[0], x):
             return
         J1, r1 = last[2], np.asarray(intermediate_result.fun, dtype=float)
+        # the search's Newton step: its model Hessian (Gauss-Newton's, or BFGS-updated where the
+        # residual stays large, :mod:`nonlinear.calibration.search`)
+        H1, g1 = intermediate_result.hess, intermediate_result.grad
         try:
             cov1 = sandwich_covariance(J1, r1, time_groups(meas, names), x.size + len(offsets))
-            step = np.linalg.lstsq(J1, -r1, rcond=None)[0]
+            step = np.linalg.solve(H1, -g1)
         except np.linalg.LinAlgError:
             return
         se = np.sqrt(np.maximum(np.diag(cov1), 0.0))
@@ -882,12 +939,20 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
                          or (bound_reached(float(x[i]), float(lo[i]), float(hi[i])) == "upper" and step[i] > 0)
                          for i in range(x.size)], dtype=bool)
         if held.any() and (~held).any():
+            free = ~held
             step = np.zeros_like(step)
-            step[~held] = np.linalg.lstsq(J1[:, ~held], -r1, rcond=None)[0]
+            try:
+                step[free] = np.linalg.solve(H1[np.ix_(free, free)], -g1[free])
+            except np.linalg.LinAlgError:
+                return
         step[held] = 0.0
-        se_now.append(se)
-        near[0] = bool(np.all(np.abs(step) < SETTLED_PROBE * STOP_SHARE * se))
-        if np.all(np.abs(step) < STOP_SHARE * se):
+        # (a step below the difference step is below what forward differences resolve: their
+        # gradient is the one half a step on, so the model's optimum is off by about that much)
+        se_known[:] = [np.where(se > 0, se, np.inf)]
+        tol = np.maximum(STOP_SHARE * se, step_of(x))
+        se_now.append(tol)
+        near[0] = bool(np.all(np.abs(step) < SETTLED_PROBE * tol))
+        if np.all(np.abs(step) < tol):
             raise StopIteration
 
     def probe(x: np.ndarray) -> np.ndarray:
@@ -897,7 +962,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         (:class:`_Settled`): the trust region shrinking onto the optimum, each trial rejected by a
         cost change the integration's own error can make."""
         if (visited and se_now and near[0]
-                and np.all(np.abs(np.asarray(x, dtype=float) - visited[-1]) < STOP_SHARE * se_now[0])):
+                and np.all(np.abs(np.asarray(x, dtype=float) - visited[-1]) < se_now[0])):
             raise _Settled
         return resid(x)
 
@@ -908,17 +973,20 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
               for n in names}
     if paths:
         try:
-            sol = least_squares(probe, x0, jac=jac, bounds=(lo, hi), max_nfev=max_evaluations, method="trf",
-                                xtol=1e-6, ftol=1e-6, callback=settled)   # 1e-6 in log10: far below any interval
+            sol = hybrid_least_squares(probe, x0, jac, (lo, hi), max_nfev=max_evaluations, xtol=1e-6, ftol=1e-6,
+                                       callback=settled)   # 1e-6 in log10: far below any interval
             x_best, r_best = sol.x, sol.fun
         except _Settled:
             x_best = visited[-1]
             r_best = residuals[x_best.tobytes()]
             sol = None
         # the intervals from differences at the optimum, as SciPy's own Jacobian gave them (the
-        # search's Broyden one only steers it)
-        J = (sol.jac if sol is not None and last and last[3] and np.array_equal(last[0], x_best)
-             else differences(x_best))
+        # search's Broyden one only steers it); a screening's from the search's own
+        if not intervals and last and np.array_equal(last[0], x_best):
+            J = last[2]
+        else:
+            J = (sol.jac if sol is not None and last and last[3] and np.array_equal(last[0], x_best)
+                 else differences(x_best))
     else:       # offsets alone: projected in closed form, no search
         x_best, J, r_best = np.zeros(0), np.zeros((1, 0)), np.zeros(1)
     values = dict(zip(paths, from_x(x_best).tolist(), strict=True))
@@ -927,7 +995,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     if np.asarray(x_best, dtype=float).tobytes() in kept:
         model = dict(kept[np.asarray(x_best, dtype=float).tobytes()])
     else:
-        model = simulate_like(with_params(lab, values), meas)
+        model = simulate_like(with_params(lab, values), meas, rtol, atol_scale)
         extra += 1
     shift = project(model)
     best = with_params(lab, {**values, **{p: get_param(lab, p) + d for p, d in shift.items()}})
@@ -948,7 +1016,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
 
     # the local intervals checked against the cost where they may be false (:func:`profile_interval`):
     # a parameter on a ridge with another, or a precharge fitted with its gas volume
-    flags = profile_flags(paths, cov, _ridge_pairs(lab, paths)) if profile and k else {}
+    flags = profile_flags(paths, cov, _ridge_pairs(lab, paths)) if profile and intervals and k else {}
     profiles: dict[int, dict[str, Any]] = {}
     undetermined: set[str] = set()
     for i, why in flags.items():
@@ -1008,4 +1076,4 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
     if cond > 1e10:
         warnings.append(f"the parameters are nearly interchangeable in these data (condition number {cond:.2g}).")
-    return FitResult(params, best, before, after, count[0] + extra, warnings, model=model)
+    return FitResult(params, best, before, after, count[0] + extra, warnings, model=model, fallbacks=missed[0])

@@ -1,0 +1,109 @@
+"""The fits' least-squares search (nonlinear.calibration.search) against closed forms.
+
+Dennis & Schnabel's large-residual example (1983, example 10.2.5): ``r(x) = (x + 1, lam x^2 + x - 1)``
+has its minimum at ``x = 0`` for every ``lam < 1``; there ``J = (1, 1)``, ``J^T J = 2`` and the
+residual's curvature term is ``r . r'' = -2 lam``, so Gauss-Newton converges linearly at the rate
+``|lam|`` and the full Newton iteration quadratically.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import nonlinear.calibration.search as search
+from nonlinear.calibration.search import hybrid_least_squares
+
+
+def _dennis_schnabel(lam):
+    calls = []
+
+    def fun(x):
+        calls.append(float(x[0]))
+        return np.array([x[0] + 1.0, lam * x[0] ** 2 + x[0] - 1.0])
+
+    def jac(x, exact=True):
+        return np.array([[1.0], [2.0 * lam * x[0] + 1.0]])
+
+    return fun, jac, calls
+
+
+def test_the_large_residual_minimum_is_reached_superlinearly_where_gauss_newton_creeps(monkeypatch):
+    # lam = 0.7: GN's error shrinks by 0.7 per step, so 1e-6 from x0 = 1 takes ln(1e-6)/ln(0.7) = 39
+    # steps; the hybrid learns the curvature term by BFGS and gets there in a handful
+    fun, jac, calls = _dennis_schnabel(0.7)
+    res = hybrid_least_squares(fun, np.array([1.0]), jac, (np.array([-10.0]), np.array([10.0])), max_nfev=200,
+                               xtol=1e-12, ftol=1e-15)
+    assert abs(res.x[0]) < 1e-8
+    # (then trials below the cost's rounding, 1e-20 of it, are rejected until xtol ends it)
+    first = next(i for i, x in enumerate(calls) if abs(x) < 1e-6) + 1
+    assert first <= 10
+    # the same search held to Gauss-Newton (the BFGS branch never taken) creeps at the rate lam
+    monkeypatch.setattr(search, "GN_SHARE", 0.0)
+    fun, jac, calls = _dennis_schnabel(0.7)
+    gn = hybrid_least_squares(fun, np.array([1.0]), jac, (np.array([-10.0]), np.array([10.0])), max_nfev=200,
+                              xtol=1e-12, ftol=1e-15)
+    assert abs(gn.x[0]) < 1e-6
+    assert next(i for i, x in enumerate(calls) if abs(x) < 1e-6) + 1 > 30
+    # its late steps shrink by lam each (linear convergence at the rate the curvature term sets)
+    late = np.abs(np.array(calls[5:12]))
+    assert np.allclose(late[1:] / late[:-1], 0.7, rtol=0.05)
+
+
+def test_a_zero_residual_problem_converges_as_gauss_newton_does():
+    # Rosenbrock's function as least squares, r = (10 (y - x^2), 1 - x), from (-1.2, 1): minimum (1, 1)
+    def fun(z):
+        return np.array([10.0 * (z[1] - z[0] ** 2), 1.0 - z[0]])
+
+    def jac(z, exact=True):
+        return np.array([[-20.0 * z[0], 10.0], [-1.0, 0.0]])
+
+    res = hybrid_least_squares(fun, np.array([-1.2, 1.0]), jac, (np.full(2, -5.0), np.full(2, 5.0)), max_nfev=100,
+                               xtol=1e-12, ftol=1e-15)
+    assert res.x == pytest.approx([1.0, 1.0], abs=1e-8)
+    assert res.nfev < 40
+
+
+def test_a_minimum_outside_the_box_ends_on_its_bound():
+    # r = (x - 2, y + 3) on [0, 1] x [-1, 1]: the box's nearest corner (1, -1)
+    def fun(z):
+        return np.array([z[0] - 2.0, z[1] + 3.0])
+
+    def jac(z, exact=True):
+        return np.eye(2)
+
+    res = hybrid_least_squares(fun, np.array([0.5, 0.0]), jac, (np.array([0.0, -1.0]), np.array([1.0, 1.0])))
+    assert res.x == pytest.approx([1.0, -1.0], abs=1e-12)
+    assert res.status in (2, 3)
+
+
+def test_an_updated_jacobian_that_points_the_wrong_way_is_taken_afresh():
+    # r = x - 3 from x = 0, its "updated" Jacobian of the wrong sign: the first step goes away from
+    # the minimum and is rejected, the exact Jacobian is asked for, and the search ends at 3
+    asked = []
+
+    def jac(x, exact=True):
+        asked.append(exact)
+        return np.array([[1.0 if exact else -1.0]])
+
+    res = hybrid_least_squares(lambda x: np.array([x[0] - 3.0]), np.array([0.0]), jac,
+                               (np.array([-10.0]), np.array([10.0])), xtol=1e-12, ftol=1e-15)
+    assert res.x[0] == pytest.approx(3.0, abs=1e-9)
+    assert asked[0] is True          # the start's is always exact
+
+
+def test_a_callback_can_end_the_search_at_its_start():
+    # a warm start at the optimum: the callback sees the start (with the Newton model's Hessian
+    # and gradient) and ends the search there, one evaluation in all
+    seen = []
+
+    def stop(state):
+        seen.append((state.x.copy(), state.hess, state.grad))
+        raise StopIteration
+
+    res = hybrid_least_squares(lambda x: np.array([x[0] - 1.0, 2.0 * x[0] - 2.0]), np.array([1.0]),
+                               lambda x, exact=True: np.array([[1.0], [2.0]]), (np.array([0.0]), np.array([2.0])),
+                               callback=stop)
+    assert res.status == 1 and res.nfev == 1 and res.x[0] == 1.0
+    assert seen[0][1] == pytest.approx(np.array([[5.0]])) and seen[0][2] == pytest.approx([0.0])
+    assert math.isfinite(float(res.fun @ res.fun))
