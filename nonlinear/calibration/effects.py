@@ -8,9 +8,15 @@ simulation.  The loop (:func:`trace`):
 
 1. rank every placed candidate by how well its signature lines up with the current residual
    (cosine of the angle between the scaled residual and the scaled sensitivity);
-2. fit the best few (:func:`nonlinear.calibration.fit.fit`);
-3. accept the one that lowers the Bayesian information criterion
-   ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``; others that
+2. *screen* the best few: fit each alone (:func:`nonlinear.calibration.fit.fit`), the effects
+   accepted so far held at their values, every run replayed on the steps of one run of the current
+   lab at the loose :data:`SCREEN_RTOL` (a smooth, cheap cost);
+3. choose the one that lowers the Bayesian information criterion
+   ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``, and
+   *confirm* it: a joint fit of it with every effect accepted so far, on the frozen steps first,
+   then from there at the fit's own tolerance, with its intervals and profiles.  It is accepted
+   if the joint fit bears the choice out (it still earns ``BIC_MARGIN``, is not pinned, is sized);
+   else it is set aside and the next one chosen.  Others that
    come within ``BIC_ALIKE`` of it are recorded as its *alternatives*, one finding with several
    readings (the data cannot tell them apart: a gas precharge and a polytropic exponent, say, or,
    on weaker data, Coulomb and viscous friction against a sine).  Of such a finding's readings,
@@ -27,7 +33,9 @@ simulation.  The loop (:func:`trace`):
    than a factor :data:`INTERVAL_FACTOR` (the data cannot tell its size).  Both are reported as
    warnings (``TraceResult.warnings``);
 4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
-   replaced by the runners-up of its own round (swap step: a close pair can be chosen wrongly);
+   replaced by the runners-up of its own round that came close to it (:data:`SWAP_SHARE`; swap
+   step: a close pair can be chosen wrongly), each screened on the frozen steps of the joint
+   optimum and the best confirmed at the fit's tolerance;
    an accepted effect's other readings are not sought again as effects of their own;
 5. refit the lab with them and repeat, until every residual is white *and* unbiased (its mean
    within a HAC t-test of zero, :func:`nonlinear.calibration.covariance.mean_test`: the whiteness
@@ -80,6 +88,7 @@ is a weight on Zielke's laminar unsteady friction, sought in every line.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -92,6 +101,8 @@ from linhydro.transducer import path_name
 from nonlinear.calibration.covariance import mean_test
 from nonlinear.calibration.data import Measurements
 from nonlinear.calibration.fit import (
+    FIT_ATOL_SCALE,
+    FIT_RTOL,
     FitResult,
     _scales,
     fit,
@@ -332,6 +343,12 @@ def bic(rss: float, n: int, k: int) -> float:
 #: was accepted once)
 INTERVAL_FACTOR = 10.0
 
+#: a runner-up of a round is tried in the accepted effect's place by later swap steps where its
+#: screening fit lowered the BIC by at least this share of what the accepted one's did (a close
+#: pair, which the greedy choice can take the wrong way round); on the outside two-frame recording
+#: every runner-up was tried before, 386 of round 4's 655 simulations, none of them taken
+SWAP_SHARE = 0.5
+
 #: further batches of ``top`` ranked candidates a round fits when every one that earned its place
 #: was a warning (pinned, unbounded, implausible, not determined): on the datasheet lab a
 #: precharge 20 % below its label ranked fifth, behind a polytropic exponent and a heat-transfer
@@ -416,17 +433,20 @@ class TraceResult:
     simulations: int = 0        # every simulation the loop ran, in this process and the workers
 
 
-#: the integrator's tolerances of a signature run (``simulate_like``'s ``rtol``, ``atol_scale``): each
-#: trial is replayed on the steps of the round's base run (:data:`nonlinear.radau.REPLAY`), so its
-#: difference from the base is what the trial value changes, free of the step-size controller's
-#: choices, and the ranking needs only the signature's direction.  Measured on
-#: benchmarks/labs/outside_two_frames.toml (``python benchmarks/bench_replay.py``): at rtol 1e-4,
-#: atol_scale 1 the outputs' integration error is 12-21 Pa rms against spreads of 1-2 bar, and a
-#: replayed difference is off by 2e-4 of itself (6 % between adaptive runs), in 3.7 times fewer
-#: steps than at rtol 1e-5.  (Before the replay the signatures ran at rtol 1e-5, where a 1e-3
-#: (log10) difference between adaptive runs was off by 1.2-15 times itself.)
-SIGNATURE_RTOL = 1e-4
-SIGNATURE_ATOL_SCALE = 1.0
+#: the integrator's tolerances of a round's *screening* (``simulate_like``'s ``rtol``, ``atol_scale``):
+#: its signatures and screening fits.  The current lab is run once at them, its steps recorded, and
+#: every run of the round's screening is replayed on those steps (:data:`nonlinear.radau.REPLAY`):
+#: a signature's difference from the base is then what the trial value changes, free of the
+#: step-size controller's choices, and a screening fit's cost is a smooth function of its
+#: parameter.  Measured on benchmarks/labs/outside_two_frames.toml (``python
+#: benchmarks/bench_replay.py``): at rtol 1e-4, atol_scale 1 the outputs' integration error is
+#: 12-21 Pa rms against spreads of 1-2 bar, and a replayed difference is off by 2e-4 of itself (6 %
+#: between adaptive runs), in 3.7 times fewer steps than at rtol 1e-5 (0.7 s against 2.3 s for
+#: 10 s of that lab).  (Before the replay the signatures ran at rtol 1e-5, where a 1e-3 (log10)
+#: difference between adaptive runs was off by 1.2-15 times itself.)  What a round accepts is
+#: confirmed by a joint fit at the fit's own tolerance (:data:`nonlinear.calibration.fit.FIT_RTOL`).
+SCREEN_RTOL = 1e-4
+SCREEN_ATOL_SCALE = 1.0
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
@@ -434,19 +454,152 @@ def _signature_job(args: tuple) -> np.ndarray | None:
     lab = with_params(current, values) if values else current
     try:
         try:
-            trial, _ = simulate_run(lab, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE, grid=grid)
+            trial, _ = simulate_run(lab, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, grid=grid)
         except ReplayError:     # the trial moved the lab too far for the base's steps
-            trial = simulate_like(lab, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE)
+            trial = simulate_like(lab, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE)
     except Exception:  # noqa: BLE001 - a trial value the lab refuses ranks last
         return None
     return _stack(meas, trial, names, scales)
 
 
-def _fit_job(args: tuple) -> tuple[FitResult, float]:
-    lab, meas, specs, names, n, weighting, scales, start, lab_model = args
-    res = fit(lab, meas, specs, weighting=weighting, start=start, lab_model=lab_model)
-    e2 = _stack(meas, res.model if res.model is not None else simulate_like(res.lab, meas), names, scales)
-    return res, bic(float(e2 @ e2), n, len(specs))
+def _screen_job(args: tuple) -> tuple[FitResult, float]:
+    """A screening fit (:func:`nonlinear.calibration.fit.fit` on the frozen steps ``grid`` at
+    :data:`SCREEN_RTOL`, or at the fit's own tolerance where ``grid`` is None; intervals from its
+    search's own Jacobian) and its BIC with ``k`` parameters (the ones held count: they were fitted
+    to these data)."""
+    lab, meas, specs, names, n, k, weighting, scales, start, lab_model, grid = args
+    rtol, atol_scale = (SCREEN_RTOL, SCREEN_ATOL_SCALE) if grid is not None else (FIT_RTOL, FIT_ATOL_SCALE)
+    res = fit(lab, meas, specs, weighting=weighting, start=start, lab_model=lab_model, grid=grid,
+              rtol=rtol, atol_scale=atol_scale, intervals=False)
+    e2 = _stack(meas, res.model, names, scales)
+    return res, bic(float(e2 @ e2), n, k)
+
+
+def _row(c: Candidate, res: FitResult, score: float | None, b: float, lab: Lab) -> dict[str, Any]:
+    """A fitted candidate's record in a round (its value, interval, BIC and the flags :func:`choose` reads)."""
+    v = res.params[c.path]
+    row = {"effect": c.effect.name, "path": c.path, "score": score, "bic": b, "value": v["value"],
+           "ci95": v["ci95"], "at_bound": v["at_bound"], "evaluations": res.evaluations,
+           "unbounded": unbounded(v["ci95"]), "determined": v.get("determined", True),
+           "implausible": implausible(c, v["value"], lab)}
+    if c.companion_path:
+        row["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
+    return row
+
+
+class _Ledger:
+    """What each phase of a round spent: ``book[phase] = [simulations, wall seconds]``, each call
+    charging what was spent since the last one to its phase (a round's ``spent`` record)."""
+
+    def __init__(self, out: TraceResult) -> None:
+        self.out, self.book = out, {}
+        self.t, self.s = time.perf_counter(), out.simulations
+
+    def __call__(self, phase: str) -> None:
+        now = time.perf_counter()
+        entry = self.book.setdefault(phase, [0, 0.0])
+        entry[0] += self.out.simulations - self.s
+        entry[1] = round(entry[1] + now - self.t, 2)
+        self.t, self.s = now, self.out.simulations
+
+
+def _joint(fitted: list[Candidate]) -> list[tuple[str, float, float]]:
+    return [sp for p in fitted for sp in p.specs()]
+
+
+def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], runners: dict[str, list[Candidate]],
+                       alternatives: dict[str, list[dict[str, Any]]], res: FitResult, bic_now: float, current: Lab,
+                       out: TraceResult, ex: Any, names: list[str], n: int, weighting: str,
+                       scales: dict[str, float], lab_model: dict[str, np.ndarray], ledger: _Ledger,
+                       frozen_ok: bool = True) -> tuple[float, FitResult]:
+    """The loop's backward and swap steps after a round accepted ``fitted[-1]`` (module docstring,
+    step 4), screened and confirmed as the round's candidates are.
+
+    Backward: an effect accepted earlier that the new one makes redundant is dropped (greedy
+    forward choice can take a broad effect first that two narrow ones explain better).  Swap: an
+    earlier effect may be the wrong one of a close pair (a bulk modulus where a precharge was),
+    which later effects then make up for; each is tried replaced by the runners-up of its own
+    round, everything refitted together, and the best swap is taken if it earns
+    :data:`BIC_MARGIN`.  Each drop and swap is a screening fit on the steps of the joint fit's
+    optimum (``res``; at the fit's tolerance where ``frozen_ok`` is False: a lab whose frozen steps
+    did not carry its screening), all refitted together; the best one, where it would be taken, is confirmed
+    by a joint fit at the fit's tolerance, and taken if that bears it out.  ``fitted``,
+    ``runners`` and ``alternatives`` are updated in place; returns the BIC and fit after both steps.
+    """
+    def frozen(at: FitResult) -> tuple[dict[str, np.ndarray], np.ndarray | None, float]:
+        if not frozen_ok:       # screened at the fit's tolerance, from the fit's own outputs
+            base = at.model if at.model is not None else simulate_like(at.lab, meas)
+            eb = _stack(meas, base, names, scales)
+            return base, None, bic(float(eb @ eb), n, len(_joint(fitted)))
+        base, steps = simulate_run(at.lab, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, record=True)
+        out.simulations += 1
+        eb = _stack(meas, base, names, scales)
+        return base, steps, bic(float(eb @ eb), n, len(_joint(fitted)))
+
+    def screened(jobs: list[tuple]) -> list[tuple[FitResult, float]]:
+        done = list(ex.map(_screen_job, jobs))
+        out.simulations += sum(r.evaluations for r, _ in done)
+        return done
+
+    def confirm(specs: list[tuple[str, float, float]], sres: FitResult) -> tuple[FitResult, float]:
+        r = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
+                start={path: get_param(sres.lab, path) for path, *_ in specs})
+        out.simulations += r.evaluations
+        e3 = _stack(meas, r.model if r.model is not None else simulate_like(r.lab, meas), names, scales)
+        return r, bic(float(e3 @ e3), n, len(specs))
+
+    if not any(not p.effect.additive for p in fitted[:-1]):
+        return bic_now, res         # nothing accepted before this round's effect (offsets are re-judged each round)
+    base, steps, b_screen = frozen(res)
+    while len(fitted) > 1:
+        olds = [old for old in fitted[:-1] if not old.effect.additive]     # offsets: re-judged each round
+        if not olds:
+            break
+        jobs = []
+        for old in olds:
+            specs = _joint([p for p in fitted if p is not old])
+            jobs.append((lab, meas, specs, names, n, len(specs), weighting, scales,
+                         {path: get_param(res.lab, path) for path, *_ in specs}, base, steps))
+        (sres, b3s), old = min(zip(screened(jobs), olds, strict=True), key=lambda x: x[0][1])
+        if b3s > b_screen:
+            break
+        r2, b3 = confirm(_joint([p for p in fitted if p is not old]), sres)
+        if b3 > bic_now:
+            break
+        fitted.remove(old)
+        bic_now, res = b3, r2
+        out.rounds[-1].setdefault("dropped", []).append(old.path)
+        base, steps, b_screen = frozen(res)
+    ledger("backward")
+    swaps = [(old, alt) for old in fitted[:-1] if not old.effect.additive
+             for alt in runners.get(old.path, []) if alt not in fitted]
+    if not swaps:
+        return bic_now, res
+    jobs = []
+    for old, alt in swaps:
+        specs = _joint([alt if p is old else p for p in fitted])
+        start = {path: get_param(res.lab, path) for path, *_ in specs if path != alt.path}
+        jobs.append((lab, meas, specs, names, n, len(specs), weighting, scales, {**start, alt.path: alt.start(current)},
+                     base, steps))
+    # a swap to a value pinned at its range's end is no better an answer than an accepted one
+    done = [(sw, d) for sw, d in zip(swaps, screened(jobs), strict=True)
+            if not d[0].params[sw[1].path]["at_bound"] and not unbounded(d[0].params[sw[1].path]["ci95"])]
+    ledger("swap")
+    if not done:
+        return bic_now, res
+    (old, alt), (sres, b4s) = min(done, key=lambda x: x[1][1])
+    if not b4s < b_screen - BIC_MARGIN:
+        return bic_now, res
+    r4, b4 = confirm(_joint([alt if p is old else p for p in fitted]), sres)
+    ledger("swap confirm")
+    if (b4 < bic_now - BIC_MARGIN and not r4.params[alt.path]["at_bound"]
+            and not unbounded(r4.params[alt.path]["ci95"])):
+        fitted[fitted.index(old)] = alt
+        runners[alt.path] = runners.pop(old.path, [])
+        alternatives[alt.path] = alternatives.pop(old.path, [])
+        out.rounds[-1].setdefault("swapped", []).append([old.path, alt.path])
+        return b4, r4
+    return bic_now, res
 
 
 def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> dict[str, dict[str, Any]]:
@@ -486,12 +639,13 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
           max_rounds: int = 4, executor: Any = None, weighting: str = "spread", progress: bool = False) -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
-    Signatures and candidate fits run on ``executor`` (default: a process pool on all cores);
-    ``weighting`` is :func:`nonlinear.calibration.fit.fit`'s (how the signals' residuals are scaled).
-    ``top`` candidates are fitted each round: the compliance effects (oil modulus, entrained air,
-    each accumulator's precharge and exponent) have signatures within a few degrees of each other
-    on steady data, so the right one can rank fourth; four fits take two waves on two cores, as
-    three do.  ``progress`` shows each round's signatures and fits as progress bars on stderr.
+    Signatures, screening fits and the confirming fits' differences run on ``executor`` (default: a
+    process pool on all cores); ``weighting`` is :func:`nonlinear.calibration.fit.fit`'s (how the
+    signals' residuals are scaled).  ``top`` candidates are screened each round: the compliance
+    effects (oil modulus, entrained air, each accumulator's precharge and exponent) have signatures
+    within a few degrees of each other
+    on steady data, so the right one can rank fourth; four screening fits take two waves on two
+    cores, as three do.  ``progress`` shows each round's signatures and fits as progress bars on stderr.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -527,6 +681,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     #: each candidate's signature (columns: its trials' changes of the scaled outputs), taken once
     signatures: dict[str, np.ndarray | None] = {}
     offsets = [c for c in candidates(lab, library, names) if c.effect.additive]
+    #: whether this lab's screening runs on frozen steps (False once they failed to carry a trial)
+    frozen_ok = [True]
 
     def offset_step() -> None:
         # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
@@ -581,35 +737,43 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                  if c not in fitted and not c.effect.additive and c.path not in readings]
         # one signature per candidate; a periodic source's also a quarter period on (its phase +
         # pi/2), so that it ranks by the residual's projection on both whatever its true phase.
-        # Signatures run at SIGNATURE_RTOL, replayed on the steps of the current lab's run at the
+        # Signatures run at SCREEN_RTOL, replayed on the steps of the current lab's run at the
         # same tolerance (the base), so that their differences are the trials' alone.  Each is
         # taken once, in the first round its candidate is ranked: a later round ranks by the
         # projection of its own residual on it -- the sensitivity at the lab as the file has it, a
         # linearisation the fits (nonlinear, from where the search stands) do not rest on
+        ledger = _Ledger(out)
+        # the round's frozen steps: the current lab at SCREEN_RTOL, recorded; the signatures and
+        # every screening fit of the round are replayed on them
+        screen_base, sgrid = simulate_run(current, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, record=True)
+        out.simulations += 1
+        es = _stack(meas, screen_base, names, scales)
+        k_now = sum(len(p.specs()) for p in fitted)
+        # the BIC the screening fits are judged against: the base's on the frozen steps, or the
+        # current model's where the lab is screened at the fit's own tolerance
+        bic_screen = bic(float(es @ es), n, k_now) if frozen_ok[0] else bic_now
         new = [c for c in cands if c.path not in signatures]
         if new:
-            base_model, grid = simulate_run(current, meas, rtol=SIGNATURE_RTOL, atol_scale=SIGNATURE_ATOL_SCALE,
-                                            record=True)
-            base_stack = _stack(meas, base_model, names, scales)
             jobs_sig, owner = [], []
             for i, c in enumerate(new):
-                jobs_sig.append((current, meas, {c.path: c.trial(current)}, names, scales, grid))
+                jobs_sig.append((current, meas, {c.path: c.trial(current)}, names, scales, sgrid))
                 owner.append(i)
                 if c.companion_path:
                     phase = get_param(current, c.companion_path) + math.pi / 2
                     jobs_sig.append((current, meas, {c.path: c.trial(current), c.companion_path: phase}, names,
-                                     scales, grid))
+                                     scales, sgrid))
                     owner.append(i)
             sigs: list[list[np.ndarray | None]] = [[] for _ in new]
             for i, trial in zip(owner, tqdm(ex.map(_signature_job, jobs_sig), total=len(jobs_sig), unit="run",
                                             desc=f"round {len(out.rounds) + 1}: signatures", disable=not progress,
                                             leave=False), strict=True):
                 sigs[i].append(trial)
-            out.simulations += len(jobs_sig) + 1
+            out.simulations += len(jobs_sig)
             for c, trials in zip(new, sigs, strict=True):
                 # the change in the scaled outputs; None where a trial could not be simulated
                 signatures[c.path] = (None if any(t is None for t in trials)
-                                      else np.column_stack([base_stack - t for t in trials]))
+                                      else np.column_stack([es - t for t in trials]))
+        ledger("signatures")
         scores = []
         starts: dict[str, dict[str, float]] = {}
         for c in cands:
@@ -632,105 +796,105 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                               c.companion_path: math.remainder(phase0 + math.atan2(coef[1], coef[0]), 2 * math.pi)}
         scores.sort(key=lambda x: -x[0])
         tried = []
-        results: dict[str, FitResult] = {}
         rows: list[tuple[Candidate, dict[str, Any]]] = []
-        # each fit starts where the search stands: the accepted effects at their fitted values, the
-        # candidate at its value, or at its trial value where the lab has it absent (zero); a
-        # periodic source at its projection's amplitude and phase
+        rows_all: list[tuple[Candidate, dict[str, Any]]] = []      # rows keeps only those still in the running
+        # each screening fit starts where the search stands: the candidate at its value, or at its
+        # trial value where the lab has it absent (zero); a periodic source at its projection's
+        # amplitude and phase.  It fits the candidate alone, the accepted effects held at their
+        # values (the offsets, linear, projected as always), on the round's frozen steps
+        held = [sp for p in fitted if p.effect.additive for sp in p.specs()]
         now = {path: get_param(current, path) for p in fitted for path, *_ in p.specs()}
-        picks: list[tuple[float, Candidate]] = []
         chosen, readings, warned = None, [], []
+        chosen_screen: dict[str, Any] = {}
+        res = None
         for batch in range(1 + MORE_BATCHES):
             more = scores[batch * top:(batch + 1) * top]
             if not more:
                 break
-            picks += more
-            jobs = [(lab, meas, [sp for p in fitted for sp in p.specs()] + c.specs(), names, n,
-                     weighting, scales, {**now, c.path: c.start(current), **starts.get(c.path, {})}, lab_model)
-                    for _, c in more]
-            for (score, c), (res, b2) in zip(more, tqdm(ex.map(_fit_job, jobs), total=len(jobs), unit="fit",
-                                                       desc=f"round {len(out.rounds) + 1}: fits",
-                                                       disable=not progress, leave=False), strict=True):
-                out.simulations += res.evaluations
-                tried.append({"effect": c.effect.name, "path": c.path, "score": score, "bic": b2,
-                              "value": res.params[c.path]["value"], "ci95": res.params[c.path]["ci95"],
-                              "at_bound": res.params[c.path]["at_bound"], "evaluations": res.evaluations,
-                              "unbounded": unbounded(res.params[c.path]["ci95"]),
-                              "determined": res.params[c.path].get("determined", True),
-                              "implausible": implausible(c, res.params[c.path]["value"], lab)})
-                if c.companion_path:
-                    tried[-1]["companion"] = {"path": c.companion_path, **res.params[c.companion_path]}
-                results[c.path] = res
+            while True:
+                grid_s = sgrid if frozen_ok[0] else None
+                jobs = [(current, meas, held + c.specs(), names, n, k_now + len(c.specs()), weighting, scales,
+                         {c.path: c.start(current), **starts.get(c.path, {})},
+                         screen_base if frozen_ok[0] else model, grid_s) for _, c in more]
+                done = list(tqdm(ex.map(_screen_job, jobs), total=len(jobs), unit="fit",
+                                 desc=f"round {len(out.rounds) + 1}: screening fits", disable=not progress,
+                                 leave=False))
+                out.simulations += sum(sres.evaluations for sres, _ in done)
+                ledger("screening")
+                if grid_s is None or not any(sres.fallbacks for sres, _ in done):
+                    break
+                # a trial the frozen steps did not carry ran adaptively at the loose tolerance: that
+                # cost is not smooth, so this lab is screened at the fit's own tolerance from here on
+                # (ZeMA's rig: a replay failed on the first trial of a candidate's screening, which
+                # then did not move from its start)
+                frozen_ok[0] = False
+                bic_screen = bic_now
+            for (score, c), (sres, b2) in zip(more, done, strict=True):
+                tried.append(_row(c, sres, score, b2, lab) | {"screened": True})
                 rows.append((c, tried[-1]))
+                rows_all.append(rows[-1])
             # pinned at its range's end, or an interval that cannot size it: a warning, never the
             # answer; of the readings the data cannot tell apart, the one physics expects is named
-            # (:func:`choose`).  Where every candidate that earned its place was such a warning, the
-            # next ranked ones are fitted too (:data:`MORE_BATCHES`)
-            chosen, readings, warned = choose(rows, bic_now, lab)
+            # (:func:`choose`), then confirmed by a joint fit at the fit's tolerance; one the joint
+            # fit does not bear out is set aside and the next chosen.  Where every candidate that
+            # earned its place was such a warning, the next ranked ones are screened too
+            # (:data:`MORE_BATCHES`)
+            while True:
+                chosen, readings, warned = choose(rows, bic_screen, lab)
+                if chosen is None:
+                    break
+                c, srow = chosen
+                specs = [sp for p in fitted for sp in p.specs()] + c.specs()
+                start = {**now, c.path: srow["value"]}
+                if c.companion_path:
+                    start[c.companion_path] = srow["companion"]["value"]
+                # the joint search on the round's frozen steps first (smooth and cheap), then from
+                # its optimum at the fit's tolerance, where the intervals and profiles are taken
+                coarse = (fit(lab, meas, specs, weighting=weighting, start=start, lab_model=screen_base, grid=sgrid,
+                              rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, intervals=False, executor=ex)
+                          if frozen_ok[0] else None)
+                res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
+                          start={path: get_param(coarse.lab, path) for path, *_ in specs} if coarse else start)
+                out.simulations += (coarse.evaluations if coarse else 0) + res.evaluations
+                e2 = _stack(meas, res.model if res.model is not None else simulate_like(res.lab, meas), names, scales)
+                crow = _row(c, res, srow["score"], bic(float(e2 @ e2), n, len(specs)), lab)
+                crow["evaluations"] = (coarse.evaluations if coarse else 0) + res.evaluations
+                srow["confirmed"] = crow
+                ledger("confirm")
+                ok, _, why = choose([(c, crow)], bic_now, lab)
+                if ok is not None:
+                    chosen, chosen_screen = (c, crow), srow
+                    break
+                srow["not_confirmed"] = why[0] if why else (
+                    f"the joint fit lowers the BIC by {bic_now - crow['bic']:.1f}, not by more than {BIC_MARGIN:g}")
+                warned += why
+                rows = [(a, t) for a, t in rows if a is not c]
             if chosen is not None or not warned:
                 break
-        out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried})
+        out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried,
+                           "spent": ledger.book})
         for w in warned:        # once per candidate
             if not any(w.split(" fitted")[0] == old.split(" fitted")[0] for old in out.warnings):
                 out.warnings.append(w)
-        if chosen is None:
+        if chosen is None or res is None:
             break
         c, row = chosen
         out.rounds[-1]["accepted"] = c.path
-        if row["bic"] > min(t["bic"] for _, t in rows if not t["at_bound"] and not t["unbounded"] and t["determined"]):
+        if chosen_screen["bic"] > min(t["bic"] for _, t in rows if not t["at_bound"] and not t["unbounded"]
+                                      and t["determined"]):
             out.rounds[-1]["named_by_prior"] = c.path     # a reading with a lower BIC lies outside its prior
         alternatives[c.path] = readings
-        bic_now, res = row["bic"], results[c.path]
+        bic_now = row["bic"]
         fitted.append(c)
-        runners[c.path] = [cand for _, cand in picks if cand.path != c.path]
-        # backward step: an effect accepted earlier that the new one makes redundant is dropped
-        # (greedy forward choice can take a broad effect first that two narrow ones explain better)
-        while len(fitted) > 1:
-            drops = []
-            for old in fitted[:-1]:
-                if old.effect.additive:        # offsets are re-judged in closed form each round
-                    continue
-                keep = [p for p in fitted if p is not old]
-                specs = [sp for p in keep for sp in p.specs()]
-                r2 = fit(lab, meas, specs, weighting=weighting,
-                         start={path: get_param(res.lab, path) for path, *_ in specs}, lab_model=lab_model)
-                e3 = _stack(meas, r2.model if r2.model is not None else simulate_like(r2.lab, meas), names, scales)
-                out.simulations += r2.evaluations + (r2.model is None)
-                drops.append((bic(float(e3 @ e3), n, len(specs)), old, r2))
-            if not drops:
-                break
-            b3, old, r2 = min(drops, key=lambda x: x[0])
-            if b3 > bic_now:
-                break
-            fitted.remove(old)
-            bic_now, res = b3, r2
-            out.rounds[-1].setdefault("dropped", []).append(old.path)
-        # swap step: an effect accepted earlier may be the wrong one of a close pair (a bulk
-        # modulus where a precharge was), which later effects then make up for; each is tried
-        # replaced by the runners-up of its own round, everything refitted together, and the best
-        # swap is taken if it earns BIC_MARGIN
-        swaps = [(old, alt) for old in fitted[:-1] if not old.effect.additive
-                 for alt in runners.get(old.path, []) if alt not in fitted]
-        if swaps:
-            jobs = []
-            for old, alt in swaps:
-                keep = [alt if p is old else p for p in fitted]
-                specs = [sp for p in keep for sp in p.specs()]
-                start = {path: get_param(res.lab, path) for path, *_ in specs if path != alt.path}
-                jobs.append((lab, meas, specs, names, n, weighting, scales, {**start, alt.path: alt.start(current)},
-                             lab_model))
-            done = list(zip(swaps, ex.map(_fit_job, jobs), strict=True))
-            out.simulations += sum(r.evaluations for _, (r, _) in done)
-            # a swap to a value pinned at its range's end is no better an answer than an accepted one
-            done = [d for d in done if not d[1][0].params[d[0][1].path]["at_bound"]
-                    and not unbounded(d[1][0].params[d[0][1].path]["ci95"])]
-            (old, alt), (r4, b4) = min(done, key=lambda x: x[1][1]) if done else ((None, None), (None, math.inf))
-            if old is not None and alt is not None and r4 is not None and b4 < bic_now - BIC_MARGIN:
-                fitted[fitted.index(old)] = alt
-                runners[alt.path] = runners.pop(old.path, [])
-                alternatives[alt.path] = alternatives.pop(old.path, [])
-                bic_now, res = b4, r4
-                out.rounds[-1].setdefault("swapped", []).append([old.path, alt.path])
+        # the runners-up a later swap step may put in its place: those of the round that could be
+        # the answer themselves (not pinned, sized, inside their prior) and that, screened, lowered
+        # the BIC by at least SWAP_SHARE of what the accepted one did -- a close pair
+        gain = bic_screen - chosen_screen["bic"]
+        runners[c.path] = [cand for cand, t in rows_all if cand.path != c.path and not t["at_bound"]
+                           and not t["unbounded"] and not t["implausible"] and "not_confirmed" not in t
+                           and bic_screen - t["bic"] >= SWAP_SHARE * gain]
+        bic_now, res = _backward_and_swap(lab, meas, fitted, runners, alternatives, res, bic_now, current, out, ex,
+                                          names, n, weighting, scales, lab_model, ledger, frozen_ok[0])
         current = res.lab
         if res.model is not None:       # the fit's outputs at its optimum: the accepted lab's
             model = res.model
