@@ -1,7 +1,8 @@
 """Fit a lab's parameters to measured data with the nonlinear checker (issue 5, step 1-2).
 
-Bounded least squares (``scipy.optimize.least_squares``, trust-region reflective) over the named
-parameters, each positive one fitted as log10 of its SI value (scale-free), a signed one (a
+Bounded least squares (:func:`nonlinear.calibration.search.hybrid_least_squares`: Gauss-Newton
+where the residual falls fast, BFGS where it stays large, as it does where the model lacks
+something) over the named parameters, each positive one fitted as log10 of its SI value (scale-free), a signed one (a
 ripple's phase: its range reaches below zero) as it is, simulating the lab with
 :func:`nonlinear.model.simulate` for every evaluation.  The residual vector stacks every
 measured, non-command signal, each scaled by its own spread and by 1/sqrt(its sample count) so
@@ -9,7 +10,8 @@ that psi and mm, and a 10 Hz flow beside a 100 Hz pressure, weigh alike.  Each s
 compared on its own time base (:meth:`Measurements.time_of`); the model runs once, to the latest
 measured time, at the highest sample rate of any signal (at most 4 kHz).  The search's Jacobian
 is forward differences at its start (:data:`DIFF_STEP`), every run replayed on the steps of the
-run at that point (:data:`FIT_RTOL`), and Broyden's update after (:data:`BROYDEN`); the search
+run at that point (:data:`FIT_RTOL`), and Broyden's update after on Gauss-Newton steps
+(:data:`BROYDEN`; exact differences where the search takes a BFGS step); the search
 stops once its steps are small against the parameters' standard errors (:data:`STOP_SHARE`);
 the outputs at every point it evaluated are kept, so the optimum is never simulated again
 (``FitResult.model``).
