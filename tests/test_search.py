@@ -78,18 +78,24 @@ def test_a_minimum_outside_the_box_ends_on_its_bound():
 
 
 def test_an_updated_jacobian_that_points_the_wrong_way_is_taken_afresh():
-    # r = x - 3 from x = 0, its "updated" Jacobian of the wrong sign: the first step goes away from
-    # the minimum and is rejected, the exact Jacobian is asked for, and the search ends at 3
-    asked = []
+    # r = exp(x) - e, minimum at x = 1, from x = 0; the caller's "updated" Jacobian (exact False)
+    # has the wrong sign.  The first accepted step falls fast (a Gauss-Newton step, which may take
+    # the updated one); the step that follows goes away from the minimum and is rejected, so the
+    # search asks for the exact Jacobian at that same point and goes on to 1.  Without that, every
+    # later trial would be rejected and the search would end where the bad Jacobian was taken.
+    calls = []
 
     def jac(x, exact=True):
-        asked.append(exact)
-        return np.array([[1.0 if exact else -1.0]])
+        calls.append((float(x[0]), exact))
+        return np.array([[math.exp(x[0]) * (1.0 if exact else -1.0)]])
 
-    res = hybrid_least_squares(lambda x: np.array([x[0] - 3.0]), np.array([0.0]), jac,
-                               (np.array([-10.0]), np.array([10.0])), xtol=1e-12, ftol=1e-15)
-    assert res.x[0] == pytest.approx(3.0, abs=1e-9)
-    assert asked[0] is True          # the start's is always exact
+    res = hybrid_least_squares(lambda x: np.array([math.exp(x[0]) - math.e]), np.array([0.0]), jac,
+                               (np.array([-5.0]), np.array([5.0])), max_nfev=60, xtol=1e-12, ftol=1e-15)
+    assert res.x[0] == pytest.approx(1.0, abs=1e-8)
+    assert calls[0][1] is True          # the start's is always exact
+    refreshed = [i for i in range(1, len(calls)) if calls[i][1] and not calls[i - 1][1]
+                 and calls[i][0] == calls[i - 1][0]]
+    assert refreshed, calls
 
 
 def test_a_callback_can_end_the_search_at_its_start():

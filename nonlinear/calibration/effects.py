@@ -745,14 +745,19 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         ledger = _Ledger(out)
         # the round's frozen steps: the current lab at SCREEN_RTOL, recorded; the signatures and
         # every screening fit of the round are replayed on them
-        screen_base, sgrid = simulate_run(current, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, record=True)
-        out.simulations += 1
+        # (a lab screened at the fit's own tolerance runs it only where new signatures need it)
+        new = [c for c in cands if c.path not in signatures]
+        if frozen_ok[0] or new:
+            screen_base, sgrid = simulate_run(current, meas, rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE,
+                                              record=True)
+            out.simulations += 1
+        else:
+            screen_base, sgrid = model, None
         es = _stack(meas, screen_base, names, scales)
-        k_now = sum(len(p.specs()) for p in fitted)
+        k_now = len(_joint(fitted))
         # the BIC the screening fits are judged against: the base's on the frozen steps, or the
         # current model's where the lab is screened at the fit's own tolerance
         bic_screen = bic(float(es @ es), n, k_now) if frozen_ok[0] else bic_now
-        new = [c for c in cands if c.path not in signatures]
         if new:
             jobs_sig, owner = [], []
             for i, c in enumerate(new):
@@ -844,7 +849,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 if chosen is None:
                     break
                 c, srow = chosen
-                specs = [sp for p in fitted for sp in p.specs()] + c.specs()
+                specs = _joint(fitted) + c.specs()
                 start = {**now, c.path: srow["value"]}
                 if c.companion_path:
                     start[c.companion_path] = srow["companion"]["value"]

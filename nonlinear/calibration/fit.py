@@ -151,7 +151,7 @@ def simulate_like(lab: Lab, meas: Measurements, rtol: float = FIT_RTOL,
     Each signal is interpolated at its own times (``meas.time_of(name)``); the simulation runs to
     the latest of them.  Commands recorded in the data drive the simulation; anything not recorded
     comes from the lab.  ``rtol``, ``atol_scale``: the integrator's (default the fit's; the loop's
-    signatures take a looser rtol, :data:`nonlinear.calibration.effects.SIGNATURE_RTOL`).
+    signatures take a looser rtol, :data:`nonlinear.calibration.effects.SCREEN_RTOL`).
     """
     return simulate_run(lab, meas, rtol, atol_scale)[0]
 
