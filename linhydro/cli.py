@@ -622,6 +622,7 @@ class _Interrupt:
 
     received = False
     pid = 0
+    raising_again = False            # a dropped KeyboardInterrupt is about to be raised again
 
 
 def _end_interrupted() -> NoReturn:
@@ -676,19 +677,38 @@ def _interrupt_main_soon() -> None:
     import time
 
     time.sleep(0.01)                 # the main thread is back in the code the callback interrupted
+    _Interrupt.raising_again = False
     _thread.interrupt_main(signal.SIGINT)
+
+
+def _raise_again_in_main() -> None:
+    """Raise a dropped KeyboardInterrupt again in the main thread, from another thread (raised in
+    the hook that saw it dropped, it would be dropped again); once, however many hooks saw it."""
+    import _thread
+
+    if not _Interrupt.raising_again:
+        _Interrupt.raising_again = True
+        _thread.start_new_thread(_interrupt_main_soon, ())
 
 
 def _on_unraisable(info: Any) -> None:
     """A KeyboardInterrupt Python had to drop (raised in a weakref callback or ``__del__``, e.g.
-    importlib's module-lock clean-up during start-up): not shown; raised again in the main thread,
-    from another thread (raised here, it would be dropped again)."""
-    import _thread
-
+    importlib's module-lock clean-up during start-up): not shown; raised again in the main thread."""
     if isinstance(info.exc_value, KeyboardInterrupt) and _Interrupt.received:
-        _thread.start_new_thread(_interrupt_main_soon, ())
+        _raise_again_in_main()
         return
     sys.__unraisablehook__(info)
+
+
+def _on_uncaught(exc_type: type[BaseException], exc: BaseException, tb: Any) -> None:
+    """``sys.excepthook``: a KeyboardInterrupt from a Ctrl-C that C code printed and went on from
+    (``PyErr_Print``: Cython's handler of an error it cannot pass on prints the whole traceback so,
+    then reports it as unraisable too): not shown; raised again in the main thread.  Anything else
+    is printed as Python prints it."""
+    if issubclass(exc_type, KeyboardInterrupt) and _Interrupt.received:
+        _raise_again_in_main()
+        return
+    sys.__excepthook__(exc_type, exc, tb)
 
 
 def _catch_interrupts() -> None:
@@ -702,8 +722,10 @@ def _catch_interrupts() -> None:
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
         _Interrupt.pid = os.getpid()
         _Interrupt.received = False
+        _Interrupt.raising_again = False
         signal.signal(signal.SIGINT, _on_sigint)
         sys.unraisablehook = _on_unraisable
+        sys.excepthook = _on_uncaught
 
 
 def _from_ctrl_c(exc: BaseException) -> bool:

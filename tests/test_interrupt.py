@@ -141,6 +141,25 @@ def test_an_interrupt_python_drops_is_raised_again():
     assert "Exception ignored" not in r.stderr and "Traceback" not in r.stderr
 
 
+def test_an_interrupt_that_c_code_prints_is_raised_again_not_shown():
+    """A Ctrl-C landing in Python code that C code runs and then prints the error of (PyErr_Print, as
+    Cython does where it cannot pass an error on; CI once showed its traceback): not shown, and
+    raised again in the main code.  PyRun_SimpleString prints so."""
+    r = _run_python(
+        "import ctypes\nfrom linhydro import cli\ncli._catch_interrupts()\n"
+        "try:\n    ctypes.pythonapi.PyRun_SimpleString(b'import os, signal\\n"
+        "os.kill(os.getpid(), signal.SIGINT)\\nfor _ in range(1000): pass\\n')\n"
+        "    for _ in range(10**9):\n        pass\n    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n    print('interrupted in the main code')\n")
+    assert r.stdout.strip() == "interrupted in the main code", r.stdout + r.stderr
+    assert "Traceback" not in r.stderr, r.stderr
+
+
+def test_other_errors_are_still_printed_as_python_prints_them():
+    r = _run_python("from linhydro import cli\ncli._catch_interrupts()\nraise ValueError('a bug')\n")
+    assert r.returncode == 1 and "Traceback" in r.stderr and "ValueError: a bug" in r.stderr, r.stderr
+
+
 def test_a_command_that_does_not_end_is_ended_after_the_grace():
     r = _run_python(
         "import os, signal, time\nfrom linhydro import cli\ncli.GRACE = 0.5\ncli._catch_interrupts()\n"
