@@ -273,6 +273,20 @@ def _xcorr_text(rep: dict[str, Any]) -> str:
     return "; ".join(f"{c}: {v['max_abs_correlation']:.2f} at {v['lag_s'] * 1e3:+.0f} ms" for c, v in xc.items())
 
 
+def _fitted_row(f: dict[str, Any]) -> str:
+    """A round's fitted candidate: its screening fit (alone, the accepted effects held), and its
+    joint fit with them where it was confirmed -- or why the joint fit did not bear it out."""
+    decl = param_decl(f["path"])
+    text = f"{f['effect']} at {f['path']}: alone {_param_value(f['value'], decl)}, BIC {f['bic']:.1f}"
+    c = f.get("confirmed")
+    if c:
+        text += (f"; jointly {_param_value(c['value'], decl)} (95 % {_interval(c['ci95'], decl)}), "
+                 f"BIC {c['bic']:.1f}")
+    if f.get("not_confirmed"):
+        text += " -- not confirmed: " + f["not_confirmed"]
+    return text
+
+
 def _rounds(trace_result: TraceResult) -> list[dict[str, Any]]:
     """Each round of the loop with its outcome: the candidate accepted (if any) and the BIC it gained."""
     out = []
@@ -281,10 +295,12 @@ def _rounds(trace_result: TraceResult) -> list[dict[str, Any]]:
         # the loop names what it accepted (a candidate at its range's end is never it)
         best = next((f for f in fitted if f["path"] == r.get("accepted")), None)
         accepted = best is not None
+        # the gain is the joint (confirming) fit's, against the base it was judged on
+        joint = (best.get("confirmed") or best) if accepted else None
         out.append({"round": i, "bic_before": r["bic_before"], "ranked": r.get("ranked", []), "fitted": fitted,
-                    "accepted": best if accepted else None,
-                    "gain": (r["bic_before"] - best["bic"]) if accepted and best else None,
-                    "dropped": list(r.get("dropped", []))})
+                    "accepted": joint,
+                    "gain": (r.get("bic_screen", r["bic_before"]) - joint["bic"]) if joint else None,
+                    "dropped": list(r.get("dropped", [])), "swapped": list(r.get("swapped", []))})
     return out
 
 
@@ -447,13 +463,15 @@ def _effects_section(lab: Lab, trace_result: TraceResult | None, meas: Measureme
         rows = []
         for r in rounds:
             ranked = ", ".join(f"{p} ({s:.2f})" for s, p in r["ranked"][:5]) or DASH
-            fitted = "; ".join(f"{f['effect']} at {f['path']}: BIC {f['bic']:.1f}" for f in r["fitted"]) or DASH
+            fitted = "; ".join(_fitted_row(f) for f in r["fitted"]) or DASH
             if r["accepted"]:
                 outcome = f"accepted {r['accepted']['effect']} at {r['accepted']['path']}"
             else:
                 outcome = f"none lowers the BIC by more than {BIC_MARGIN:g}: the loop stops"
             if r["dropped"]:
                 outcome += "; dropped " + ", ".join(r["dropped"]) + " (made redundant)"
+            for old, new in r["swapped"]:
+                outcome += f"; {new} in place of {old} (swapped)"
             rows.append((str(r["round"]), f"{r['bic_before']:.1f}", ranked, fitted, outcome))
         sec.blocks.append(Table("The rounds of the loop", ("round", "BIC before", "pointed to (signature match)",
                                                            "fitted", "outcome"), tuple(rows),

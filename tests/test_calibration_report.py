@@ -99,6 +99,23 @@ def test_html_names_the_effect_where_it_sits_and_its_interval(calibrated: dict[s
         assert heading in html
 
 
+def test_the_rounds_show_the_joint_fit_beside_the_screening_one(calibrated: dict[str, object]) -> None:
+    """A round's candidates are screened alone (the accepted effects held); the chosen one is
+    confirmed by a joint fit.  The report gives both, and the BIC gain is the joint fit's."""
+    rep, html = calibrated["json"], str(calibrated["html"])
+    assert isinstance(rep, dict)
+    rnd = next(r for r in rep["effects"]["rounds"] if r.get("accepted") == PATH)
+    row = next(f for f in rnd["fitted"] if f["path"] == PATH)
+    joint = row["confirmed"]
+    table = html[html.index("<caption>The rounds of the loop</caption>"):]
+    table = table[: table.index("</table>")]
+    assert f"{EFFECT} at {PATH}: alone" in table and f"BIC {row['bic']:.1f}; jointly" in table
+    assert f"BIC {joint['bic']:.1f}" in table
+    accepted = html[html.index("<caption>Effects accepted</caption>"):]
+    accepted = accepted[: accepted.index("</table>")]
+    assert f"{rnd['bic_screen'] - joint['bic']:.1f} (round" in accepted
+
+
 def test_html_has_fit_percent_before_and_after(calibrated: dict[str, object]) -> None:
     rep = calibrated["json"]
     assert isinstance(rep, dict)

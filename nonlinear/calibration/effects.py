@@ -13,8 +13,9 @@ simulation.  The loop (:func:`trace`):
    lab at the loose :data:`SCREEN_RTOL` (a smooth, cheap cost);
 3. choose the one that lowers the Bayesian information criterion
    ``BIC = N ln(RSS / N) + k ln N`` the most, if any does by more than ``BIC_MARGIN``, and
-   *confirm* it: a joint fit of it with every effect accepted so far, on the frozen steps first,
-   then from there at the fit's own tolerance, with its intervals and profiles.  It is accepted
+   *confirm* it: a joint fit of it with every effect accepted so far, with its intervals and
+   profiles, on the round's frozen steps (its BIC judged against the base's on the same steps:
+   the loose tolerance's integration error is common to every run on one grid).  It is accepted
    if the joint fit bears the choice out (it still earns ``BIC_MARGIN``, is not pinned, is sized);
    else it is set aside and the next one chosen.  Others that
    come within ``BIC_ALIKE`` of it are recorded as its *alternatives*, one finding with several
@@ -35,11 +36,21 @@ simulation.  The loop (:func:`trace`):
 4. drop an earlier effect the new one makes redundant (backward step), and try each earlier one
    replaced by the runners-up of its own round that came close to it (:data:`SWAP_SHARE`; swap
    step: a close pair can be chosen wrongly), each screened on the frozen steps of the joint
-   optimum and the best confirmed at the fit's tolerance;
+   optimum and the best confirmed on them -- but not one the joint fit's quadratic cost model
+   (:func:`drop_rise`) says costs more than :data:`PREDICTED_SKIP` BIC points;
    an accepted effect's other readings are not sought again as effects of their own;
 5. refit the lab with them and repeat, until every residual is white *and* unbiased (its mean
    within a HAC t-test of zero, :func:`nonlinear.calibration.covariance.mean_test`: the whiteness
-   test removes the mean, so a constant bias passed as white) or no candidate earns its place.
+   test removes the mean, so a constant bias passed as white) or no candidate earns its place;
+6. fit every accepted effect jointly once more, at the fit's own tolerance
+   (:data:`nonlinear.calibration.fit.FIT_RTOL`), from where the rounds ended: the answer's values,
+   intervals and profiles (``TraceResult.polish``).  The loose tolerance's integration error is
+   common to the runs it compares, but it biases the values themselves: without this fit, on
+   tests/test_effects.py's synthetic cases a Coulomb friction came out 2501.1 N with an interval
+   excluding its 2500, a pump ripple's amplitude 0.014 against 0.05, a position offset 1.1 um off;
+   on the outside two-frame recording it moves every value by less than 0.06 of its standard
+   error, for 12 simulations.  A lab whose frozen steps do not carry its trials (the ZeMA rig) runs
+   every round's joint fits at that tolerance instead, and needs none.
 
 Priors.  An effect's fit range (``lower .. upper``) is where the data may pull it; its
 ``plausible`` range is where physics expects it, with the reason (``prior``):
@@ -117,7 +128,8 @@ from nonlinear.calibration.residuals import whiteness
 from nonlinear.model import ReplayError
 
 __all__ = ["Effect", "Candidate", "LIBRARY", "SENSOR_EFFECTS", "candidates", "trace", "TraceResult", "bic",
-           "BIC_MARGIN", "BIC_ALIKE", "INTERVAL_FACTOR", "unbounded", "implausible", "choose", "known"]
+           "BIC_MARGIN", "BIC_ALIKE", "INTERVAL_FACTOR", "unbounded", "implausible", "choose", "known", "drop_rise",
+           "PREDICTED_SKIP"]
 
 #: an effect is accepted when it lowers the BIC by more than this (Kass & Raftery 1995: a BIC
 #: difference above 10 is "very strong" evidence)
@@ -355,6 +367,15 @@ SWAP_SHARE = 0.5
 #: time constant that both ran to their range's end, and the round stopped without trying it
 MORE_BATCHES = 1
 
+#: ... and a round screens its next batch before it confirms anything where a candidate it cannot
+#: accept (pinned, unsized, outside its prior) lowered the BIC by more than this many times what the
+#: best acceptable one did: that one is then likely a small effect taking up part of a larger
+#: misfit, and the larger one's cause ranked lower.  On the outside two-frame recording's fourth
+#: round a spool bandwidth (BIC -508) was confirmed first, beside a polytropic exponent of 1.49
+#: (-4195, outside an ideal gas's 1-1.4); its joint fit came out unsized (35 simulations), and the
+#: precharge (-4207) ranked fifth
+MORE_SHARE = 2.0
+
 
 def unbounded(ci95: tuple[float, float] | list[float]) -> bool:
     """Whether a positive parameter's 95 % interval is too wide to size it (:data:`INTERVAL_FACTOR`)."""
@@ -431,6 +452,10 @@ class TraceResult:
     unexplained: dict[str, Any] | None = None
     warnings: list[str] = field(default_factory=list)     # candidates not accepted because at a bound
     simulations: int = 0        # every simulation the loop ran, in this process and the workers
+    #: the final joint fit at the fit's own tolerance, where the rounds' ran on frozen steps (module
+    #: docstring, step 6): its simulations, BIC and each value's move ``[before, after]``; empty
+    #: where there was none
+    polish: dict[str, Any] = field(default_factory=dict)
 
 
 #: the integrator's tolerances of a round's *screening* (``simulate_like``'s ``rtol``, ``atol_scale``):
@@ -443,8 +468,9 @@ class TraceResult:
 #: 12-21 Pa rms against spreads of 1-2 bar, and a replayed difference is off by 2e-4 of itself (6 %
 #: between adaptive runs), in 3.7 times fewer steps than at rtol 1e-5 (0.7 s against 2.3 s for
 #: 10 s of that lab).  (Before the replay the signatures ran at rtol 1e-5, where a 1e-3 (log10)
-#: difference between adaptive runs was off by 1.2-15 times itself.)  What a round accepts is
-#: confirmed by a joint fit at the fit's own tolerance (:data:`nonlinear.calibration.fit.FIT_RTOL`).
+#: difference between adaptive runs was off by 1.2-15 times itself.)  The rounds' joint fits run on
+#: frozen steps at it too; the answer is refitted once at the fit's own tolerance
+#: (:data:`nonlinear.calibration.fit.FIT_RTOL`; module docstring, step 6).
 SCREEN_RTOL = 1e-4
 SCREEN_ATOL_SCALE = 1.0
 
@@ -511,7 +537,7 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
                        alternatives: dict[str, list[dict[str, Any]]], res: FitResult, bic_now: float, current: Lab,
                        out: TraceResult, ex: Any, names: list[str], n: int, weighting: str,
                        scales: dict[str, float], lab_model: dict[str, np.ndarray], ledger: _Ledger,
-                       frozen_ok: bool = True) -> tuple[float, FitResult]:
+                       frozen_ok: bool = True, gains: dict[str, float] | None = None) -> tuple[float, FitResult]:
     """The loop's backward and swap steps after a round accepted ``fitted[-1]`` (module docstring,
     step 4), screened and confirmed as the round's candidates are.
 
@@ -523,9 +549,13 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
     :data:`BIC_MARGIN`.  Each drop and swap is a screening fit on the steps of the joint fit's
     optimum (``res``; at the fit's tolerance where ``frozen_ok`` is False: a lab whose frozen steps
     did not carry its screening), all refitted together; the best one, where it would be taken, is confirmed
-    by a joint fit at the fit's tolerance, and taken if that bears it out.  ``fitted``,
+    by a joint fit with its intervals and profiles on the same steps, and taken if that bears it out.  ``fitted``,
     ``runners`` and ``alternatives`` are updated in place; returns the BIC and fit after both steps.
+    A drop or swap the joint fit's quadratic cost model says costs more than :data:`PREDICTED_SKIP`
+    (:func:`drop_rise`; a swap's less the runner-up's screened BIC gain in its round, ``gains``) is
+    not screened; the round's ``predicted`` records each prediction.
     """
+    gains = gains or {}
     def frozen(at: FitResult) -> tuple[dict[str, np.ndarray], np.ndarray | None, float]:
         if not frozen_ok:       # screened at the fit's tolerance, from the fit's own outputs
             base = at.model if at.model is not None else simulate_like(at.lab, meas)
@@ -542,17 +572,23 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
         return done
 
     def confirm(specs: list[tuple[str, float, float]], sres: FitResult) -> tuple[FitResult, float]:
-        r = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
-                start={path: get_param(sres.lab, path) for path, *_ in specs})
+        # on the same steps as the screening fits, judged against the joint optimum on them
+        r = _confirm_fit(lab, meas, specs, {path: get_param(sres.lab, path) for path, *_ in specs}, weighting, ex,
+                         (base, steps) if frozen_ok else (lab_model, None))
         out.simulations += r.evaluations
-        e3 = _stack(meas, r.model if r.model is not None else simulate_like(r.lab, meas), names, scales)
+        e3 = _stack(meas, r.model, names, scales)
         return r, bic(float(e3 @ e3), n, len(specs))
 
     if not any(not p.effect.additive for p in fitted[:-1]):
         return bic_now, res         # nothing accepted before this round's effect (offsets are re-judged each round)
     base, steps, b_screen = frozen(res)
+    predicted = out.rounds[-1].setdefault("predicted", {})
     while len(fitted) > 1:
         olds = [old for old in fitted[:-1] if not old.effect.additive]     # offsets: re-judged each round
+        # a drop the joint fit's curvature says costs more than PREDICTED_SKIP is not screened
+        rises = {old.path: drop_rise(res, old.path, get_param(lab, old.path), n) for old in olds}
+        predicted.update({f"drop {p}": r for p, r in rises.items() if r is not None})
+        olds = [old for old in olds if rises[old.path] is None or rises[old.path] <= PREDICTED_SKIP]
         if not olds:
             break
         jobs = []
@@ -564,15 +600,27 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
         if b3s > b_screen:
             break
         r2, b3 = confirm(_joint([p for p in fitted if p is not old]), sres)
-        if b3 > bic_now:
+        if b3 > b_screen:
             break
         fitted.remove(old)
         bic_now, res = b3, r2
         out.rounds[-1].setdefault("dropped", []).append(old.path)
         base, steps, b_screen = frozen(res)
     ledger("backward")
-    swaps = [(old, alt) for old in fitted[:-1] if not old.effect.additive
-             for alt in runners.get(old.path, []) if alt not in fitted]
+    # a swap costs what dropping the old effect does, less what the runner-up gained in their round
+    # (screened there without the old one): not screened where that exceeds PREDICTED_SKIP
+    rises = {old.path: drop_rise(res, old.path, get_param(lab, old.path), n)
+             for old in fitted[:-1] if not old.effect.additive}
+    swaps = []
+    for old in fitted[:-1]:
+        for alt in ([] if old.effect.additive else runners.get(old.path, [])):
+            if alt in fitted:
+                continue
+            rise = rises[old.path]
+            if rise is not None and rise - gains.get(alt.path, 0.0) > PREDICTED_SKIP:
+                predicted[f"swap {old.path} -> {alt.path}"] = rise - gains.get(alt.path, 0.0)
+                continue
+            swaps.append((old, alt))
     if not swaps:
         return bic_now, res
     jobs = []
@@ -592,7 +640,7 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
         return bic_now, res
     r4, b4 = confirm(_joint([alt if p is old else p for p in fitted]), sres)
     ledger("swap confirm")
-    if (b4 < bic_now - BIC_MARGIN and not r4.params[alt.path]["at_bound"]
+    if (b4 < b_screen - BIC_MARGIN and not r4.params[alt.path]["at_bound"]
             and not unbounded(r4.params[alt.path]["ci95"])):
         fitted[fitted.index(old)] = alt
         runners[alt.path] = runners.pop(old.path, [])
@@ -600,6 +648,20 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
         out.rounds[-1].setdefault("swapped", []).append([old.path, alt.path])
         return b4, r4
     return bic_now, res
+
+
+def _confirm_fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], start: dict[str, float],
+                 weighting: str, ex: Any, frozen: tuple[dict[str, np.ndarray], np.ndarray | None]) -> FitResult:
+    """A confirming joint fit with its intervals and profiles: on the frozen steps ``frozen = (base
+    outputs, steps)`` at :data:`SCREEN_RTOL`, or at the fit's own tolerance where the steps are None
+    (a lab whose frozen steps do not carry its trials).  Its BIC is comparable with the base's on the
+    same steps only: the integration error at the loose tolerance is common to every run on one
+    grid, not to runs on two."""
+    base, grid = frozen
+    if grid is None:
+        return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, executor=ex)
+    return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, grid=grid, rtol=SCREEN_RTOL,
+               atol_scale=SCREEN_ATOL_SCALE, executor=ex)
 
 
 def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> dict[str, dict[str, Any]]:
@@ -620,6 +682,54 @@ def _implausible_warning(c: Candidate, v: dict[str, Any], lab: Lab) -> str:
     return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit}: the data point to it, outside the "
             f"{lo:.3g}-{hi:.3g}{unit} physics expects ({c.effect.prior}); not accepted: it stands in for "
             f"something the model lacks.")
+
+
+#: a backward step's drop, or a swap, is not screened where the joint fit's quadratic cost model
+#: (:func:`drop_rise`) says it raises the BIC by more than this: ten times the margin a change
+#: needs, so the quadratic model's error (it extrapolates from the optimum) would have to exceed a
+#: factor of ten to hide a drop worth taking.  On the outside two-frame recording round 4 screened
+#: three drops, 81 simulations, and took none.
+PREDICTED_SKIP = 10.0 * BIC_MARGIN
+
+
+def drop_rise(res: FitResult, path: str, value: float, n: int) -> float | None:
+    """The BIC rise dropping ``path`` (back to ``value``, its lab's, the other parameters refitted)
+    costs, as the quadratic model of the joint fit ``res``'s cost at its optimum predicts it; ``n``
+    the residual's sample count (the BIC's ``N``).
+
+    With ``H = J^T J`` the Gauss-Newton matrix of the stacked residual and ``d`` the parameter's
+    move from the optimum (in the fit's coordinate), the least-squares cost with that parameter
+    held at the optimum's value plus ``d`` and the others refitted rises by ``d^2 / (H^-1)_jj``
+    (the Schur complement; Bates & Watts 1988, s. 6.1), so ``BIC' - BIC = N ln(1 + dRSS / RSS) -
+    ln N`` (one parameter fewer).  An effect the lab has at zero (absent: a lag, a leakage, a
+    friction weight) is dropped to zero, which a log coordinate cannot reach: its outputs are taken
+    as linear in the value itself (they are, for a small lag, leakage or weight), which is a move
+    of ``d = 1 / ln 10`` in log10 (the chain rule ``dx/dv = 1 / (v ln 10)`` at the optimum's ``v``).
+    None where nothing can be predicted: the parameter was not searched, or the lab has it infinite
+    (a rigid wall).
+    """
+    cv = res.curvature
+    if cv is None or path not in cv["paths"]:
+        return None
+    j = cv["paths"].index(path)
+    v0 = float(value)
+    if not math.isfinite(v0):
+        return None
+    if not cv["logs"][j]:
+        d = float(cv["x"][j]) - v0
+    elif v0 > 0:
+        d = float(cv["x"][j]) - math.log10(v0)
+    elif v0 == 0:
+        d = 1.0 / math.log(10.0)
+    else:
+        return None
+    try:
+        inv = np.linalg.inv(cv["jtj"])
+    except np.linalg.LinAlgError:
+        return None
+    if not (inv[j, j] > 0 and cv["rss"] > 0):
+        return None
+    return n * math.log1p(d * d / float(inv[j, j]) / cv["rss"]) - math.log(n)
 
 
 def _unbounded_warning(c: Candidate, v: dict[str, Any]) -> str:
@@ -670,6 +780,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     fitted: list[Candidate] = []
     alternatives: dict[str, list[dict[str, Any]]] = {}
     runners: dict[str, list[Candidate]] = {}      # the other candidates fitted in each effect's round
+    gains: dict[str, float] = {}        # each runner-up's screened BIC gain in its round
     model = simulate_like(current, meas)
     lab_model = model       # the lab's own outputs: every fit starts from the lab, so none simulates it again
     out.simulations += 1
@@ -683,6 +794,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     offsets = [c for c in candidates(lab, library, names) if c.effect.additive]
     #: whether this lab's screening runs on frozen steps (False once they failed to carry a trial)
     frozen_ok = [True]
+    #: whether the last accepted joint fit ran at the fit's own tolerance (None: none accepted)
+    precise: bool | None = None
 
     def offset_step() -> None:
         # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
@@ -838,6 +951,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 tried.append(_row(c, sres, score, b2, lab) | {"screened": True})
                 rows.append((c, tried[-1]))
                 rows_all.append(rows[-1])
+            if batch < MORE_BATCHES and len(scores) > (batch + 1) * top:
+                pick, _, _ = choose(rows, bic_screen, lab)
+                best = min(t["bic"] for _, t in rows)
+                if pick is not None and bic_screen - best > MORE_SHARE * (bic_screen - pick[1]["bic"]):
+                    continue        # the next batch first (MORE_SHARE)
             # pinned at its range's end, or an interval that cannot size it: a warning, never the
             # answer; of the readings the data cannot tell apart, the one physics expects is named
             # (:func:`choose`), then confirmed by a joint fit at the fit's tolerance; one the joint
@@ -853,31 +971,31 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 start = {**now, c.path: srow["value"]}
                 if c.companion_path:
                     start[c.companion_path] = srow["companion"]["value"]
-                # the joint search on the round's frozen steps first (smooth and cheap), then from
-                # its optimum at the fit's tolerance, where the intervals and profiles are taken
-                coarse = (fit(lab, meas, specs, weighting=weighting, start=start, lab_model=screen_base, grid=sgrid,
-                              rtol=SCREEN_RTOL, atol_scale=SCREEN_ATOL_SCALE, intervals=False, executor=ex)
-                          if frozen_ok[0] else None)
-                res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
-                          start={path: get_param(coarse.lab, path) for path, *_ in specs} if coarse else start)
-                out.simulations += (coarse.evaluations if coarse else 0) + res.evaluations
-                e2 = _stack(meas, res.model if res.model is not None else simulate_like(res.lab, meas), names, scales)
+                # the joint search, its intervals and profiles on the round's frozen steps (smooth
+                # and cheap; judged against the base on the same steps), or at the fit's own
+                # tolerance where this lab's frozen steps do not carry its trials
+                res = _confirm_fit(lab, meas, specs, start, weighting, ex,
+                                   (screen_base, sgrid) if frozen_ok[0] else (lab_model, None))
+                out.simulations += res.evaluations
+                e2 = _stack(meas, res.model, names, scales)
                 crow = _row(c, res, srow["score"], bic(float(e2 @ e2), n, len(specs)), lab)
-                crow["evaluations"] = (coarse.evaluations if coarse else 0) + res.evaluations
                 srow["confirmed"] = crow
                 ledger("confirm")
-                ok, _, why = choose([(c, crow)], bic_now, lab)
+                ok, _, why = choose([(c, crow)], bic_screen, lab)
                 if ok is not None:
                     chosen, chosen_screen = (c, crow), srow
                     break
                 srow["not_confirmed"] = why[0] if why else (
-                    f"the joint fit lowers the BIC by {bic_now - crow['bic']:.1f}, not by more than {BIC_MARGIN:g}")
+                    f"the joint fit lowers the BIC by {bic_screen - crow['bic']:.1f}, not by more than {BIC_MARGIN:g}")
                 warned += why
                 rows = [(a, t) for a, t in rows if a is not c]
             if chosen is not None or not warned:
                 break
-        out.rounds.append({"bic_before": bic_now, "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried,
-                           "spent": ledger.book})
+        # bic_screen: the BIC the round's screening and joint fits were judged against (its base's on
+        # the round's frozen steps); a row's "bic" is its screening fit's (the accepted effects held),
+        # its "confirmed" the joint fit's
+        out.rounds.append({"bic_before": bic_now, "bic_screen": bic_screen,
+                           "ranked": [(s, c.path) for s, c in scores[:8]], "fitted": tried, "spent": ledger.book})
         for w in warned:        # once per candidate
             if not any(w.split(" fitted")[0] == old.split(" fitted")[0] for old in out.warnings):
                 out.warnings.append(w)
@@ -898,8 +1016,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         runners[c.path] = [cand for cand, t in rows_all if cand.path != c.path and not t["at_bound"]
                            and not t["unbounded"] and not t["implausible"] and "not_confirmed" not in t
                            and bic_screen - t["bic"] >= SWAP_SHARE * gain]
+        gains.update({cand.path: bic_screen - t["bic"] for cand, t in rows_all if cand in runners[c.path]})
         bic_now, res = _backward_and_swap(lab, meas, fitted, runners, alternatives, res, bic_now, current, out, ex,
-                                          names, n, weighting, scales, lab_model, ledger, frozen_ok[0])
+                                          names, n, weighting, scales, lab_model, ledger, frozen_ok[0], gains)
+        precise = not frozen_ok[0]      # whether the round's joint fits ran at the fit's own tolerance
         current = res.lab
         if res.model is not None:       # the fit's outputs at its optimum: the accepted lab's
             model = res.model
@@ -908,6 +1028,21 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             out.simulations += 1
         e = _stack(meas, model, names, scales)
         info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
+    if precise is False:
+        # the rounds' joint fits ran on frozen steps at the loose SCREEN_RTOL (their BICs compared on
+        # one grid); the answer's values, intervals and profiles come from one joint fit of every
+        # accepted effect at the fit's own tolerance, started from where the last one ended
+        specs = _joint(fitted)
+        before_polish = current
+        res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
+                  start={path: get_param(current, path) for path, *_ in specs})
+        out.simulations += res.evaluations
+        current, model = res.lab, res.model
+        e = _stack(meas, model, names, scales)
+        bic_now = bic(float(e @ e), n, len(specs))
+        info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
+        out.polish = {"simulations": res.evaluations, "bic": bic_now,
+                      "moved": {p: [get_param(before_polish, p), v["value"]] for p, v in res.params.items()}}
     # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
     # residual that is white may still sit off by a sensor's offset -- left in, it costs the
     # fitted model 15 % of its RMS on the synthetic data, once the physical effect is taken

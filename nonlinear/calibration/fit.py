@@ -71,6 +71,11 @@ class FitResult:
     model: dict[str, np.ndarray] | None = None
     #: evaluations a frozen ``grid`` did not carry (each then ran adaptively: the cost is not smooth there)
     fallbacks: int = 0
+    #: the cost's curvature at the optimum, for predictions without a simulation: ``paths`` (the
+    #: searched parameters, offsets projected out), ``x`` (their fit coordinates: log10 where
+    #: ``logs``), ``jtj`` (the Gauss-Newton matrix J^T J of the stacked residual) and ``rss`` (its
+    #: sum of squares); None where nothing was searched
+    curvature: dict[str, Any] | None = None
 
 
 COMMAND_MATCH = 0.005   # a recorded command within 0.5 % of its range of the lab's keeps the lab's form
@@ -1078,4 +1083,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         warnings.append(f"{len(failures)} trial value(s) could not be simulated, e.g.: {failures[0]}")
     if cond > 1e10:
         warnings.append(f"the parameters are nearly interchangeable in these data (condition number {cond:.2g}).")
-    return FitResult(params, best, before, after, count[0] + extra, warnings, model=model, fallbacks=missed[0])
+    curvature = ({"paths": list(paths), "x": np.asarray(x_best, dtype=float).copy(), "logs": logs.copy(),
+                  "jtj": jtj, "rss": float(np.asarray(r_best) @ np.asarray(r_best))} if paths else None)
+    return FitResult(params, best, before, after, count[0] + extra, warnings, model=model, fallbacks=missed[0],
+                     curvature=curvature)
