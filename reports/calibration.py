@@ -297,7 +297,9 @@ def _rounds(trace_result: TraceResult) -> list[dict[str, Any]]:
         accepted = best is not None
         # the gain is the joint (confirming) fit's, against the base it was judged on
         joint = (best.get("confirmed") or best) if accepted else None
-        out.append({"round": i, "bic_before": r["bic_before"], "ranked": r.get("ranked", []), "fitted": fitted,
+        # the BIC the round's fits were judged against: its base's on the round's frozen steps
+        out.append({"round": i, "bic_before": r.get("bic_screen", r["bic_before"]), "ranked": r.get("ranked", []),
+                    "fitted": fitted,
                     "accepted": joint,
                     "gain": (r.get("bic_screen", r["bic_before"]) - joint["bic"]) if joint else None,
                     "dropped": list(r.get("dropped", [])), "swapped": list(r.get("swapped", []))})

@@ -958,7 +958,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                     continue        # the next batch first (MORE_SHARE)
             # pinned at its range's end, or an interval that cannot size it: a warning, never the
             # answer; of the readings the data cannot tell apart, the one physics expects is named
-            # (:func:`choose`), then confirmed by a joint fit at the fit's tolerance; one the joint
+            # (:func:`choose`), then confirmed by a joint fit on the round's frozen steps; one the joint
             # fit does not bear out is set aside and the next chosen.  Where every candidate that
             # earned its place was such a warning, the next ranked ones are screened too
             # (:data:`MORE_BATCHES`)
