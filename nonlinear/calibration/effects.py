@@ -494,9 +494,7 @@ def _screen_job(args: tuple) -> tuple[FitResult, float]:
     search's own Jacobian) and its BIC with ``k`` parameters (the ones held count: they were fitted
     to these data)."""
     lab, meas, specs, names, n, k, weighting, scales, start, lab_model, grid = args
-    rtol, atol_scale = (SCREEN_RTOL, SCREEN_ATOL_SCALE) if grid is not None else (FIT_RTOL, FIT_ATOL_SCALE)
-    res = fit(lab, meas, specs, weighting=weighting, start=start, lab_model=lab_model, grid=grid,
-              rtol=rtol, atol_scale=atol_scale, intervals=False)
+    res = _frozen_fit(lab, meas, specs, start, weighting, None, (lab_model, grid), intervals=False)
     e2 = _stack(meas, res.model, names, scales)
     return res, bic(float(e2 @ e2), n, k)
 
@@ -573,7 +571,7 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
 
     def confirm(specs: list[tuple[str, float, float]], sres: FitResult) -> tuple[FitResult, float]:
         # on the same steps as the screening fits, judged against the joint optimum on them
-        r = _confirm_fit(lab, meas, specs, {path: get_param(sres.lab, path) for path, *_ in specs}, weighting, ex,
+        r = _frozen_fit(lab, meas, specs, {path: get_param(sres.lab, path) for path, *_ in specs}, weighting, ex,
                          (base, steps) if frozen_ok else (lab_model, None))
         out.simulations += r.evaluations
         e3 = _stack(meas, r.model, names, scales)
@@ -650,18 +648,18 @@ def _backward_and_swap(lab: Lab, meas: Measurements, fitted: list[Candidate], ru
     return bic_now, res
 
 
-def _confirm_fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], start: dict[str, float],
-                 weighting: str, ex: Any, frozen: tuple[dict[str, np.ndarray], np.ndarray | None]) -> FitResult:
-    """A confirming joint fit with its intervals and profiles: on the frozen steps ``frozen = (base
-    outputs, steps)`` at :data:`SCREEN_RTOL`, or at the fit's own tolerance where the steps are None
-    (a lab whose frozen steps do not carry its trials).  Its BIC is comparable with the base's on the
-    same steps only: the integration error at the loose tolerance is common to every run on one
-    grid, not to runs on two."""
+def _frozen_fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], start: dict[str, float],
+                weighting: str, ex: Any, frozen: tuple[dict[str, np.ndarray], np.ndarray | None],
+                intervals: bool = True) -> FitResult:
+    """A screening (``intervals`` False) or confirming fit (with its intervals and profiles): on the
+    frozen steps ``frozen = (base outputs, steps)`` at :data:`SCREEN_RTOL`, or at the fit's own
+    tolerance where the steps are None (a lab whose frozen steps do not carry its trials).  Its BIC
+    is comparable with the base's on the same steps only: the integration error at the loose
+    tolerance is common to every run on one grid, not to runs on two."""
     base, grid = frozen
-    if grid is None:
-        return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, executor=ex)
-    return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, grid=grid, rtol=SCREEN_RTOL,
-               atol_scale=SCREEN_ATOL_SCALE, executor=ex)
+    rtol, atol_scale = (SCREEN_RTOL, SCREEN_ATOL_SCALE) if grid is not None else (FIT_RTOL, FIT_ATOL_SCALE)
+    return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, grid=grid, rtol=rtol,
+               atol_scale=atol_scale, intervals=intervals, executor=ex)
 
 
 def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> dict[str, dict[str, Any]]:
@@ -974,7 +972,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                 # the joint search, its intervals and profiles on the round's frozen steps (smooth
                 # and cheap; judged against the base on the same steps), or at the fit's own
                 # tolerance where this lab's frozen steps do not carry its trials
-                res = _confirm_fit(lab, meas, specs, start, weighting, ex,
+                res = _frozen_fit(lab, meas, specs, start, weighting, ex,
                                    (screen_base, sgrid) if frozen_ok[0] else (lab_model, None))
                 out.simulations += res.evaluations
                 e2 = _stack(meas, res.model, names, scales)
