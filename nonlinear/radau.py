@@ -106,6 +106,12 @@ def _fun(t, y, dy, aux, *args):
     raise NotImplementedError("nonlinear.radau: compile the integrator with make_advance(fun)")
 
 
+def _abs1(x):
+    """``|Re x| + |Im x|``: the pivot's size, as LAPACK's complex routines measure it (``CABS1``;
+    ``|x|`` for a real ``x``), without the square root of ``abs`` of a complex number."""
+    return abs(x.real) + abs(x.imag)
+
+
 def _lu_factor(a, piv, kl, ku):
     """In-place LU with partial pivoting of a square band matrix (real or complex).
 
@@ -114,16 +120,20 @@ def _lu_factor(a, piv, kl, ku):
     upper bandwidth is at most ``kl + ku`` and each column's multipliers are the ``kl`` entries
     under it, left in place (not permuted by later interchanges: :func:`_lu_solve` applies the
     interchanges and multipliers step by step).  Cost ``n kl (kl + ku)`` instead of ``n^3 / 3``.
+    The pivot is the entry largest in ``|Re| + |Im|`` (LAPACK's ``IxAMAX``), and each column's
+    multipliers are its entries times the pivot's reciprocal (``xGBTF2``'s ``xSCAL``).  Only the
+    band ``i - kl <= j <= i + kl + ku`` of ``a`` is read or written.
     """
     n = a.shape[0]
     for k in range(n):
         last_row = min(n - 1, k + kl)
         last_col = min(n - 1, k + kl + ku)
         p = k
-        best = abs(a[k, k])
+        best = _abs1(a[k, k])
         for i in range(k + 1, last_row + 1):
-            if abs(a[i, k]) > best:
-                best = abs(a[i, k])
+            size = _abs1(a[i, k])
+            if size > best:
+                best = size
                 p = i
         piv[k] = p
         if p != k:
@@ -134,8 +144,9 @@ def _lu_factor(a, piv, kl, ku):
         d = a[k, k]
         if d == 0:
             continue
+        inv = 1.0 / d
         for i in range(k + 1, last_row + 1):
-            m = a[i, k] / d
+            m = a[i, k] * inv
             a[i, k] = m
             if m != 0:
                 for j in range(k + 1, last_col + 1):
@@ -215,9 +226,9 @@ def _factor(h, J, lur, pr, luc, pc, perm, kl, ku):
     n = J.shape[0]
     mr = MU_REAL / h
     mc = MU_COMPLEX / h
-    for i in range(n):
+    for i in range(n):       # the band the LU reads and writes (:func:`_lu_factor`), fill-in room included
         pi = perm[i]
-        for j in range(n):
+        for j in range(max(0, i - kl), min(n, i + kl + ku + 1)):
             lur[i, j] = -J[pi, perm[j]]
             luc[i, j] = -J[pi, perm[j]]
         lur[i, i] += mr
@@ -525,8 +536,8 @@ def _advance(t_bound, max_steps, rtol, atol, typ, y, f, J, lur, pr, luc, pc, per
     return 0
 
 
-_HELPERS = ("_lu_factor", "_lu_solve", "_solve", "_rms", "_predict_factor", "_jacobian", "_factor", "_collocation",
-            "_newton_start")
+_HELPERS = ("_abs1", "_lu_factor", "_lu_solve", "_solve", "_rms", "_predict_factor", "_jacobian", "_factor",
+            "_collocation", "_newton_start")
 
 
 def make_advance(fun: Callable[..., None], cache: bool = False) -> Callable[..., int]:
