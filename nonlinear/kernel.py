@@ -43,7 +43,7 @@ from linhydro.components.registry import RATE_KINDS
 from linhydro.fluid import entrained_air_excess, release_compliance
 from nonlinear.radau import make_advance
 
-__all__ = ["make_kernel", "node_rates", "advance", "kernel_source", "compiled_and_cached"]
+__all__ = ["make_kernel", "node_rates", "advance", "outputs_loop", "kernel_source", "compiled_and_cached"]
 
 _PACKAGES = ("linhydro", "nonlinear")
 
@@ -82,6 +82,15 @@ def kernel_source() -> str:
                          f"aux, out_{i}[j], fluid, tab_t, tab_v)")
         lines.append(f"    _nodes{variant}(y, dy, qin, cap, node_vol, fluid, tank_node)")
         lines.append("")
+    # the outputs (aux) at every output sample, in one compiled loop (the RHS by its compiled name)
+    lines.append(f"def outputs(t, ys, aux_all, c_oil, node_vol, fluid, tab_t, tab_v, tank_node, {groups}):")
+    lines.append("    dy = np.empty(ys.shape[1])")
+    lines.append("    aux = np.zeros(aux_all.shape[1])")
+    lines.append("    for k in range(t.shape[0]):")
+    lines.append("        _rhs_compiled(t[k], ys[k], dy, aux, c_oil, node_vol, fluid, tab_t, tab_v, tank_node, "
+                 f"{groups})")
+    lines.append("        aux_all[k, :] = aux")
+    lines.append("")
     return "\n".join(lines) + "\n"
 
 
@@ -182,6 +191,7 @@ def compiled_and_cached(where: Path | None = None) -> bool:
     here = Path(__file__).resolve().parent / "__pycache__"
     return (stamp.is_file() and stamp.read_text() == digest
             and any(where.glob(f"__pycache__/assembled_kernel_{digest}.rhs-*.nbi"))
+            and any(where.glob(f"__pycache__/assembled_kernel_{digest}.outputs-*.nbi"))
             and any(here.glob("radau._advance-*.nbi")))
 
 
@@ -220,6 +230,8 @@ def _assembled() -> types.ModuleType:
         setattr(mod, f"_rates_{i}", _compile_law(k.rates, inline, done))
     mod._nodes = _compile_law(node_rates, inline, done)
     mod.compiled = jit(mod.rhs)
+    mod._rhs_compiled = mod.compiled
+    mod.outputs_compiled = jit(mod.outputs)
     return mod
 
 
@@ -236,6 +248,14 @@ def make_kernel(compiled: bool = True) -> tuple[Callable[..., None], bool]:
     if compiled and mod.compiled is not None:
         return mod.compiled, True
     return mod.rhs_plain, False
+
+
+def outputs_loop() -> Callable[..., None] | None:
+    """The compiled loop ``outputs(t, ys, aux_all, *plant_arrays)``: the kernel's outputs (its
+    ``aux`` vector) at each time ``t[k]`` and state ``ys[k]`` into ``aux_all[k]``; None where the
+    kernel is not compiled (the caller then loops over :func:`make_kernel`'s RHS)."""
+    mod = _assembled()
+    return getattr(mod, "outputs_compiled", None) if mod.compiled is not None else None
 
 
 @cache

@@ -542,12 +542,18 @@ def _record(plant: Plant, rhs, t: np.ndarray, y: np.ndarray, n_aux: int) -> dict
     ``.pressure_b``, ``.flow``, ``.spool``, ``.command``, ``.error`` of a loadframe; ``NAME.flow``
     (and ``.dp``) of a pump, orifice or relief valve; a line's flow at its ``from`` end.
     """
-    aux_all = np.zeros((n_aux, t.size))
-    dy = np.empty(plant.n_states)
-    aux = np.zeros(n_aux)
-    for k in range(t.size):
-        rhs(t[k], y[:, k], dy, aux, *plant.arrays)
-        aux_all[:, k] = aux
+    loop = _kernel.outputs_loop() if rhs is _kernel.make_kernel(True)[0] else None
+    if loop is not None:        # one compiled loop over the samples
+        rows = np.zeros((t.size, n_aux))
+        loop(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y.T, dtype=float), rows, *plant.arrays)
+        aux_all = rows.T
+    else:
+        aux_all = np.zeros((n_aux, t.size))
+        dy = np.empty(plant.n_states)
+        aux = np.zeros(n_aux)
+        for k in range(t.size):
+            rhs(t[k], y[:, k], dy, aux, *plant.arrays)
+            aux_all[:, k] = aux
     sig: dict[str, np.ndarray] = {}
     for name, i in plant.named_nodes.items():
         sig[f"{name}.pressure"] = y[i]
