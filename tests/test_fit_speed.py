@@ -47,6 +47,29 @@ def test_a_broyden_steered_fit_lands_where_differences_at_every_step_do(case, mo
     assert fast.evaluations <= slow.evaluations + 2
 
 
+def _bic_term(meas, res):
+    """N ln RSS of a fit's own weighted residual at its optimum (the BIC's fit term)."""
+    names = [n for n in meas.signals if not n.endswith(".command")]
+    w = fitmod.residual_weights(meas, names)
+    r = np.concatenate([(res.model[n] - meas.signals[n]) * w[n] for n in names])
+    return r.size * np.log(float(r @ r))
+
+
+@pytest.mark.parametrize("tol", [2.0, 20.0])
+def test_a_screening_fit_stops_within_its_bic_tolerance_of_the_optimum(case, tol):
+    # bic_tol stops the search where its Newton step would lower N ln RSS by less than tol: near
+    # the optimum the cost is quadratic, so what is left is below tol (measured 0.50 for 2, 3.4 for
+    # 20), and never below the full search's optimum by more than that search's own stop (a
+    # hundredth of a standard error: far under one BIC point)
+    lab, meas = case
+    spec = [parse_fit_spec(PATH, lab)]
+    full = fit(lab, meas, spec, intervals=False)
+    short = fit(lab, meas, spec, intervals=False, bic_tol=tol)
+    left = _bic_term(meas, short) - _bic_term(meas, full)
+    assert -0.5 < left < tol
+    assert short.evaluations < full.evaluations
+
+
 def test_the_outputs_a_fit_keeps_are_its_fitted_labs(case):
     # FitResult.model stands in for a simulation of the fitted lab (the loop's BIC and next round
     # use it): the same outputs, to rounding (a sensor offset's shift is added, not simulated)

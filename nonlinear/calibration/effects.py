@@ -473,6 +473,14 @@ class TraceResult:
 #: (:data:`nonlinear.calibration.fit.FIT_RTOL`; module docstring, step 6).
 SCREEN_RTOL = 1e-4
 SCREEN_ATOL_SCALE = 1.0
+#: a screening fit stops where its Newton step would lower the BIC by less than this
+#: (:func:`nonlinear.calibration.fit.fit`'s ``bic_tol``; its own standard-error rule,
+#: :data:`nonlinear.calibration.fit.STOP_SHARE`, still stops it where that comes first).  A
+#: screening's BIC only ranks the candidates and picks the one to confirm, against margins of
+#: :data:`BIC_ALIKE` and :data:`BIC_MARGIN`; the confirming joint fit goes to the optimum.  On the
+#: outside two-frame recording the last accepted steps of a precharge's screening fit gained 21, 3
+#: and 0.02 BIC points, each for a step and its differences: 2 of its 9 simulations.
+SCREEN_BIC_TOL = 2.0
 
 
 def _signature_job(args: tuple) -> np.ndarray | None:
@@ -655,11 +663,12 @@ def _frozen_fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, floa
     frozen steps ``frozen = (base outputs, steps)`` at :data:`SCREEN_RTOL`, or at the fit's own
     tolerance where the steps are None (a lab whose frozen steps do not carry its trials).  Its BIC
     is comparable with the base's on the same steps only: the integration error at the loose
-    tolerance is common to every run on one grid, not to runs on two."""
+    tolerance is common to every run on one grid, not to runs on two.  A screening fit stops within
+    :data:`SCREEN_BIC_TOL` of its optimum's BIC."""
     base, grid = frozen
     rtol, atol_scale = (SCREEN_RTOL, SCREEN_ATOL_SCALE) if grid is not None else (FIT_RTOL, FIT_ATOL_SCALE)
     return fit(lab, meas, specs, weighting=weighting, start=start, lab_model=base, grid=grid, rtol=rtol,
-               atol_scale=atol_scale, intervals=intervals, executor=ex)
+               atol_scale=atol_scale, intervals=intervals, executor=ex, bic_tol=None if intervals else SCREEN_BIC_TOL)
 
 
 def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]) -> dict[str, dict[str, Any]]:

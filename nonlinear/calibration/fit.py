@@ -718,7 +718,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         weighting: str = "spread", start: Mapping[str, float] | None = None,
         lab_model: Mapping[str, np.ndarray] | None = None, profile: bool = True, *,
         grid: np.ndarray | None = None, rtol: float = FIT_RTOL, atol_scale: float = FIT_ATOL_SCALE,
-        intervals: bool = True, executor: Any = None) -> FitResult:
+        intervals: bool = True, executor: Any = None, bic_tol: float | None = None) -> FitResult:
     """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
 
     The search starts from ``start[path]`` where given, else from the lab's value (clipped into the
@@ -748,7 +748,10 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     ``rtol``, ``atol_scale``: the integrator's for every simulation of the fit.  ``intervals`` False
     takes the intervals from the search's own last Jacobian (Broyden-updated, so approximate) and
     runs no profile: no simulation after the search.  ``executor`` (a ``concurrent.futures``
-    executor) runs the replays of each Jacobian's differences in parallel.
+    executor) runs the replays of each Jacobian's differences in parallel.  ``bic_tol`` also stops
+    the search where its Newton step would lower ``N ln RSS`` (the BIC's fit term, N the residual's
+    length) by less than that: a screening fit's BIC need only rank the candidates
+    (:data:`nonlinear.calibration.effects.SCREEN_BIC_TOL`).
 
     ``profile`` checks the local interval of each parameter that may be false by its profile
     (module docstring; :func:`profile_flags`, :func:`profile_interval`): each such parameter's row
@@ -953,6 +956,12 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
             except np.linalg.LinAlgError:
                 return
         step[held] = 0.0
+        if bic_tol is not None:
+            # the fall of N ln RSS the quadratic model predicts for the step
+            rss = float(r1 @ r1)
+            fall = -2.0 * (float(g1 @ step) + 0.5 * float(step @ H1 @ step))
+            if rss > 0 and 0.0 <= fall < rss and r1.size * math.log(rss / (rss - fall)) < bic_tol:
+                raise StopIteration
         # (a step below the difference step is below what forward differences resolve: their
         # gradient is the one half a step on, so the model's optimum is off by about that much)
         se_known[:] = [np.where(se > 0, se, np.inf)]
