@@ -182,7 +182,8 @@ def model_states(lab: Lab, meas: Measurements, fit_result: FitResult,
     if fit_result.params:
         states.append(_state("fitted", fitted, meas))
     so_far: dict[str, float] = {}
-    for a in (trace_result.accepted if trace_result is not None else []):
+    accepted = trace_result.accepted if trace_result is not None else []
+    for i, a in enumerate(accepted):
         before = with_params(fitted, so_far)
         so_far[a["path"]] = float(a["value"])
         # a sensor offset shifts its own signal only (linhydro.transducer.apply_transducer): the
@@ -190,7 +191,12 @@ def model_states(lab: Lab, meas: Measurements, fit_result: FitResult,
         # five offsets cost the outside benchmark 2 minutes)
         sig = offset_signal(a["path"])
         sim = None
-        if sig is not None and sig in states[-1].model:
+        if (i == len(accepted) - 1 and trace_result is not None and trace_result.model is not None
+                and trace_result.lab is not None
+                and all(get_param(trace_result.lab, p) == v for p, v in so_far.items())):
+            # the loop's final model: its outputs are the trace's own (the same lab, the same run)
+            sim = trace_result.model
+        elif sig is not None and sig in states[-1].model:
             shift = float(a["value"]) - get_param(before, a["path"])
             sim = {**states[-1].model, sig: states[-1].model[sig] + shift}
         states.append(_state(f"+ {a['effect']} ({_component(a['path'])})", with_params(fitted, so_far), meas, a,

@@ -48,3 +48,33 @@ def test_the_fitted_lab_records_what_was_fitted_and_found_and_leaves_the_lab_alo
                                              "accumulator.acc_lf2.precharge (fitted)"]
     assert "9.1e+06 Pa" in new[1]["chosen"] and "rec.csv" in new[1]["reason"]
     assert list(lab.raw.get("choice", [])) == choices_before and len(lab.raw["uncertain"]) == 2
+
+
+def test_the_reports_final_model_is_the_loops_own_outputs(monkeypatch):
+    # the report's last model (every accepted effect at its final value) is the loop's own final
+    # outputs, not simulated again: they are those of a simulation of the loop's final lab (the same
+    # lab at the fit's own tolerance, to rounding), and the report simulates only the models before it
+    import reports.calibration as rc
+    from linhydro.lab import load_lab
+    from nonlinear.calibration.effects import trace
+    from nonlinear.calibration.fit import fit, simulate_like
+    from nonlinear.calibration.synth import synthesize
+
+    lab = load_lab("seed_baseline")
+    path = "accumulator.acc_lf2.precharge"
+    meas = synthesize(lab, {path: 800 * 6894.757}, ["hpu.pressure", "lf2.pressure", "lf2.position",
+                                                    "lf2.command"], 1.0)
+    res = fit(lab, meas, [])
+    tr = trace(res.lab, meas, max_rounds=1)
+    assert any(not a["path"].endswith(".offset") for a in tr.accepted)     # a model of its own to reuse
+    again = simulate_like(tr.lab, meas)
+    for name, y in again.items():
+        assert tr.model[name] == pytest.approx(y, rel=1e-9, abs=1e-9 * float(abs(y).max()))
+    calls = []
+    real = rc.simulate_like
+    monkeypatch.setattr(rc, "simulate_like", lambda *a, **k: calls.append(1) or real(*a, **k))
+    states = rc.model_states(lab, meas, res, tr)
+    assert states[-1].effect is not None and states[-1].lab is not None
+    last = len(tr.accepted) - 1
+    physical_before_last = sum(not a["path"].endswith(".offset") for a in tr.accepted[:last])
+    assert len(calls) == physical_before_last

@@ -453,9 +453,12 @@ class TraceResult:
     warnings: list[str] = field(default_factory=list)     # candidates not accepted because at a bound
     simulations: int = 0        # every simulation the loop ran, in this process and the workers
     #: the final joint fit at the fit's own tolerance, where the rounds' ran on frozen steps (module
-    #: docstring, step 6): its simulations, BIC and each value's move ``[before, after]``; empty
+    #: docstring, step 6): its simulations, BIC, wall seconds and each value's move ``[before, after]``; empty
     #: where there was none
     polish: dict[str, Any] = field(default_factory=dict)
+    #: the final lab's outputs at the measured times (``lab``'s :func:`simulate_like`, at the
+    #: fit's own tolerance where any effect was accepted; the lab's own where none was)
+    model: dict[str, np.ndarray] | None = None
 
 
 #: the integrator's tolerances of a round's *screening* (``simulate_like``'s ``rtol``, ``atol_scale``):
@@ -753,7 +756,8 @@ def _init_worker() -> None:
 
 
 def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, top: int = 4,
-          max_rounds: int = 4, executor: Any = None, weighting: str = "spread", progress: bool = False) -> TraceResult:
+          max_rounds: int = 4, executor: Any = None, weighting: str = "spread", progress: bool = False,
+          lab_model: dict[str, np.ndarray] | None = None) -> TraceResult:
     """Find, fit and accept the effects the data carry (module docstring).
 
     Signatures, screening fits and the confirming fits' differences run on ``executor`` (default: a
@@ -763,6 +767,8 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     within a few degrees of each other
     on steady data, so the right one can rank fourth; four screening fits take two waves on two
     cores, as three do.  ``progress`` shows each round's signatures and fits as progress bars on stderr.
+    ``lab_model`` is :func:`nonlinear.calibration.fit.simulate_like` of ``lab`` where the caller has
+    it (a fit's outputs at its optimum, ``FitResult.model``): the loop then does not simulate the lab again.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -770,14 +776,15 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=os.cpu_count() or 1, initializer=_init_worker)
     try:
-        return _trace(lab, meas, library, top, max_rounds, ex, weighting, progress)
+        return _trace(lab, meas, library, top, max_rounds, ex, weighting, progress, lab_model)
     finally:
         if own:
             ex.shutdown(cancel_futures=True)
 
 
 def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, max_rounds: int,
-           ex: Any, weighting: str, progress: bool = False) -> TraceResult:
+           ex: Any, weighting: str, progress: bool = False,
+           lab_model: dict[str, np.ndarray] | None = None) -> TraceResult:
     from tqdm import tqdm
 
     names = [n for n in meas.signals if not n.endswith(".command")]
@@ -788,9 +795,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     alternatives: dict[str, list[dict[str, Any]]] = {}
     runners: dict[str, list[Candidate]] = {}      # the other candidates fitted in each effect's round
     gains: dict[str, float] = {}        # each runner-up's screened BIC gain in its round
-    model = simulate_like(current, meas)
-    lab_model = model       # the lab's own outputs: every fit starts from the lab, so none simulates it again
-    out.simulations += 1
+    if lab_model is None:
+        lab_model = simulate_like(current, meas)
+        out.simulations += 1
+    model = dict(lab_model)       # the lab's own outputs: every fit starts from the lab, so none simulates it again
+    lab_model = model
     e = _stack(meas, model, names, scales)
     n = e.size
     k_now = 0
@@ -1040,7 +1049,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         # one grid); the answer's values, intervals and profiles come from one joint fit of every
         # accepted effect at the fit's own tolerance, started from where the last one ended
         specs = _joint(fitted)
-        before_polish = current
+        before_polish, t_polish = current, time.perf_counter()
         res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
                   start={path: get_param(current, path) for path, *_ in specs})
         out.simulations += res.evaluations
@@ -1049,6 +1058,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         bic_now = bic(float(e @ e), n, len(specs))
         info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
         out.polish = {"simulations": res.evaluations, "bic": bic_now,
+                      "seconds": round(time.perf_counter() - t_polish, 2),
                       "moved": {p: [get_param(before_polish, p), v["value"]] for p, v in res.params.items()}}
     # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
     # residual that is white may still sit off by a sensor's offset -- left in, it costs the
@@ -1063,6 +1073,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
                         if p.companion_path else {})}
                     for p in fitted]
     out.lab = current
+    out.model = model
     remaining = {s: whiteness(meas.signals[s] - model[s]) for s in names}
     means = _unbiased(meas, model, names)
     if not all(remaining[s]["white"] and not means[s]["biased"] for s in names):

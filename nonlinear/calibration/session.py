@@ -115,7 +115,7 @@ def run_calibration(lab: Lab, meas: Measurements, specs: list[tuple[str, float, 
     from reports.calibration import model_states
 
     tr = trace_residual(res.lab, meas, library=LIBRARY + (SENSOR_EFFECTS if sensors else ()), weighting=weighting,
-                        progress=progress)
+                        progress=progress, lab_model=res.model)
     states = model_states(lab, meas, res, tr)
     found = findings(lab, res.lab, tr.accepted, meas)
     rep["effects"] = {"accepted": tr.accepted, "findings": [f.as_dict() for f in found], "rounds": tr.rounds,
