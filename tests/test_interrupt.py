@@ -57,16 +57,17 @@ def test_ctrl_c_in_check(tmp_path, delay):
 
 
 def test_ctrl_c_in_calibrate(tmp_path):
+    # 20 s of data: the fit and the loop take far longer than the 4 s before the interrupt (2 s of
+    # data had ended within 4 s, and a Ctrl-C then raced the process's own exit)
     data = tmp_path / "data.csv"
     r = subprocess.run([sys.executable, "-m", "linhydro.cli", "synth", "seed_baseline", "--hidden",
-                        "accumulator.acc_lf2.precharge=1400 psi", "-o", str(data)], capture_output=True, text=True,
-                       timeout=600)
+                        "accumulator.acc_lf2.precharge=1400 psi", "--t-end", "20", "-o", str(data)],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     child = _spawn(tmp_path, "calibrate", "--lab", "seed_baseline", "--data", str(data), "--fit",
                    "accumulator.acc_lf2.precharge")
     time.sleep(4.0)                                        # fitting: simulations one after another
-    if not child.isalive():
-        pytest.skip("calibrate ended within 4 s, before the interrupt")
+    assert child.isalive(), "calibrate ended within 4 s, before the interrupt: the test needs a longer job"
     out = _interrupt(child)
     _assert_interrupted(child, out)
 
