@@ -20,7 +20,10 @@ the plain Python functions (the speed benchmark compares like with like).  Its a
     rhs(t, y, dy, aux, c_oil, node_vol, fluid, tab_t, tab_v, tank_node,
         rows_0, nodes_0, start_0, out_0,  rows_1, ...)      (one group per kind with rates)
 
-built by :func:`nonlinear.model.build_plant`.
+built by :func:`nonlinear.model.build_plant`.  Beside it, ``outputs(t, ys, aux_all, <the same
+arrays>)`` calls the compiled ``rhs`` at each output sample and keeps its outputs (``aux``): one
+compiled loop where reading 20,001 samples through Python cost 0.135 s a simulation
+(:func:`outputs_loop`).
 """
 
 from __future__ import annotations
