@@ -142,9 +142,10 @@ FIT_RTOL = 1e-5
 #: the step: 3.5 times the steps on the two-frame lab above.
 FIT_ATOL_SCALE = 1.0
 
-#: The integrator's tolerances for synthetic data (:mod:`nonlinear.calibration.synth`) and the
-#: fits over several records (:mod:`nonlinear.calibration.records`, whose differences are SciPy's
-#: between adaptive runs, not replayed): the tight ones the fits were first measured with.
+#: The integrator's tolerances for the fits over several records (:mod:`nonlinear.calibration.records`,
+#: whose differences are SciPy's between adaptive runs, not replayed): the tight ones the fits were
+#: first measured with.  Synthetic data take the atol_scale and a tighter rtol
+#: (:data:`nonlinear.calibration.synth.TRUTH_RTOL`).
 TIGHT_RTOL = 1e-6
 TIGHT_ATOL_SCALE = 1e-3
 

@@ -16,7 +16,7 @@ import numpy as np
 from linhydro.errors import LabError
 from linhydro.lab import Lab
 from nonlinear.calibration.data import Measurements, write_signals_csv
-from nonlinear.calibration.fit import TIGHT_ATOL_SCALE, TIGHT_RTOL, recorded
+from nonlinear.calibration.fit import TIGHT_ATOL_SCALE, recorded
 from nonlinear.calibration.paths import with_params
 from nonlinear.model import simulate
 
@@ -41,15 +41,25 @@ DEFAULT_SENSORS = {
 }
 
 
+#: the synthetic truth's relative tolerance: its integration error must be far below what a fit at
+#: :data:`~nonlinear.calibration.fit.FIT_RTOL` resolves, or the loop reads it as an effect.  At
+#: :data:`~nonlinear.calibration.fit.TIGHT_RTOL` (1e-6) the seed baseline's 10 s benchmark record
+#: (``python benchmarks/bench_loop.py``) gave a compensator gain 0.16 % off the lab's, 23.6 BIC
+#: points, its interval excluding the truth, and a precharge interval missing its truth by 2e-5; at
+#: 1e-8 the loop finds the precharge alone, its interval holding the truth
+#: (benchmarks/make_outside_recording.py makes its truth at 1e-8 too)
+TRUTH_RTOL = 1e-8
+
+
 def synthesize(lab: Lab, hidden: dict[str, float], signals: list[str], t_end: float, rate: float = 500.0,
                sensors: dict[str, Sensor] | None = None, seed: int = 0) -> Measurements:
     """Simulate ``lab`` with the ``hidden`` parameter values and sample ``signals`` as measured.
 
-    The truth is integrated at tight tolerances (:data:`nonlinear.calibration.fit.TIGHT_RTOL`,
-    :data:`~nonlinear.calibration.fit.TIGHT_ATOL_SCALE`).
+    The truth is integrated at :data:`TRUTH_RTOL` (atol_scale
+    :data:`~nonlinear.calibration.fit.TIGHT_ATOL_SCALE`), far tighter than any fit.
     """
     truth = with_params(lab, hidden) if hidden else lab
-    sim = simulate(truth, t_end, rtol=TIGHT_RTOL, atol_scale=TIGHT_ATOL_SCALE, sample_rate=rate)
+    sim = simulate(truth, t_end, rtol=TRUTH_RTOL, atol_scale=TIGHT_ATOL_SCALE, sample_rate=rate)
     rng = np.random.default_rng(seed)
     sensors = {**DEFAULT_SENSORS, **(sensors or {})}
     out = {}
