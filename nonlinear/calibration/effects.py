@@ -798,8 +798,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     if lab_model is None:
         lab_model = simulate_like(current, meas)
         out.simulations += 1
-    model = dict(lab_model)       # the lab's own outputs: every fit starts from the lab, so none simulates it again
-    lab_model = model
+    model = lab_model       # the lab's own outputs: every fit starts from the lab, so none simulates it again
     e = _stack(meas, model, names, scales)
     n = e.size
     k_now = 0
