@@ -113,3 +113,42 @@ def test_a_callback_can_end_the_search_at_its_start():
     assert res.status == 1 and res.nfev == 1 and res.x[0] == 1.0
     assert seen[0][1] == pytest.approx(np.array([[5.0]])) and seen[0][2] == pytest.approx([0.0])
     assert math.isfinite(float(res.fun @ res.fun))
+
+
+def test_a_rejected_step_is_followed_by_one_at_most_half_as_long():
+    # r = atan(x - 1), zero at x = 1, from x = 4: there J = 1/10 and r = atan 3, so the Gauss-Newton
+    # step is -10 atan 3 = -12.5, to -8.5, where the cost (atan 9.5)^2 / 2 = 1.07 exceeds the start's
+    # (atan 3)^2 / 2 = 0.78: rejected.  The parabola through the start's cost, its slope g s = -1.56
+    # and 1.07 has its minimum at 0.42 of the step; the next trial goes no farther than that (within
+    # SHRINK), and the search reaches the root.  A damping grown by a fixed factor from 1e-2 (one
+    # parameter: diag(D^2) is the model's own curvature, the step shortened by 1 / (1 + lambda))
+    # retried steps nearly as long as the first, each a rejected evaluation
+    calls = []
+
+    def fun(x):
+        calls.append(float(x[0]))
+        return np.array([math.atan(x[0] - 1.0)])
+
+    def jac(x, exact=True):
+        return np.array([[1.0 / (1.0 + (x[0] - 1.0) ** 2)]])
+
+    res = hybrid_least_squares(fun, np.array([4.0]), jac, (np.array([-20.0]), np.array([20.0])), max_nfev=60,
+                               xtol=1e-12, ftol=1e-15)
+    assert res.x[0] == pytest.approx(1.0, abs=1e-8)
+    assert calls[1] == pytest.approx(4.0 - 10.0 * math.atan(3.0))
+    lo, hi = search.SHRINK
+    # the next trial's length: the parabola's minimiser, -slope / (2 curvature), within SHRINK
+    slope = -math.atan(3.0) ** 2        # g s = (J r)(-r / J) = -r^2
+    c0, c1 = 0.5 * math.atan(3.0) ** 2, 0.5 * math.atan(calls[1] - 1.0) ** 2
+    share = min(max(-slope / (2.0 * (c1 - c0 - slope)), lo), hi)
+    assert abs(calls[2] - 4.0) <= share * abs(calls[1] - 4.0) * (1 + 1e-9)
+    assert abs(calls[2] - 4.0) >= 0.1 * share * abs(calls[1] - 4.0)     # the damping found to a tenth
+    # every rejected trial (a cost not below the last accepted one's) is followed by one at most
+    # SHRINK[1] as far from the point it started from
+    cost = [0.5 * math.atan(x - 1.0) ** 2 for x in calls]
+    best = 0
+    for i in range(1, len(calls) - 1):
+        if cost[i] >= cost[best]:
+            assert abs(calls[i + 1] - calls[best]) <= hi * abs(calls[i] - calls[best]) * (1 + 1e-9), (i, calls)
+        else:
+            best = i

@@ -22,11 +22,20 @@ search that stalled 6 % off the optimum, each trial rejected).  Each step
 minimises the quadratic model with Levenberg-Marquardt damping ``lambda diag(D^2)`` (Moré's
 scaling: ``D^2`` the largest ``diag(J^T J)`` seen) inside the box ``lo <= x + s <= hi``, a bounded
 linear least-squares problem (``scipy.optimize.lsq_linear``); the damping falls by 3 after a step
-the model predicted well (``rho > 0.75``) and grows by 4 after a rejected one.
+the model predicted well (``rho > 0.75``).  After a rejected step the damping grows until the next
+step is no longer than the minimiser of the parabola through the cost, its slope along the
+rejected step and the cost the step found, kept within :data:`SHRINK` of the rejected step's
+length (Dennis & Schnabel 1983, s. 6.3.2; Moré 1978 shrinks his trust radius by the same rule).
+Growing it by a fixed factor instead left the step almost as long where ``diag(D^2)`` is the
+model's own curvature -- a one-parameter fit's, always: damping 1e-2 shortens the step by 1 %,
+4e-2 by 4 % -- so a Gauss-Newton step that overshot by a decade was retried three or four times,
+one simulation each, before one was short enough (measured on the outside lab's screening fits:
+about 35 of 335 simulations).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -38,8 +47,11 @@ __all__ = ["SearchResult", "hybrid_least_squares", "GN_SHARE"]
 #: the cost's fall, as a share of itself, above which the next step is Gauss-Newton's (Fletcher &
 #: Xu 1987 use 0.2: a residual that falls by a fifth or more per step is one GN handles well)
 GN_SHARE = 0.2
-#: damping after the first rejected step, in units of ``diag(D^2)``
+#: damping after the first rejected step, in units of ``diag(D^2)``, at least
 LAMBDA_START = 1e-2
+#: after a rejected step the next one's length (scaled by ``D``) is this share of the rejected one's,
+#: at least and at most: the parabola's minimiser, safeguarded (Dennis & Schnabel 1983, A6.3.1)
+SHRINK = (0.1, 0.5)
 
 
 @dataclass
@@ -74,6 +86,42 @@ def _bounded_step(H: np.ndarray, g: np.ndarray, damping: np.ndarray, lo: np.ndar
     if np.all(s >= lo) and np.all(s <= hi):
         return s
     return np.asarray(lsq_linear(L.T, b, bounds=(lo, np.maximum(hi, lo + 1e-300))).x, dtype=float)
+
+
+def _shrink(cost: float, slope: float, cost1: float) -> float:
+    """The share of a rejected step to try next: the minimiser of the parabola through ``cost`` and
+    its ``slope`` at the step's start and ``cost1`` at its end, within :data:`SHRINK`."""
+    if not np.isfinite(cost1):        # a trial the model could not run: the shortest share
+        return SHRINK[0]
+    curvature = cost1 - cost - slope
+    if curvature <= 0.0:              # the cost rose less than its slope says: no parabola's minimum
+        return SHRINK[1]
+    return min(max(-slope / (2.0 * curvature), SHRINK[0]), SHRINK[1])
+
+
+def _damping_for(H: np.ndarray, g: np.ndarray, D2: np.ndarray, lo: np.ndarray, hi: np.ndarray, lam: float,
+                 length: float) -> float:
+    """The least damping, from ``max(lam, LAMBDA_START)`` up, whose step's scaled length ``||D s||``
+    is at most ``length`` (to a tenth of it: the step's length falls as the damping grows)."""
+    D = np.sqrt(D2)
+
+    def size(mu: float) -> float:
+        return float(np.linalg.norm(D * _bounded_step(H, g, mu * D2, lo, hi)))
+
+    a = max(lam, LAMBDA_START)
+    if size(a) <= length:
+        return a
+    b = a
+    for _ in range(40):
+        b *= 10.0
+        if size(b) <= length:
+            break
+    else:
+        return b
+    while b > 1.1 * a:        # bisection in log: a too long, b short enough
+        m = math.sqrt(a * b)
+        a, b = (a, m) if size(m) <= length else (m, b)
+    return b
 
 
 def hybrid_least_squares(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray,
@@ -142,7 +190,9 @@ def hybrid_least_squares(fun: Callable[[np.ndarray], np.ndarray], x0: np.ndarray
                 H = J.T @ J
                 D2 = np.maximum(D2, np.diag(H))
                 continue
-            lam = LAMBDA_START if lam == 0.0 else 4.0 * lam
+            share = _shrink(cost, float(g @ s), cost1)
+            lam = _damping_for(H, g, D2, lo - x, hi - x, 4.0 * lam,
+                               share * float(np.linalg.norm(np.sqrt(D2) * s)))
             continue
         fell = cost - cost1
         exact = fell < GN_SHARE * cost     # a BFGS update needs the true gradient at both ends
