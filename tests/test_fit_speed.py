@@ -70,6 +70,55 @@ def test_a_screening_fit_stops_within_its_bic_tolerance_of_the_optimum(case, tol
     assert short.evaluations < full.evaluations
 
 
+@pytest.mark.parametrize("path, bounds, start", [("hpu.response_time", (1e-4, 0.5), 0.3),
+                                                ("loadframe.lf2.valve_bandwidth", (5.0, 1000.0), 6.0)])
+def test_a_screening_fit_that_cannot_beat_the_lab_gives_up_early(case, monkeypatch, path, bounds, start):
+    # The data differ from the lab only by a precharge, and the lab has neither a compensator lag
+    # nor a slow spool: each candidate's family reaches the lab's outputs only in its limit (a lag
+    # of zero, an infinite bandwidth), so no value in its range beats the lab.  Started far from
+    # that limit (a 0.3 s lag, a 6 Hz spool), the screening fit gives up once even GIVE_UP times the
+    # fall its model promises leaves it above the lab's RSS; the full search, run on, spends more
+    # simulations and still ends above the lab's RSS: giving up lost nothing
+    lab, meas = case
+    base = simulate_like(lab, meas)
+    names = [n for n in meas.signals if not n.endswith(".command")]
+    w = fitmod.residual_weights(meas, names)
+
+    def rss(model):
+        r = np.concatenate([(model[n] - meas.signals[n]) * w[n] for n in names])
+        return float(r @ r)
+
+    spec = [(path, *bounds)]
+    short = fit(lab, meas, spec, start={path: start}, lab_model=base, intervals=False, bic_tol=2.0)
+    monkeypatch.setattr(fitmod, "GIVE_UP", np.inf)
+    full = fit(lab, meas, spec, start={path: start}, lab_model=base, intervals=False, bic_tol=2.0)
+    assert short.evaluations < full.evaluations
+    assert rss(short.model) > rss(full.model) > rss(base)
+
+
+def test_a_fit_warm_started_at_another_fits_optimum_takes_its_jacobian(case):
+    # warm= is the loop's final fit: it starts where a joint fit ended and takes that fit's Jacobian
+    # as its first.  At the same tolerance the first fit's optimum is this one's, so the search ends
+    # at its start after one simulation, with the same value and interval; a cold start at the same
+    # point spends the differences again and lands on the same answer.  A warm Jacobian of other
+    # parameters is not taken
+    lab, meas = case
+    spec = [parse_fit_spec(PATH, lab)]
+    first = fit(lab, meas, spec)
+    base = first.model
+    start = {PATH: first.params[PATH]["value"]}
+    warm = fit(first.lab, meas, spec, start=start, lab_model=base, profile=False, warm=first.curvature)
+    cold = fit(first.lab, meas, spec, start=start, lab_model=base, profile=False)
+    assert warm.evaluations == 1 < cold.evaluations
+    for res in (warm, cold):
+        assert res.params[PATH]["value"] == pytest.approx(start[PATH], rel=1e-9)
+    half = (cold.params[PATH]["ci95"][1] - cold.params[PATH]["ci95"][0]) / 2
+    assert np.allclose(warm.params[PATH]["ci95"], cold.params[PATH]["ci95"], rtol=0, atol=0.01 * half)
+    other = {**first.curvature, "paths": ["hpu.kp"]}
+    assert fit(first.lab, meas, spec, start=start, lab_model=base, profile=False,
+               warm=other).evaluations == cold.evaluations
+
+
 def test_the_outputs_a_fit_keeps_are_its_fitted_labs(case):
     # FitResult.model stands in for a simulation of the fitted lab (the loop's BIC and next round
     # use it): the same outputs, to rounding (a sensor offset's shift is added, not simulated)

@@ -811,6 +811,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     frozen_ok = [True]
     #: whether the last accepted joint fit ran at the fit's own tolerance (None: none accepted)
     precise: bool | None = None
+    #: the last accepted joint fit (its Jacobian starts the final fit's search)
+    accepted_fit: FitResult | None = None
 
     def offset_step() -> None:
         # Sensor offsets need no search: each is its signal's mean misfit, and what it gains is
@@ -1034,6 +1036,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         gains.update({cand.path: bic_screen - t["bic"] for cand, t in rows_all if cand in runners[c.path]})
         bic_now, res = _backward_and_swap(lab, meas, fitted, runners, alternatives, res, bic_now, current, out, ex,
                                           names, n, weighting, scales, lab_model, ledger, frozen_ok[0], gains)
+        accepted_fit = res
         precise = not frozen_ok[0]      # whether the round's joint fits ran at the fit's own tolerance
         current = res.lab
         if res.model is not None:       # the fit's outputs at its optimum: the accepted lab's
@@ -1049,8 +1052,11 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         # accepted effect at the fit's own tolerance, started from where the last one ended
         specs = _joint(fitted)
         before_polish, t_polish = current, time.perf_counter()
+        # its first Jacobian the last joint fit's at the same point (``fit``'s ``warm``): where
+        # that fit's optimum is this one's to within the stop rule, one simulation in all
         res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
-                  start={path: get_param(current, path) for path, *_ in specs})
+                  start={path: get_param(current, path) for path, *_ in specs},
+                  warm=accepted_fit.curvature if accepted_fit is not None else None)
         out.simulations += res.evaluations
         current, model = res.lab, res.model
         e = _stack(meas, model, names, scales)

@@ -74,7 +74,8 @@ class FitResult:
     #: the cost's curvature at the optimum, for predictions without a simulation: ``paths`` (the
     #: searched parameters, offsets projected out), ``x`` (their fit coordinates: log10 where
     #: ``logs``), ``jtj`` (the Gauss-Newton matrix J^T J of the stacked residual) and ``rss`` (its
-    #: sum of squares); None where nothing was searched
+    #: sum of squares), and where the fit took intervals, ``jac`` (J itself, at ``x``: a warm
+    #: start's first Jacobian, ``fit(warm=...)``); None where nothing was searched
     curvature: dict[str, Any] | None = None
 
 
@@ -337,6 +338,14 @@ STOP_SHARE = 0.01
 #: error) a search also stops at a trial within :data:`STOP_SHARE` of one of its accepted point: its
 #: trust region shrinking onto the optimum, the trials rejected by the cost's integration noise
 SETTLED_PROBE = 10.0
+#: a screening fit (``bic_tol``) gives up where even this many times the RSS fall its quadratic model
+#: promises leaves it above the lab's own.  On the outside two-frame recording each of three gas
+#: heat-transfer time constants (their rest state isothermal, the lab's gas polytropic) started 5-52 %
+#: above the lab's RSS, its model promised a few per cent, and after 4-14 simulations it ended
+#: 4-52 % above: never a candidate.  Of the 20 screening fits of that run, none that beat the lab
+#: would have been stopped by this rule; the largest ratio of a fit's eventual fall to the one its
+#: model promised at its start was 9.7 (a fit that started below the lab's RSS)
+GIVE_UP = 10.0
 
 #: a fit "ends at" an end of its range within this fraction of the range (in the fit's own coordinate:
 #: log10 for a range spanning a decade or more): the solver stops short of a bound by its xtol, which
@@ -719,7 +728,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
         weighting: str = "spread", start: Mapping[str, float] | None = None,
         lab_model: Mapping[str, np.ndarray] | None = None, profile: bool = True, *,
         grid: np.ndarray | None = None, rtol: float = FIT_RTOL, atol_scale: float = FIT_ATOL_SCALE,
-        intervals: bool = True, executor: Any = None, bic_tol: float | None = None) -> FitResult:
+        intervals: bool = True, executor: Any = None, bic_tol: float | None = None,
+        warm: Mapping[str, Any] | None = None) -> FitResult:
     """Fit the parameters ``specs`` (path, lower, upper) of ``lab`` to ``meas``.
 
     The search starts from ``start[path]`` where given, else from the lab's value (clipped into the
@@ -752,7 +762,17 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     executor) runs the replays of each Jacobian's differences in parallel.  ``bic_tol`` also stops
     the search where its Newton step would lower ``N ln RSS`` (the BIC's fit term, N the residual's
     length) by less than that: a screening fit's BIC need only rank the candidates
-    (:data:`nonlinear.calibration.effects.SCREEN_BIC_TOL`).
+    (:data:`nonlinear.calibration.effects.SCREEN_BIC_TOL`); and, with it, where even
+    :data:`GIVE_UP` times the fall its model promises would leave the RSS above the lab's own
+    (``lab_model``'s): a candidate that cannot beat the lab as it stands.
+
+    ``warm`` is another fit's ``FitResult.curvature`` at this fit's start (the same searched
+    parameters, at the same point): its Jacobian is this search's first, instead of differences
+    there.  The loop's final fit at the fit's own tolerance starts where the last joint fit on
+    frozen steps ended, whose replayed differences at SCREEN_RTOL are within 2e-4 of the ones at
+    this tolerance (``benchmarks/bench_replay.py``): where the Newton step from there is already
+    within the stop rule, the answer's intervals come from that Jacobian, and the fit runs one
+    simulation instead of one and its differences.
 
     ``profile`` checks the local interval of each parameter that may be false by its profile
     (module docstring; :func:`profile_flags`, :func:`profile_interval`): each such parameter's row
@@ -902,10 +922,17 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     #: point it was asked at
     last: list[Any] = []
 
+    #: a warm start's Jacobian at the start (``warm``), where it is this fit's: same paths, same point
+    warm_J = (np.asarray(warm["jac"], dtype=float) if warm is not None and warm.get("jac") is not None
+              and list(warm["paths"]) == paths and np.allclose(warm["x"], x0, rtol=0.0, atol=1e-12) else None)
+
     def jac(x: np.ndarray, exact: bool = True) -> np.ndarray:
         x = np.asarray(x, dtype=float)
         if exact and last and last[3] and np.array_equal(last[0], x):
             return last[2]
+        if warm_J is not None and not last and np.array_equal(x, x0):
+            last[:] = [x.copy(), residuals[x.tobytes()], warm_J, True]
+            return warm_J
         if exact or not BROYDEN or not last or x.tobytes() not in residuals:
             J, exact = differences(x), True
         else:
@@ -963,6 +990,11 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
             fall = -2.0 * (float(g1 @ step) + 0.5 * float(step @ H1 @ step))
             if rss > 0 and 0.0 <= fall < rss and r1.size * math.log(rss / (rss - fall)) < bic_tol:
                 raise StopIteration
+            # nor does it go on where even GIVE_UP times the fall its model promises leaves the
+            # residual above the lab's own (a candidate whose start is worse than the base and
+            # that cannot earn its place: a BIC above the base's is never chosen)
+            if rss_base and rss - GIVE_UP * max(fall, 0.0) > rss_base[0]:
+                raise StopIteration
         # (a step below the difference step is below what forward differences resolve: their
         # gradient is the one half a step on, so the model's optimum is off by about that much)
         se_known[:] = [np.where(se > 0, se, np.inf)]
@@ -985,6 +1017,8 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
 
     base_model = dict(lab_model) if lab_model is not None else simulate_like(lab, meas)
     extra = 0 if lab_model is not None else 1       # simulations outside the search
+    #: the lab's own residual sum of squares, the offsets projected: what a screening fit must beat
+    rss_base: list[float] = [] if bic_tol is None else [float(np.sum(stacked(dict(base_model)) ** 2))]
     inputs = _commands(meas)
     before = {n: residual_report(meas.time_of(n), meas.signals[n], base_model[n], inputs, inputs_t=meas.t)
               for n in names}
@@ -1094,6 +1128,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     if cond > 1e10:
         warnings.append(f"the parameters are nearly interchangeable in these data (condition number {cond:.2g}).")
     curvature = ({"paths": list(paths), "x": np.asarray(x_best, dtype=float).copy(), "logs": logs.copy(),
-                  "jtj": jtj, "rss": float(np.asarray(r_best) @ np.asarray(r_best))} if paths else None)
+                  "jtj": jtj, "rss": float(np.asarray(r_best) @ np.asarray(r_best)),
+                  "jac": J if intervals else None} if paths else None)
     return FitResult(params, best, before, after, count[0] + extra, warnings, model=model, fallbacks=missed[0],
                      curvature=curvature)
