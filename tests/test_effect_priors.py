@@ -116,6 +116,18 @@ def test_an_effect_the_data_cannot_size_or_pinned_is_a_warning_never_the_answer(
     assert chosen is None and len(warnings) == 1 and "cannot tell its size" in warnings[0]
 
 
+def test_a_warning_says_where_its_value_was_fitted_alone(lab):
+    # a screening fit's value is the candidate's alone, the accepted effects held: the warning says
+    # so, where a joint (confirming) fit's is simply "fitted"
+    exp, beta = _cand(lab, EXP), _cand(lab, "fluid.bulk_modulus")
+    for screened in (True, False):
+        rows = [(c, {**t, "screened": screened}) for c, t in
+                (_row(beta, 0.8e9, (4e-7, 7.8e4), -2000.0), _row(exp, 1.7, (1.69, 1.7), -1900.0, at_bound="upper"))]
+        _, _, warnings = choose(rows, 0.0, lab)
+        how = "fitted alone (the effects accepted before it held) to" if screened else "fitted to"
+        assert len(warnings) == 2 and all(f" {how} " in w for w in warnings), warnings
+
+
 def test_gas_heat_transfer_is_sought_and_replaces_the_exponent(lab):
     # (the ZeMA lab has a second gas volume, acc_rig: its effects sit there too)
     paths = {(c.effect.name, c.path) for c in candidates(lab)}

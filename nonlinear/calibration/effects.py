@@ -679,17 +679,23 @@ def _unbiased(meas: Measurements, model: dict[str, np.ndarray], names: list[str]
     return {s: mean_test(meas.signals[s] - model[s]) for s in names}
 
 
+def _fitted(v: dict[str, Any]) -> str:
+    """How a warned-of value was found: a screening fit's (``screened`` rows) is the candidate's alone,
+    the effects accepted before it held at their values -- not a joint fit's, and said so."""
+    return "fitted alone (the effects accepted before it held)" if v.get("screened") else "fitted"
+
+
 def _at_bound_warning(c: Candidate, v: dict[str, Any]) -> str:
     unit = f" {param_unit(c.path)}" if param_unit(c.path) else ""
-    return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit}, the {v['at_bound']} end of the range it "
-            f"can plausibly take ({c.effect.lower:g} .. {c.effect.upper:g}{unit}): not accepted -- it stands in for "
-            f"more than that effect (a compliance, a volume or a source the model lacks).")
+    return (f"{c.effect.name} at {c.path} {_fitted(v)} to {v['value']:.4g}{unit}, the {v['at_bound']} end of the "
+            f"range it can plausibly take ({c.effect.lower:g} .. {c.effect.upper:g}{unit}): not accepted -- it stands "
+            f"in for more than that effect (a compliance, a volume or a source the model lacks).")
 
 
 def _implausible_warning(c: Candidate, v: dict[str, Any], lab: Lab) -> str:
     unit = f" {param_unit(c.path)}" if param_unit(c.path) else ""
     lo, hi = c.effect.plausible_range(lab, c.path) or (-math.inf, math.inf)
-    return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit}: the data point to it, outside the "
+    return (f"{c.effect.name} at {c.path} {_fitted(v)} to {v['value']:.4g}{unit}: the data point to it, outside the "
             f"{lo:.3g}-{hi:.3g}{unit} physics expects ({c.effect.prior}); not accepted: it stands in for "
             f"something the model lacks.")
 
@@ -745,7 +751,7 @@ def drop_rise(res: FitResult, path: str, value: float, n: int) -> float | None:
 def _unbounded_warning(c: Candidate, v: dict[str, Any]) -> str:
     unit = f" {param_unit(c.path)}" if param_unit(c.path) else ""
     lo, hi = v["ci95"]
-    return (f"{c.effect.name} at {c.path} fitted to {v['value']:.4g}{unit} with a 95 % interval of {lo:.3g} .. "
+    return (f"{c.effect.name} at {c.path} {_fitted(v)} to {v['value']:.4g}{unit} with a 95 % interval of {lo:.3g} .. "
             f"{hi:.3g}{unit}: the data cannot tell its size, so it is not accepted.")
 
 
