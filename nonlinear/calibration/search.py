@@ -29,8 +29,8 @@ length (Dennis & Schnabel 1983, s. 6.3.2; Moré 1978 shrinks his trust radius by
 Growing it by a fixed factor instead left the step almost as long where ``diag(D^2)`` is the
 model's own curvature -- a one-parameter fit's, always: damping 1e-2 shortens the step by 1 %,
 4e-2 by 4 % -- so a Gauss-Newton step that overshot by a decade was retried three or four times,
-one simulation each, before one was short enough (measured on the outside lab's screening fits:
-about 35 of 335 simulations).
+one simulation each, before one was short enough (measured on the outside two-frame recording:
+33 of the loop's 141 search trials, in a run of 335 simulations, were such rejections; 11 after).
 """
 
 from __future__ import annotations
@@ -102,7 +102,8 @@ def _shrink(cost: float, slope: float, cost1: float) -> float:
 def _damping_for(H: np.ndarray, g: np.ndarray, D2: np.ndarray, lo: np.ndarray, hi: np.ndarray, lam: float,
                  length: float) -> float:
     """The least damping, from ``max(lam, LAMBDA_START)`` up, whose step's scaled length ``||D s||``
-    is at most ``length`` (to a tenth of it: the step's length falls as the damping grows)."""
+    is at most ``length`` (the damping to within 10 % by bisection: the step's length falls as the
+    damping grows)."""
     D = np.sqrt(D2)
 
     def size(mu: float) -> float:
