@@ -124,6 +124,7 @@ from nonlinear.calibration.fit import (
     simulate_run,
 )
 from nonlinear.calibration.paths import declared, get_param, with_params
+from nonlinear.calibration.reduce import AIR_PATH, REDUCE_SHARE, air_change, without_released_air
 from nonlinear.calibration.residuals import whiteness
 from nonlinear.model import ReplayError
 
@@ -459,6 +460,10 @@ class TraceResult:
     #: the final lab's outputs at the measured times (``lab``'s :func:`simulate_like`, at the
     #: fit's own tolerance where any effect was accepted; the lab's own where none was)
     model: dict[str, np.ndarray] | None = None
+    #: whether the rounds ran without the released air (:func:`nonlinear.calibration.reduce.without_released_air`'s
+    #: check: the lab's fraction, each fitted signal's change as a share of its noise, and ``share_fitted``
+    #: at the fitted values); None where the lab has no released air
+    reduced: dict[str, Any] | None = None
 
 
 #: the integrator's tolerances of a round's *screening* (``simulate_like``'s ``rtol``, ``atol_scale``):
@@ -796,14 +801,23 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     names = [n for n in meas.signals if not n.endswith(".command")]
     scales = _scales(meas, weighting)
     out = TraceResult(lab=lab)
+    if lab_model is None:
+        lab_model = simulate_like(lab, meas)
+        out.simulations += 1
+    # the rounds run without the released air where the data cannot see it (nonlinear.calibration.reduce):
+    # the lab file's own lab and outputs are kept for the answer's final fit
+    full_lab, full_model = lab, lab_model
+    air = without_released_air(lab, meas, lab_model, names)
+    if air is not None:
+        out.simulations += 1
+        out.reduced = air[2]
+        if air[2]["reduced"]:
+            lab, lab_model = air[0], air[1]
     current = lab
     fitted: list[Candidate] = []
     alternatives: dict[str, list[dict[str, Any]]] = {}
     runners: dict[str, list[Candidate]] = {}      # the other candidates fitted in each effect's round
     gains: dict[str, float] = {}        # each runner-up's screened BIC gain in its round
-    if lab_model is None:
-        lab_model = simulate_like(current, meas)
-        out.simulations += 1
     model = lab_model       # the lab's own outputs: every fit starts from the lab, so none simulates it again
     e = _stack(meas, model, names, scales)
     n = e.size
@@ -1052,12 +1066,18 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
             out.simulations += 1
         e = _stack(meas, model, names, scales)
         info.update({p: {k: v[k] for k in ("value", "ci95", "at_bound")} for p, v in res.params.items()})
-    if precise is False:
+    reduced = out.reduced is not None and out.reduced["reduced"]
+    if reduced:     # the answer on the lab as its file says: its released air back
+        lab, lab_model = full_lab, full_model
+        current = with_params(current, {AIR_PATH: out.reduced["air_release_fraction"]})
+    specs = _joint(fitted)
+    physical = any(offset_signal(path) is None for path, *_ in specs)
+    if precise is False or (reduced and physical):
         # the rounds' joint fits ran on frozen steps at the loose SCREEN_RTOL (their BICs compared on
-        # one grid); the answer's values, intervals and profiles come from one joint fit of every
-        # accepted effect at the fit's own tolerance, started from where the last one ended
-        specs = _joint(fitted)
-        before_polish, t_polish = current, time.perf_counter()
+        # one grid), or without the released air; the answer's values, intervals and profiles come
+        # from one joint fit of every accepted effect at the fit's own tolerance on the lab file's
+        # model, started from where the last one ended
+        before_polish, before_model, t_polish = current, model, time.perf_counter()
         # its first Jacobian the last joint fit's at the same point (``fit``'s ``warm``): where
         # that fit's optimum is this one's to within the stop rule, one simulation in all
         res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
@@ -1071,6 +1091,27 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         out.polish = {"simulations": res.evaluations, "bic": bic_now,
                       "seconds": round(time.perf_counter() - t_polish, 2),
                       "moved": {p: [get_param(before_polish, p), v["value"]] for p, v in res.params.items()}}
+        if reduced:     # the released air's change at the fitted values (the loop's last model beside this one)
+            out.reduced["share_fitted"] = air_change(meas, model, before_model, names)
+    elif reduced:       # offsets alone, or nothing: the lab file's model (with the offsets)
+        if specs:
+            model = simulate_like(current, meas)
+            out.simulations += 1
+        else:
+            model = full_model
+        e = _stack(meas, model, names, scales)
+        bic_now = bic(float(e @ e), n, len(specs))
+    if reduced:
+        air_share = max(out.reduced.get("share_fitted", out.reduced["share"]).values(), default=0.0)
+        out.warnings.append(
+            f"the loop ranked and screened its candidates on the lab without released air "
+            f"(fluid.air_release_fraction {out.reduced['air_release_fraction']:g} set to 0): it changes no fitted "
+            f"signal by more than {air_share:.2g} of that signal's noise; the values and intervals are the final "
+            f"fit's, on the lab as its file says.")
+        if air_share >= REDUCE_SHARE:
+            out.warnings.append(
+                f"at the fitted values the released air changes a fitted signal by {air_share:.2g} of its noise, "
+                f"more than the {REDUCE_SHARE:g} the loop left it out below: its ranking may differ with it.")
     # and once more at the end, whiteness or not: the whiteness test removes the mean, so a
     # residual that is white may still sit off by a sensor's offset -- left in, it costs the
     # fitted model 15 % of its RMS on the synthetic data, once the physical effect is taken

@@ -119,7 +119,7 @@ def run_calibration(lab: Lab, meas: Measurements, specs: list[tuple[str, float, 
     states = model_states(lab, meas, res, tr)
     found = findings(lab, res.lab, tr.accepted, meas)
     rep["effects"] = {"accepted": tr.accepted, "findings": [f.as_dict() for f in found], "rounds": tr.rounds,
-                      "unexplained": tr.unexplained}
+                      "unexplained": tr.unexplained, "without_released_air": tr.reduced}
     rep["simulations"] = res.evaluations + tr.simulations
     rep["warnings"] += tr.warnings
     for n in rep["signals"]:
