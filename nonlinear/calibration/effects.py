@@ -780,6 +780,9 @@ def trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...] = LIBRARY, t
     cores, as three do.  ``progress`` shows each round's signatures and fits as progress bars on stderr.
     ``lab_model`` is :func:`nonlinear.calibration.fit.simulate_like` of ``lab`` where the caller has
     it (a fit's outputs at its optimum, ``FitResult.model``): the loop then does not simulate the lab again.
+    Where the data cannot see the lab's released air (:mod:`nonlinear.calibration.reduce`), the
+    rounds run without it and the final joint fit on ``lab`` as it is; ``TraceResult.reduced``
+    holds the check and a warning says so.
     """
     import os
     from concurrent.futures import ProcessPoolExecutor
@@ -1106,8 +1109,8 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         out.warnings.append(
             f"the loop ranked and screened its candidates on the lab without released air "
             f"(fluid.air_release_fraction {out.reduced['air_release_fraction']:g} set to 0): it changes no fitted "
-            f"signal by more than {air_share:.2g} of that signal's noise; the values and intervals are the final "
-            f"fit's, on the lab as its file says.")
+            f"signal by more than {air_share:.2g} of that signal's noise.  The final joint fit of the accepted "
+            f"effects, their values and intervals, ran on the lab as its file says, released air and all.")
         if air_share >= REDUCE_SHARE:
             out.warnings.append(
                 f"at the fitted values the released air changes a fitted signal by {air_share:.2g} of its noise, "
