@@ -14,9 +14,10 @@ released air           rtol 1e-4                        rtol 1e-5
 none                   0.16 s, 2070 steps, 36 J        0.27 s, 4957 steps, 44 J
 =====================  ==============================  ==============================
 
-while the signals the recording holds (the supply and frame pressures, the positions) differ by
-10-20 Pa rms between the two, against 0.17 bar of transducer noise: the return line's sub-
-atmospheric swing is not in the data.  So the calibration loop, whose every simulation is a fit's,
+while the signals its recording holds differ little between the two (both at rtol 1e-5): the
+supply pressure by 160 Pa rms, the frame pressures by 1-2 Pa, the positions by 7-40 nm, against
+0.17-0.18 bar and 2-20 um of measurement noise -- at most 0.9 % of a signal's noise.  The return
+line's sub-atmospheric swing is not in the data.  So the calibration loop, whose every simulation is a fit's,
 asks first whether the data can see the released air at all: it simulates the lab once without it
 and compares each fitted signal's change with that signal's measurement noise
 (:func:`nonlinear.calibration.fit.noise_level`).  Where every change is below :data:`REDUCE_SHARE`
