@@ -124,7 +124,7 @@ from nonlinear.calibration.fit import (
     simulate_run,
 )
 from nonlinear.calibration.paths import declared, get_param, with_params
-from nonlinear.calibration.reduce import AIR_PATH, REDUCE_SHARE, air_change, without_released_air
+from nonlinear.calibration.reduce import AIR_PATH, REDUCE_SHARE, without_released_air
 from nonlinear.calibration.residuals import whiteness
 from nonlinear.model import ReplayError
 
@@ -812,10 +812,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
     full_lab, full_model = lab, lab_model
     air = without_released_air(lab, meas, lab_model, names)
     if air is not None:
+        air_lab, air_model, out.reduced = air
         out.simulations += 1
-        out.reduced = air[2]
-        if air[2]["reduced"]:
-            lab, lab_model = air[0], air[1]
+        if out.reduced["reduced"]:
+            lab, lab_model = air_lab, air_model
     current = lab
     fitted: list[Candidate] = []
     alternatives: dict[str, list[dict[str, Any]]] = {}
@@ -1080,7 +1080,7 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         # one grid), or without the released air; the answer's values, intervals and profiles come
         # from one joint fit of every accepted effect at the fit's own tolerance on the lab file's
         # model, started from where the last one ended
-        before_polish, before_model, t_polish = current, model, time.perf_counter()
+        before_polish, t_polish = current, time.perf_counter()
         # its first Jacobian the last joint fit's at the same point (``fit``'s ``warm``): where
         # that fit's optimum is this one's to within the stop rule, one simulation in all
         res = fit(lab, meas, specs, weighting=weighting, lab_model=lab_model, executor=ex,
@@ -1094,8 +1094,10 @@ def _trace(lab: Lab, meas: Measurements, library: tuple[Effect, ...], top: int, 
         out.polish = {"simulations": res.evaluations, "bic": bic_now,
                       "seconds": round(time.perf_counter() - t_polish, 2),
                       "moved": {p: [get_param(before_polish, p), v["value"]] for p, v in res.params.items()}}
-        if reduced:     # the released air's change at the fitted values (the loop's last model beside this one)
-            out.reduced["share_fitted"] = air_change(meas, model, before_model, names)
+        if reduced:     # the released air's change at the fitted values, both at the fit's tolerance
+            again = without_released_air(current, meas, model, names)
+            out.simulations += 1
+            out.reduced["share_fitted"] = again[2]["share"] if again is not None else {}
     elif reduced:       # offsets alone, or nothing: the lab file's model (with the offsets)
         if specs:
             model = simulate_like(current, meas)

@@ -993,7 +993,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
             # nor does it go on where even GIVE_UP times the fall its model promises leaves the
             # residual above the lab's own (a candidate whose start is worse than the base and
             # that cannot earn its place: a BIC above the base's is never chosen)
-            if rss_base and rss - GIVE_UP * max(fall, 0.0) > rss_base[0]:
+            if rss_base is not None and rss - GIVE_UP * max(fall, 0.0) > rss_base:
                 raise StopIteration
         # (a step below the difference step is below what forward differences resolve: their
         # gradient is the one half a step on, so the model's optimum is off by about that much)
@@ -1018,7 +1018,7 @@ def fit(lab: Lab, meas: Measurements, specs: list[tuple[str, float, float]], max
     base_model = dict(lab_model) if lab_model is not None else simulate_like(lab, meas)
     extra = 0 if lab_model is not None else 1       # simulations outside the search
     #: the lab's own residual sum of squares, the offsets projected: what a screening fit must beat
-    rss_base: list[float] = [] if bic_tol is None else [float(np.sum(stacked(dict(base_model)) ** 2))]
+    rss_base = None if bic_tol is None else float(np.sum(stacked(dict(base_model)) ** 2))
     inputs = _commands(meas)
     before = {n: residual_report(meas.time_of(n), meas.signals[n], base_model[n], inputs, inputs_t=meas.t)
               for n in names}
